@@ -1,0 +1,19 @@
+//! REMUS-class AUV dynamics in the vertical plane: eq. (1)-(9) of
+//! "A Funnel Control based Terminal Sliding Mode Control using a robust
+//! observer for AUVs in the vertical plane", with Table 1 as defaults.
+//!
+//! Pure Rust (nalgebra), no FMI types: the FMU crate `fmu-plant` wraps it,
+//! the controller crate reuses [`Vehicle::forces`] for its internal model.
+//! See `docs/plant-model.md` for the equations and the typo corrections.
+
+pub mod integrate;
+pub mod limits;
+pub mod model;
+pub mod params;
+pub mod trim;
+
+pub use integrate::{Integrator, StateBounds, StepError, rk4};
+pub use limits::ActuatorLimits;
+pub use model::{Inputs, ParamError, State, Vehicle, inertia_matrix};
+pub use params::VehicleParams;
+pub use trim::{Trim, TrimError, eigenvalues, level_trim, state_jacobian};

@@ -1,0 +1,725 @@
+//! The C boundary: one generic function per FMI 2.0 entry point. The
+//! [`crate::export_fmi2!`] macro emits the `#[unsafe(no_mangle)] extern "C"` shims
+//! that call these for a concrete model. Raw pointers are turned into
+//! slices and strings here (NULL with n > 0 is an error, n = 0 never touches
+//! the pointer); everything else happens in [`Instance`].
+
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use fmi_sys::fmi2 as sys;
+
+use crate::guard::{guard, instance_mut};
+use crate::instance::{FmiError, Instance};
+use crate::logger::{Logger, Status};
+use crate::model::FmuModel;
+use crate::state::Func;
+use crate::uri::resource_directory;
+
+/// `fmi2TypesPlatform` ("default").
+pub fn types_platform() -> *const c_char {
+    sys::fmi2TypesPlatform.as_ptr() as *const c_char
+}
+
+/// `fmi2Version` ("2.0").
+pub fn version() -> *const c_char {
+    sys::fmi2Version.as_ptr() as *const c_char
+}
+
+/// An input array of `n` elements.
+///
+/// # Safety
+/// If non-null, `ptr` must point to `n` readable elements.
+unsafe fn input<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], FmiError> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    check_array(ptr, n, what)?;
+    // SAFETY: non-null, aligned, size checked; the caller provides n elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// An output array of `n` elements.
+///
+/// # Safety
+/// If non-null, `ptr` must point to `n` writable elements.
+unsafe fn output<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], FmiError> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    check_array(ptr, n, what)?;
+    // SAFETY: as for `input`.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+fn check_array<T>(ptr: *const T, n: usize, what: &str) -> Result<(), FmiError> {
+    if ptr.is_null() {
+        return Err(FmiError::error(format!(
+            "{what} is NULL but its length is {n}"
+        )));
+    }
+    if n.checked_mul(size_of::<T>())
+        .is_none_or(|b| b > isize::MAX as usize)
+    {
+        return Err(FmiError::error(format!("{what}: length {n} is too large")));
+    }
+    if !ptr.is_aligned() {
+        return Err(FmiError::error(format!("{what} is not aligned")));
+    }
+    Ok(())
+}
+
+/// A scalar output pointer.
+fn out_ptr<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, FmiError> {
+    if ptr.is_null() || !ptr.is_aligned() {
+        return Err(FmiError::error(format!("{what} is NULL or misaligned")));
+    }
+    // SAFETY: non-null and aligned; the caller provides a writable T.
+    Ok(unsafe { &mut *ptr })
+}
+
+/// A C string argument, if non-null.
+///
+/// # Safety
+/// If non-null, `p` must be a NUL-terminated string.
+unsafe fn c_str<'a>(p: sys::fmi2String) -> Option<&'a CStr> {
+    // SAFETY: per contract.
+    (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) })
+}
+
+/// `fmi2Instantiate`.
+///
+/// # Safety
+/// Arguments as in FMI 2.0 §2.1.5: strings NULL or NUL-terminated,
+/// `functions` NULL or a valid `fmi2CallbackFunctions`.
+pub unsafe fn instantiate<M: FmuModel>(
+    instance_name: sys::fmi2String,
+    fmu_type: sys::fmi2Type,
+    fmu_guid: sys::fmi2String,
+    resource_location: sys::fmi2String,
+    functions: *const sys::fmi2CallbackFunctions,
+    _visible: sys::fmi2Boolean,
+    logging_on: sys::fmi2Boolean,
+) -> sys::fmi2Component {
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() || !functions.is_aligned() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-null, aligned; copied because the host's struct is only
+        // valid during this call.
+        let callbacks = unsafe { *functions };
+        // SAFETY: per contract.
+        let name = unsafe { c_str(instance_name) };
+        let owned_name = name.map_or_else(|| c"<NULL>".to_owned(), CStr::to_owned);
+        let logger = Logger::new(
+            callbacks.logger,
+            callbacks.componentEnvironment,
+            owned_name.clone(),
+            logging_on != 0,
+        );
+        let fail = |message: String| {
+            logger.status(Status::Error, &format!("fmi2Instantiate: {message}"));
+            std::ptr::null_mut()
+        };
+        if name.is_none_or(|n| n.to_bytes().iter().all(u8::is_ascii_whitespace)) {
+            return fail("instanceName must be a non-empty string".into());
+        }
+        #[cfg(feature = "fault-injection")]
+        if owned_name.as_c_str() == c"panic@fmi2Instantiate" {
+            panic!("injected panic in fmi2Instantiate");
+        }
+        if fmu_type != sys::fmi2Type_fmi2CoSimulation {
+            return fail(format!(
+                "fmuType = {fmu_type} requested, but {} supports only fmi2CoSimulation (1)",
+                M::INFO.model_identifier
+            ));
+        }
+        // SAFETY: per contract.
+        match unsafe { c_str(fmu_guid) } {
+            None => return fail("fmuGUID is NULL".into()),
+            Some(g) if g.to_bytes() != M::GUID.as_bytes() => {
+                return fail(format!(
+                    "fmuGUID '{}' does not match this binary's GUID '{}' (modelDescription.xml \
+                     and binary come from different builds)",
+                    g.to_string_lossy(),
+                    M::GUID
+                ));
+            }
+            Some(_) => {}
+        }
+        // SAFETY: per contract.
+        let resource_dir = match unsafe { c_str(resource_location) } {
+            None => None,
+            Some(loc) if loc.is_empty() => None,
+            Some(loc) => {
+                let text = loc.to_string_lossy();
+                match resource_directory(&text) {
+                    Ok(dir) => Some(dir),
+                    Err(e) => {
+                        logger.status(
+                            Status::Warning,
+                            &format!(
+                                "fmi2Instantiate: fmuResourceLocation ignored: {e} (this FMU \
+                                 needs no resources)"
+                            ),
+                        );
+                        None
+                    }
+                }
+            }
+        };
+        logger.event(&format!(
+            "fmi2Instantiate: {} instance '{}' created",
+            M::INFO.model_identifier,
+            owned_name.to_string_lossy()
+        ));
+        let instance = Box::new(Instance::<M>::new(logger, resource_dir));
+        Box::into_raw(instance) as sys::fmi2Component
+    }));
+    outcome.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi2FreeInstance`: NULL is a no-op; any state is accepted.
+///
+/// # Safety
+/// `c` is NULL or a live instance of this FMU.
+pub unsafe fn free_instance<M: FmuModel>(c: sys::fmi2Component) {
+    // SAFETY: forwarded contract.
+    let Some(inst) = (unsafe { instance_mut::<M>(c) }) else {
+        return;
+    };
+    inst.logger.event("fmi2FreeInstance: instance freed");
+    inst.magic = 0;
+    // SAFETY: `c` came from Box::into_raw in instantiate; ownership returns
+    // here exactly once (the magic is cleared above).
+    let owned = unsafe { Box::from_raw(c as *mut Instance<M>) };
+    let _ = catch_unwind(AssertUnwindSafe(move || {
+        #[cfg(feature = "fault-injection")]
+        if owned.logger.instance_name() == "panic@fmi2FreeInstance" {
+            panic!("injected panic in fmi2FreeInstance");
+        }
+        drop(owned);
+    }));
+}
+
+/// `fmi2SetDebugLogging`.
+///
+/// # Safety
+/// `categories` is NULL or points to `n` strings.
+pub unsafe fn set_debug_logging<M: FmuModel>(
+    c: sys::fmi2Component,
+    on: sys::fmi2Boolean,
+    n: usize,
+    categories: *const sys::fmi2String,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetDebugLogging, |inst| {
+            let raw = input(categories, n, "categories")?;
+            let mut names = Vec::with_capacity(raw.len());
+            for (k, &p) in raw.iter().enumerate() {
+                match c_str(p) {
+                    Some(s) => names.push(s),
+                    None => return Err(FmiError::error(format!("categories[{k}] is NULL"))),
+                }
+            }
+            inst.set_debug_logging(on != 0, &names)
+        })
+    }
+}
+
+/// `fmi2SetupExperiment`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn setup_experiment<M: FmuModel>(
+    c: sys::fmi2Component,
+    tolerance_defined: sys::fmi2Boolean,
+    tolerance: f64,
+    start_time: f64,
+    stop_time_defined: sys::fmi2Boolean,
+    stop_time: f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetupExperiment, |inst| {
+            inst.setup_experiment(
+                (tolerance_defined != 0).then_some(tolerance),
+                start_time,
+                (stop_time_defined != 0).then_some(stop_time),
+            )
+        })
+    }
+}
+
+macro_rules! simple_call {
+    ($(#[$doc:meta])* $fn_name:ident, $func:ident, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// `c` is NULL or a live instance.
+        pub unsafe fn $fn_name<M: FmuModel>(c: sys::fmi2Component) -> sys::fmi2Status {
+            // SAFETY: forwarded contract.
+            unsafe { guard::<M>(c, Func::$func, |inst| inst.$method()) }
+        }
+    };
+}
+
+simple_call!(
+    /// `fmi2EnterInitializationMode`.
+    enter_initialization_mode, EnterInitializationMode, enter_initialization_mode);
+simple_call!(
+    /// `fmi2ExitInitializationMode`.
+    exit_initialization_mode, ExitInitializationMode, exit_initialization_mode);
+simple_call!(
+    /// `fmi2Terminate`.
+    terminate, Terminate, terminate);
+simple_call!(
+    /// `fmi2Reset`.
+    reset, Reset, reset);
+
+/// `fmi2GetReal`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn get_real<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *mut f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetReal, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let out = output(value, nvr, "value")?;
+            inst.get_real(vrs, out)
+        })
+    }
+}
+
+/// `fmi2GetInteger`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn get_integer<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *mut sys::fmi2Integer,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetInteger, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let out = output(value, nvr, "value")?;
+            inst.get_integer(vrs, out)
+        })
+    }
+}
+
+/// `fmi2GetBoolean`: writes 1 or 0.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn get_boolean<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *mut sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetBoolean, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let out = output(value, nvr, "value")?;
+            let mut tmp = vec![false; nvr];
+            let status = inst.get_boolean(vrs, &mut tmp)?;
+            for (o, b) in out.iter_mut().zip(tmp) {
+                *o = sys::fmi2Boolean::from(b);
+            }
+            Ok(status)
+        })
+    }
+}
+
+/// `fmi2GetString`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn get_string<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *mut sys::fmi2String,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetString, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            output(value, nvr, "value")?;
+            inst.get_string(vrs)
+        })
+    }
+}
+
+/// `fmi2SetReal`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn set_real<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *const f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetReal, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let values = input(value, nvr, "value")?;
+            inst.set_real(vrs, values)
+        })
+    }
+}
+
+/// `fmi2SetInteger`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn set_integer<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *const sys::fmi2Integer,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetInteger, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let values = input(value, nvr, "value")?;
+            inst.set_integer(vrs, values)
+        })
+    }
+}
+
+/// `fmi2SetBoolean`: any nonzero value is true.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn set_boolean<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *const sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetBoolean, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            let values: Vec<bool> = input(value, nvr, "value")?
+                .iter()
+                .map(|&b| b != 0)
+                .collect();
+            inst.set_boolean(vrs, &values)
+        })
+    }
+}
+
+/// `fmi2SetString`.
+///
+/// # Safety
+/// Arrays NULL or of `nvr` elements.
+pub unsafe fn set_string<M: FmuModel>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    value: *const sys::fmi2String,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetString, |inst| {
+            let vrs = input(vr, nvr, "vr")?;
+            input(value, nvr, "value")?;
+            inst.set_string(vrs)
+        })
+    }
+}
+
+const NO_STATE: &str = "FMU state (canGetAndSetFMUstate is false in modelDescription.xml)";
+
+/// `fmi2GetFMUstate`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn get_fmu_state<M: FmuModel>(
+    c: sys::fmi2Component,
+    _state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard::<M>(c, Func::GetFMUstate, |inst| inst.unsupported(NO_STATE)) }
+}
+
+/// `fmi2SetFMUstate`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn set_fmu_state<M: FmuModel>(
+    c: sys::fmi2Component,
+    _state: sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard::<M>(c, Func::SetFMUstate, |inst| inst.unsupported(NO_STATE)) }
+}
+
+/// `fmi2FreeFMUstate`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn free_fmu_state<M: FmuModel>(
+    c: sys::fmi2Component,
+    _state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard::<M>(c, Func::FreeFMUstate, |inst| inst.unsupported(NO_STATE)) }
+}
+
+/// `fmi2SerializedFMUstateSize`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
+    c: sys::fmi2Component,
+    _state: sys::fmi2FMUstate,
+    _size: *mut usize,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SerializedFMUstateSize, |inst| {
+            inst.unsupported(NO_STATE)
+        })
+    }
+}
+
+/// `fmi2SerializeFMUstate`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn serialize_fmu_state<M: FmuModel>(
+    c: sys::fmi2Component,
+    _state: sys::fmi2FMUstate,
+    _bytes: *mut sys::fmi2Byte,
+    _size: usize,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SerializeFMUstate, |inst| {
+            inst.unsupported(NO_STATE)
+        })
+    }
+}
+
+/// `fmi2DeSerializeFMUstate`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn deserialize_fmu_state<M: FmuModel>(
+    c: sys::fmi2Component,
+    _bytes: *const sys::fmi2Byte,
+    _size: usize,
+    _state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
+            inst.unsupported(NO_STATE)
+        })
+    }
+}
+
+/// `fmi2GetDirectionalDerivative`: not provided.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn get_directional_derivative<M: FmuModel>(
+    c: sys::fmi2Component,
+    _unknown: *const sys::fmi2ValueReference,
+    _n_unknown: usize,
+    _known: *const sys::fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const f64,
+    _dv_unknown: *mut f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetDirectionalDerivative, |inst| {
+            inst.unsupported("directional derivatives (providesDirectionalDerivative is false)")
+        })
+    }
+}
+
+/// `fmi2SetRealInputDerivatives`: inputs are not interpolated.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn set_real_input_derivatives<M: FmuModel>(
+    c: sys::fmi2Component,
+    _vr: *const sys::fmi2ValueReference,
+    _nvr: usize,
+    _order: *const sys::fmi2Integer,
+    _value: *const f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::SetRealInputDerivatives, |inst| {
+            inst.unsupported("input derivatives (canInterpolateInputs is false)")
+        })
+    }
+}
+
+/// `fmi2GetRealOutputDerivatives`: maxOutputDerivativeOrder is 0.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn get_real_output_derivatives<M: FmuModel>(
+    c: sys::fmi2Component,
+    _vr: *const sys::fmi2ValueReference,
+    _nvr: usize,
+    _order: *const sys::fmi2Integer,
+    _value: *mut f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetRealOutputDerivatives, |inst| {
+            inst.unsupported("output derivatives (maxOutputDerivativeOrder is 0)")
+        })
+    }
+}
+
+/// `fmi2DoStep`.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn do_step<M: FmuModel>(
+    c: sys::fmi2Component,
+    current_communication_point: f64,
+    communication_step_size: f64,
+    _no_set_fmu_state_prior: sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::DoStep, |inst| {
+            inst.do_step(current_communication_point, communication_step_size)
+        })
+    }
+}
+
+/// `fmi2CancelStep`: only legal in StepInProgress, which this synchronous
+/// FMU never enters, so the guard always refuses it.
+///
+/// # Safety
+/// `c` is NULL or a live instance.
+pub unsafe fn cancel_step<M: FmuModel>(c: sys::fmi2Component) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::CancelStep, |inst| {
+            inst.unsupported("fmi2CancelStep (the FMU is synchronous)")
+        })
+    }
+}
+
+/// `fmi2GetStatus`.
+///
+/// # Safety
+/// `value` NULL or writable.
+pub unsafe fn get_status<M: FmuModel>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2Status,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetStatus, |inst| {
+            let out = out_ptr(value, "value")?;
+            let (call_status, reported) = inst.get_status(kind)?;
+            *out = reported.to_c();
+            Ok(call_status)
+        })
+    }
+}
+
+/// `fmi2GetRealStatus`.
+///
+/// # Safety
+/// `value` NULL or writable.
+pub unsafe fn get_real_status<M: FmuModel>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut f64,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetRealStatus, |inst| {
+            let out = out_ptr(value, "value")?;
+            *out = inst.get_real_status(kind)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2GetIntegerStatus`.
+///
+/// # Safety
+/// `value` NULL or writable.
+pub unsafe fn get_integer_status<M: FmuModel>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2Integer,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetIntegerStatus, |inst| {
+            out_ptr(value, "value")?;
+            inst.get_integer_status(kind)
+        })
+    }
+}
+
+/// `fmi2GetBooleanStatus`.
+///
+/// # Safety
+/// `value` NULL or writable.
+pub unsafe fn get_boolean_status<M: FmuModel>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetBooleanStatus, |inst| {
+            let out = out_ptr(value, "value")?;
+            *out = sys::fmi2Boolean::from(inst.get_boolean_status(kind)?);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2GetStringStatus`: writes "" for fmi2PendingStatus.
+///
+/// # Safety
+/// `value` NULL or writable.
+pub unsafe fn get_string_status<M: FmuModel>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2String,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, Func::GetStringStatus, |inst| {
+            let out = out_ptr(value, "value")?;
+            let status = inst.get_string_status(kind)?;
+            *out = c"".as_ptr();
+            Ok(status)
+        })
+    }
+}

@@ -1,0 +1,529 @@
+//! One FMU instance and the semantics of every FMI 2.0 call, in safe Rust.
+//! The C boundary (`ffi.rs`) turns pointers into slices and strings, the
+//! guard (`guard.rs`) checks the state machine and catches panics; the
+//! methods here may assume both.
+
+use std::ffi::CStr;
+use std::path::PathBuf;
+
+use model_description::{BaseType, Causality, VarType, Variability};
+
+use crate::logger::{Logger, Status};
+use crate::model::{FmuModel, StepFailure};
+use crate::state::ModelState;
+use crate::values::{Layout, Values, check_integer, check_real, check_settable};
+
+/// Marks a live instance; checked on every call to catch foreign pointers.
+pub(crate) const INSTANCE_MAGIC: u64 = 0x4155_5646_4d49_3230; // "AUVFMI20"
+
+/// Relative tolerance for comparing `currentCommunicationPoint` with the
+/// instance's time (absolute below 1 s).
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// An error of one call, without the function-name prefix.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FmiError {
+    /// `Error` or `Fatal`.
+    pub status: Status,
+    /// What went wrong, naming the variable and the value.
+    pub message: String,
+}
+
+impl FmiError {
+    /// An `fmi2Error`.
+    pub fn error(message: impl Into<String>) -> FmiError {
+        FmiError {
+            status: Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+/// Result of a call body.
+pub type CallResult = Result<Status, FmiError>;
+
+/// Experiment set by `fmi2SetupExperiment`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    /// Start time [s].
+    pub start_time: f64,
+    /// Stop time [s], if defined.
+    pub stop_time: Option<f64>,
+    /// Tolerance, if defined (informative: the models are fixed-step).
+    pub tolerance: Option<f64>,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+        }
+    }
+}
+
+/// One instance.
+pub struct Instance<M: FmuModel> {
+    pub(crate) magic: u64,
+    pub(crate) state: ModelState,
+    pub(crate) logger: Logger,
+    layout: Layout,
+    values: Values,
+    start_values: Values,
+    experiment: Experiment,
+    model: Option<M>,
+    time: f64,
+    last_successful_time: f64,
+    outputs_current: bool,
+    terminate_requested: bool,
+    resource_dir: Option<PathBuf>,
+}
+
+fn within(a: f64, b: f64, scale: f64) -> bool {
+    (a - b).abs() <= TIME_TOLERANCE * scale.abs().max(1.0)
+}
+
+impl<M: FmuModel> Instance<M> {
+    /// A fresh instance in state Instantiated.
+    pub fn new(logger: Logger, resource_dir: Option<PathBuf>) -> Instance<M> {
+        let table = M::INFO.variables;
+        let values = Values::from_table(table);
+        Instance {
+            magic: INSTANCE_MAGIC,
+            state: ModelState::Instantiated,
+            logger,
+            layout: Layout::new(table),
+            start_values: values.clone(),
+            values,
+            experiment: Experiment::default(),
+            model: None,
+            time: 0.0,
+            last_successful_time: 0.0,
+            outputs_current: false,
+            terminate_requested: false,
+            resource_dir,
+        }
+    }
+
+    /// Current state.
+    pub fn state(&self) -> ModelState {
+        self.state
+    }
+
+    /// The logger (for the guard and tests).
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    /// Current value store.
+    pub fn values(&self) -> &Values {
+        &self.values
+    }
+
+    /// The resource directory given at instantiation, if it was a file URI.
+    pub fn resource_dir(&self) -> Option<&std::path::Path> {
+        self.resource_dir.as_deref()
+    }
+
+    /// Current simulation time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    // ---- life cycle -------------------------------------------------------
+
+    /// `fmi2SetDebugLogging`.
+    pub fn set_debug_logging(&mut self, on: bool, names: &[&CStr]) -> CallResult {
+        self.logger
+            .set_debug_logging(on, names)
+            .map(|()| Status::Ok)
+            .map_err(FmiError::error)
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> CallResult {
+        if !start_time.is_finite() {
+            return Err(FmiError::error(format!(
+                "startTime = {start_time} is not finite"
+            )));
+        }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(FmiError::error(format!(
+                "stopTime = {stop} must be finite and >= startTime = {start_time}"
+            )));
+        }
+        let tolerance = tolerance.filter(|t| t.is_finite() && *t > 0.0);
+        self.experiment = Experiment {
+            start_time,
+            stop_time,
+            tolerance,
+        };
+        self.logger.event(&format!(
+            "fmi2SetupExperiment: startTime = {start_time}, stopTime = {}, tolerance = {} \
+             (fixed-step model: tolerance is informative)",
+            stop_time.map_or("undefined".into(), |s| s.to_string()),
+            tolerance.map_or("undefined".into(), |s| s.to_string()),
+        ));
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> CallResult {
+        self.time = self.experiment.start_time;
+        self.last_successful_time = self.time;
+        self.outputs_current = false;
+        self.state = ModelState::InitializationMode;
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2ExitInitializationMode`: build the model and compute outputs.
+    pub fn exit_initialization_mode(&mut self) -> CallResult {
+        let model = M::initialize(&self.values, self.experiment.start_time)
+            .map_err(|e| FmiError::error(e.0))?;
+        model.write_outputs(&mut self.values);
+        self.model = Some(model);
+        self.outputs_current = true;
+        self.state = ModelState::StepComplete;
+        self.logger.event(&format!(
+            "fmi2ExitInitializationMode: initialised at t = {}",
+            self.time
+        ));
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> CallResult {
+        self.state = ModelState::Terminated;
+        self.logger
+            .event(&format!("fmi2Terminate: terminated at t = {}", self.time));
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2Reset`: back to Instantiated with every start value restored and
+    /// the experiment forgotten; logger settings and resources are kept.
+    pub fn reset(&mut self) -> CallResult {
+        self.values = self.start_values.clone();
+        self.experiment = Experiment::default();
+        self.model = None;
+        self.time = 0.0;
+        self.last_successful_time = 0.0;
+        self.outputs_current = false;
+        self.terminate_requested = false;
+        self.state = ModelState::Instantiated;
+        self.logger.event("fmi2Reset: start values restored");
+        Ok(Status::Ok)
+    }
+
+    // ---- get / set ----------------------------------------------------------
+
+    /// Recompute outputs in Initialization Mode if a parameter or input
+    /// changed since they were last computed.
+    fn refresh_initial_outputs(&mut self) -> Result<(), FmiError> {
+        if self.state == ModelState::InitializationMode && !self.outputs_current {
+            let model = M::initialize(&self.values, self.experiment.start_time).map_err(|e| {
+                FmiError::error(format!(
+                    "cannot evaluate outputs in Initialization Mode: {}",
+                    e.0
+                ))
+            })?;
+            model.write_outputs(&mut self.values);
+            self.outputs_current = true;
+        }
+        Ok(())
+    }
+
+    fn check_known(&self, ty: BaseType, vrs: &[u32]) -> Result<(), FmiError> {
+        for &vr in vrs {
+            self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        self.check_known(BaseType::Real, vrs)?;
+        self.refresh_initial_outputs()?;
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            *slot = self.values.real[vr as usize];
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
+        self.check_known(BaseType::Integer, vrs)?;
+        self.refresh_initial_outputs()?;
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            *slot = self.values.integer[vr as usize];
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
+        self.check_known(BaseType::Boolean, vrs)?;
+        self.refresh_initial_outputs()?;
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            *slot = self.values.boolean[vr as usize];
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2GetString`: these FMUs have no String variables, so any value
+    /// reference is unknown.
+    pub fn get_string(&mut self, vrs: &[u32]) -> CallResult {
+        match vrs.first() {
+            None => Ok(Status::Ok),
+            Some(vr) => Err(FmiError::error(format!(
+                "unknown String value reference {vr} (this FMU has no String variables)"
+            ))),
+        }
+    }
+
+    /// Validate a whole Set batch before anything is written: every value
+    /// reference known, listed once, settable in this state, value legal.
+    fn check_set_batch<T: Copy>(
+        &self,
+        ty: BaseType,
+        vrs: &[u32],
+        values: &[T],
+        check_value: impl Fn(&model_description::Variable, T) -> Result<(), String>,
+    ) -> Result<bool, FmiError> {
+        let mut tunable_touched = false;
+        for (k, (&vr, &value)) in vrs.iter().zip(values).enumerate() {
+            let var = self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+            if vrs[..k].contains(&vr) {
+                return Err(FmiError::error(format!(
+                    "value reference {vr} ('{}') is listed more than once; nothing stored",
+                    var.name
+                )));
+            }
+            check_settable(var, self.state)
+                .map_err(|m| FmiError::error(format!("{m} (vr {vr}); nothing stored")))?;
+            check_value(var, value)
+                .map_err(|m| FmiError::error(format!("{m} (vr {vr}); nothing stored")))?;
+            tunable_touched |=
+                var.causality == Causality::Parameter && var.variability == Variability::Tunable;
+        }
+        Ok(tunable_touched)
+    }
+
+    fn after_set(&mut self, tunable_touched: bool, previous: Values) -> CallResult {
+        self.outputs_current = false;
+        if tunable_touched
+            && self.state == ModelState::StepComplete
+            && let Some(model) = self.model.as_mut()
+            && let Err(e) = model.tunables_changed(&self.values)
+        {
+            self.values = previous;
+            return Err(FmiError::error(format!(
+                "tunable parameter change rejected, previous values kept: {}",
+                e.0
+            )));
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2SetReal`: atomic; a non-finite or out-of-range value rejects the
+    /// whole batch.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        let tunable = self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
+        let previous = if tunable {
+            self.values.clone()
+        } else {
+            Values::empty()
+        };
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values.real[vr as usize] = value;
+        }
+        self.after_set(tunable, previous)
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
+        let tunable = self.check_set_batch(BaseType::Integer, vrs, values, check_integer)?;
+        let previous = if tunable {
+            self.values.clone()
+        } else {
+            Values::empty()
+        };
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values.integer[vr as usize] = value;
+        }
+        self.after_set(tunable, previous)
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
+        let tunable = self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
+        let previous = if tunable {
+            self.values.clone()
+        } else {
+            Values::empty()
+        };
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values.boolean[vr as usize] = value;
+        }
+        self.after_set(tunable, previous)
+    }
+
+    /// `fmi2SetString`: no String variables.
+    pub fn set_string(&mut self, vrs: &[u32]) -> CallResult {
+        self.get_string(vrs)
+    }
+
+    // ---- stepping -----------------------------------------------------------
+
+    /// `fmi2DoStep`.
+    pub fn do_step(&mut self, tc: f64, h: f64) -> CallResult {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmiError::error(format!(
+                "communicationStepSize = {h:e} must be finite and > 0"
+            )));
+        }
+        if !tc.is_finite() {
+            return Err(FmiError::error(format!(
+                "currentCommunicationPoint = {tc} is not finite"
+            )));
+        }
+        if !within(tc, self.time, self.time) {
+            return Err(FmiError::error(format!(
+                "expected currentCommunicationPoint = {:.17} but was {tc:.17}",
+                self.time
+            )));
+        }
+        let t_end = tc + h;
+        if t_end == tc {
+            return Err(FmiError::error(format!(
+                "communicationStepSize = {h:e} is too small to advance time t = {tc:e}"
+            )));
+        }
+        if let Some(stop) = self.experiment.stop_time
+            && t_end > stop
+            && !within(t_end, stop, stop)
+        {
+            return Err(FmiError::error(format!(
+                "step from t = {tc} by h = {h} ends at {t_end}, after stopTime = {stop}"
+            )));
+        }
+        let Some(model) = self.model.as_mut() else {
+            return Err(FmiError::error("internal error: no model in StepComplete"));
+        };
+        match model.do_step(&self.values, tc, h, &self.logger) {
+            Ok(()) => {
+                model.write_outputs(&mut self.values);
+                self.time = t_end;
+                self.last_successful_time = t_end;
+                Ok(Status::Ok)
+            }
+            Err(StepFailure::Discard(message)) => {
+                self.logger.status(
+                    Status::Discard,
+                    &format!(
+                        "fmi2DoStep: step from t = {tc} by h = {h} discarded: {message}; \
+                         state kept at t = {tc}"
+                    ),
+                );
+                self.state = ModelState::StepFailed;
+                self.terminate_requested = true;
+                self.last_successful_time = tc;
+                Ok(Status::Discard)
+            }
+            Err(StepFailure::Error(message)) => Err(FmiError::error(message)),
+        }
+    }
+
+    /// `fmi2GetStatus`: nothing is ever pending (synchronous FMU), so
+    /// `fmi2DoStepStatus` and `fmi2PendingStatus` give `fmi2Discard`.
+    pub fn get_status(&mut self, kind: u32) -> Result<(Status, Status), FmiError> {
+        use fmi_sys::fmi2 as sys;
+        match kind {
+            sys::fmi2StatusKind_fmi2DoStepStatus | sys::fmi2StatusKind_fmi2PendingStatus => {
+                Ok((Status::Discard, Status::Ok))
+            }
+            other => Err(FmiError::error(format!(
+                "status kind {other} is not an fmi2Status kind (use fmi2DoStepStatus or \
+                 fmi2PendingStatus)"
+            ))),
+        }
+    }
+
+    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
+    pub fn get_real_status(&mut self, kind: u32) -> Result<f64, FmiError> {
+        use fmi_sys::fmi2 as sys;
+        match kind {
+            sys::fmi2StatusKind_fmi2LastSuccessfulTime => Ok(self.last_successful_time),
+            other => Err(FmiError::error(format!(
+                "status kind {other} has no Real value (only fmi2LastSuccessfulTime)"
+            ))),
+        }
+    }
+
+    /// `fmi2GetBooleanStatus`: `fmi2Terminated` (true after a discarded step:
+    /// the FMU cannot continue from there).
+    pub fn get_boolean_status(&mut self, kind: u32) -> Result<bool, FmiError> {
+        use fmi_sys::fmi2 as sys;
+        match kind {
+            sys::fmi2StatusKind_fmi2Terminated => Ok(self.terminate_requested),
+            other => Err(FmiError::error(format!(
+                "status kind {other} has no Boolean value (only fmi2Terminated)"
+            ))),
+        }
+    }
+
+    /// `fmi2GetIntegerStatus`: FMI 2.0 defines no Integer status.
+    pub fn get_integer_status(&mut self, kind: u32) -> CallResult {
+        Err(FmiError::error(format!(
+            "status kind {kind} has no Integer value (FMI 2.0 defines none)"
+        )))
+    }
+
+    /// `fmi2GetStringStatus`: `fmi2PendingStatus` gives `fmi2Discard`
+    /// (nothing pending).
+    pub fn get_string_status(&mut self, kind: u32) -> CallResult {
+        use fmi_sys::fmi2 as sys;
+        match kind {
+            sys::fmi2StatusKind_fmi2PendingStatus => Ok(Status::Discard),
+            other => Err(FmiError::error(format!(
+                "status kind {other} has no String value (only fmi2PendingStatus)"
+            ))),
+        }
+    }
+
+    /// Unsupported optional functions: an error naming the capability flag.
+    pub fn unsupported(&mut self, what: &str) -> CallResult {
+        Err(FmiError::error(format!("not supported: {what}")))
+    }
+
+    /// The table's variable of `ty` at `vr` (for tests and diagnostics).
+    pub fn variable(&self, ty: BaseType, vr: u32) -> Option<&'static model_description::Variable> {
+        self.layout.variable(ty, vr)
+    }
+
+    /// Start value of a Real variable (for tests).
+    pub fn real_start(&self, vr: u32) -> Option<f64> {
+        match self.layout.variable(BaseType::Real, vr)?.ty {
+            VarType::Real { start, .. } => start,
+            _ => None,
+        }
+    }
+}
+
+impl Values {
+    /// An empty store (placeholder when no rollback copy is needed).
+    pub(crate) fn empty() -> Values {
+        Values {
+            real: Vec::new(),
+            integer: Vec::new(),
+            boolean: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,64 @@
+//! What an FMU crate implements: its table, its GUID and four hooks. No FMI
+//! C types appear here.
+
+use model_description::FmuInfo;
+
+use crate::logger::Logger;
+use crate::values::Values;
+
+/// A model error with a message for the log (the export layer adds the
+/// function name and maps it to `fmi2Error`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ModelError(pub String);
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+/// How a step failed.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StepFailure {
+    /// The step could not be completed but the instance is intact: it keeps
+    /// its state at the start of the step (`fmi2Discard`, state StepFailed).
+    Discard(String),
+    /// The instance cannot continue (`fmi2Error`).
+    Error(String),
+}
+
+/// An FMI 2.0 Co-Simulation model.
+///
+/// The export layer owns a [`Values`] store built from `INFO.variables`; it
+/// checks every `fmi2Set*` against the table (causality, variability, state,
+/// finiteness, bounds) before the model ever sees a value.
+pub trait FmuModel: Sized + 'static {
+    /// The variable table and FMU metadata (the same `const` that `build.rs`
+    /// turned into `modelDescription.xml`).
+    const INFO: &'static FmuInfo;
+    /// The GUID that `build.rs` computed from the generated XML.
+    const GUID: &'static str;
+
+    /// Build the model from the parameter and input values at the end of
+    /// initialisation (and, in Initialization Mode, to evaluate outputs).
+    fn initialize(values: &Values, start_time: f64) -> Result<Self, ModelError>;
+
+    /// Write the outputs (and any calculated values) into `values`.
+    fn write_outputs(&self, values: &mut Values);
+
+    /// Advance from `t` to `t + h` with the inputs currently in `values`.
+    /// `t` and `h` have been checked: finite, `h > 0`, `t` equal to the end of
+    /// the previous step. On failure the model must keep its state from
+    /// before the call.
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Logger)
+    -> Result<(), StepFailure>;
+
+    /// A tunable parameter was set in Step Mode; `values` holds the new
+    /// values. On error the export layer restores the previous values.
+    fn tunables_changed(&mut self, values: &Values) -> Result<(), ModelError> {
+        let _ = values;
+        Ok(())
+    }
+}

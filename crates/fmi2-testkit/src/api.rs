@@ -1,0 +1,290 @@
+//! The FMI 2.0 API of one FMU as a table of function pointers (with the
+//! bindgen types), plus a small safe wrapper for tests.
+
+use std::ffi::{CString, c_char};
+
+use crate::{Host, sys};
+
+/// Every FMI 2.0 Co-Simulation function of one FMU.
+#[allow(missing_docs)]
+pub struct Api {
+    pub get_types_platform: sys::fmi2GetTypesPlatformTYPE,
+    pub get_version: sys::fmi2GetVersionTYPE,
+    pub set_debug_logging: sys::fmi2SetDebugLoggingTYPE,
+    pub instantiate: sys::fmi2InstantiateTYPE,
+    pub free_instance: sys::fmi2FreeInstanceTYPE,
+    pub setup_experiment: sys::fmi2SetupExperimentTYPE,
+    pub enter_initialization_mode: sys::fmi2EnterInitializationModeTYPE,
+    pub exit_initialization_mode: sys::fmi2ExitInitializationModeTYPE,
+    pub terminate: sys::fmi2TerminateTYPE,
+    pub reset: sys::fmi2ResetTYPE,
+    pub get_real: sys::fmi2GetRealTYPE,
+    pub get_integer: sys::fmi2GetIntegerTYPE,
+    pub get_boolean: sys::fmi2GetBooleanTYPE,
+    pub get_string: sys::fmi2GetStringTYPE,
+    pub set_real: sys::fmi2SetRealTYPE,
+    pub set_integer: sys::fmi2SetIntegerTYPE,
+    pub set_boolean: sys::fmi2SetBooleanTYPE,
+    pub set_string: sys::fmi2SetStringTYPE,
+    pub get_fmu_state: sys::fmi2GetFMUstateTYPE,
+    pub set_fmu_state: sys::fmi2SetFMUstateTYPE,
+    pub free_fmu_state: sys::fmi2FreeFMUstateTYPE,
+    pub serialized_fmu_state_size: sys::fmi2SerializedFMUstateSizeTYPE,
+    pub serialize_fmu_state: sys::fmi2SerializeFMUstateTYPE,
+    pub deserialize_fmu_state: sys::fmi2DeSerializeFMUstateTYPE,
+    pub get_directional_derivative: sys::fmi2GetDirectionalDerivativeTYPE,
+    pub set_real_input_derivatives: sys::fmi2SetRealInputDerivativesTYPE,
+    pub get_real_output_derivatives: sys::fmi2GetRealOutputDerivativesTYPE,
+    pub do_step: sys::fmi2DoStepTYPE,
+    pub cancel_step: sys::fmi2CancelStepTYPE,
+    pub get_status: sys::fmi2GetStatusTYPE,
+    pub get_real_status: sys::fmi2GetRealStatusTYPE,
+    pub get_integer_status: sys::fmi2GetIntegerStatusTYPE,
+    pub get_boolean_status: sys::fmi2GetBooleanStatusTYPE,
+    pub get_string_status: sys::fmi2GetStringStatusTYPE,
+}
+
+/// Build an [`Api`] from the exported functions of an FMU crate linked as
+/// an rlib, e.g. `fmi2_testkit::api!(auv_plant)`.
+#[macro_export]
+macro_rules! api {
+    ($k:ident) => {
+        $crate::Api {
+            get_types_platform: Some($k::fmi2GetTypesPlatform),
+            get_version: Some($k::fmi2GetVersion),
+            set_debug_logging: Some($k::fmi2SetDebugLogging),
+            instantiate: Some($k::fmi2Instantiate),
+            free_instance: Some($k::fmi2FreeInstance),
+            setup_experiment: Some($k::fmi2SetupExperiment),
+            enter_initialization_mode: Some($k::fmi2EnterInitializationMode),
+            exit_initialization_mode: Some($k::fmi2ExitInitializationMode),
+            terminate: Some($k::fmi2Terminate),
+            reset: Some($k::fmi2Reset),
+            get_real: Some($k::fmi2GetReal),
+            get_integer: Some($k::fmi2GetInteger),
+            get_boolean: Some($k::fmi2GetBoolean),
+            get_string: Some($k::fmi2GetString),
+            set_real: Some($k::fmi2SetReal),
+            set_integer: Some($k::fmi2SetInteger),
+            set_boolean: Some($k::fmi2SetBoolean),
+            set_string: Some($k::fmi2SetString),
+            get_fmu_state: Some($k::fmi2GetFMUstate),
+            set_fmu_state: Some($k::fmi2SetFMUstate),
+            free_fmu_state: Some($k::fmi2FreeFMUstate),
+            serialized_fmu_state_size: Some($k::fmi2SerializedFMUstateSize),
+            serialize_fmu_state: Some($k::fmi2SerializeFMUstate),
+            deserialize_fmu_state: Some($k::fmi2DeSerializeFMUstate),
+            get_directional_derivative: Some($k::fmi2GetDirectionalDerivative),
+            set_real_input_derivatives: Some($k::fmi2SetRealInputDerivatives),
+            get_real_output_derivatives: Some($k::fmi2GetRealOutputDerivatives),
+            do_step: Some($k::fmi2DoStep),
+            cancel_step: Some($k::fmi2CancelStep),
+            get_status: Some($k::fmi2GetStatus),
+            get_real_status: Some($k::fmi2GetRealStatus),
+            get_integer_status: Some($k::fmi2GetIntegerStatus),
+            get_boolean_status: Some($k::fmi2GetBooleanStatus),
+            get_string_status: Some($k::fmi2GetStringStatus),
+        }
+    };
+}
+
+/// fmi2OK
+pub const OK: u32 = sys::fmi2Status_fmi2OK;
+/// fmi2Warning
+pub const WARNING: u32 = sys::fmi2Status_fmi2Warning;
+/// fmi2Discard
+pub const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
+/// fmi2Error
+pub const ERROR: u32 = sys::fmi2Status_fmi2Error;
+
+/// A live instance; freed on drop.
+pub struct Instance<'a> {
+    /// The API.
+    pub api: &'a Api,
+    /// The component pointer.
+    pub c: sys::fmi2Component,
+}
+
+fn f<T>(x: Option<T>) -> T {
+    x.expect("every FMI function is exported")
+}
+
+impl<'a> Instance<'a> {
+    /// `fmi2Instantiate` with explicit arguments; `None` if it returned NULL.
+    pub fn instantiate_with(
+        api: &'a Api,
+        name: Option<&str>,
+        fmu_type: u32,
+        guid: Option<&str>,
+        resources: Option<&str>,
+        callbacks: Option<&sys::fmi2CallbackFunctions>,
+        logging_on: bool,
+    ) -> Option<Instance<'a>> {
+        let name = name.map(|s| CString::new(s).expect("no NUL"));
+        let guid = guid.map(|s| CString::new(s).expect("no NUL"));
+        let res = resources.map(|s| CString::new(s).expect("no NUL"));
+        let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |c| c.as_ptr());
+        // SAFETY: valid strings or NULL, callbacks valid or NULL.
+        let c = unsafe {
+            f(api.instantiate)(
+                ptr(&name),
+                fmu_type,
+                ptr(&guid),
+                ptr(&res),
+                callbacks.map_or(std::ptr::null(), |cb| cb as *const _),
+                0,
+                i32::from(logging_on),
+            )
+        };
+        (!c.is_null()).then_some(Instance { api, c })
+    }
+
+    /// A Co-Simulation instance with the right GUID, logging on.
+    pub fn new(api: &'a Api, host: &Host, name: &str, guid: &str) -> Instance<'a> {
+        Self::instantiate_with(
+            api,
+            Some(name),
+            sys::fmi2Type_fmi2CoSimulation,
+            Some(guid),
+            Some("file:///tmp/resources"),
+            Some(&host.callbacks()),
+            true,
+        )
+        .expect("instantiate succeeds")
+    }
+
+    /// Setup (start 0, no stop), enter and exit initialisation; panics unless all OK.
+    pub fn initialize(&self) {
+        assert_eq!(self.setup(0.0, None), OK);
+        assert_eq!(self.enter_init(), OK);
+        assert_eq!(self.exit_init(), OK);
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> u32 {
+        // SAFETY: live instance.
+        unsafe {
+            f(self.api.setup_experiment)(
+                self.c,
+                0,
+                0.0,
+                start,
+                i32::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_init(&self) -> u32 {
+        // SAFETY: live instance.
+        unsafe { f(self.api.enter_initialization_mode)(self.c) }
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_init(&self) -> u32 {
+        // SAFETY: live instance.
+        unsafe { f(self.api.exit_initialization_mode)(self.c) }
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&self) -> u32 {
+        // SAFETY: live instance.
+        unsafe { f(self.api.terminate)(self.c) }
+    }
+
+    /// `fmi2Reset`.
+    pub fn reset(&self) -> u32 {
+        // SAFETY: live instance.
+        unsafe { f(self.api.reset)(self.c) }
+    }
+
+    /// `fmi2DoStep`.
+    pub fn do_step(&self, t: f64, h: f64) -> u32 {
+        // SAFETY: live instance.
+        unsafe { f(self.api.do_step)(self.c, t, h, 1) }
+    }
+
+    /// `fmi2SetReal`.
+    pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32 {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of equal length.
+        let s = unsafe { f(self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> u32 {
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&self, vrs: &[u32]) -> (u32, Vec<i32>) {
+        let mut out = vec![i32::MIN; vrs.len()];
+        // SAFETY: arrays of equal length.
+        let s =
+            unsafe { f(self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&self, vrs: &[u32], values: &[i32]) -> u32 {
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&self, vrs: &[u32]) -> (u32, Vec<i32>) {
+        let mut out = vec![-7; vrs.len()];
+        // SAFETY: arrays of equal length.
+        let s =
+            unsafe { f(self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    /// `fmi2SetDebugLogging`.
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
+        let owned: Vec<CString> = categories
+            .iter()
+            .map(|c| CString::new(*c).expect("no NUL"))
+            .collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: `ptrs` holds `owned.len()` valid strings.
+        unsafe { f(self.api.set_debug_logging)(self.c, i32::from(on), ptrs.len(), ptrs.as_ptr()) }
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&self) -> (u32, f64) {
+        let mut t = f64::NAN;
+        // SAFETY: valid out pointer.
+        let s = unsafe {
+            f(self.api.get_real_status)(self.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+        };
+        (s, t)
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub fn terminated(&self) -> (u32, i32) {
+        let mut b = -7;
+        // SAFETY: valid out pointer.
+        let s = unsafe {
+            f(self.api.get_boolean_status)(self.c, sys::fmi2StatusKind_fmi2Terminated, &mut b)
+        };
+        (s, b)
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the instance is live and freed once.
+        unsafe { f(self.api.free_instance)(self.c) }
+    }
+}

@@ -213,3 +213,25 @@ fn generated_doc(info: &FmuInfo) -> String {
         model_description::markdown_variable_table(info)
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `docs/generated/` is committed; it must equal what the variable tables
+    /// produce now (run `cargo xtask docs` after changing a table).
+    #[test]
+    fn generated_docs_are_current() {
+        for f in FMUS {
+            let path = workspace_root()
+                .join("docs/generated")
+                .join(format!("{}-variables.md", f.info.model_identifier));
+            let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                on_disk == generated_doc(f.info),
+                "{} is stale: run `cargo xtask docs`",
+                path.display()
+            );
+        }
+    }
+}

@@ -1,0 +1,69 @@
+"""Command line: ``python -m auvsim {list,run}``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .plots import PLOTS
+from .scenarios import SCENARIOS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def write_csv(data, path: Path):
+    names = list(data.dtype.names)
+    np.savetxt(path, np.column_stack([data[n] for n in names]), delimiter=",",
+               header=",".join(names), comments="", fmt="%.17g")
+
+
+def run(names, dist: Path, out: Path):
+    out.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        sc = SCENARIOS[name]
+        setup = sc.build(dist)
+        t0 = time.perf_counter()
+        try:
+            data = setup.sim.run(sc.stop_time, sc.step, setup.start_values, setup.signals,
+                                 setup.record)
+        finally:
+            setup.sim.close()
+        wall = time.perf_counter() - t0
+        d = out / name
+        d.mkdir(exist_ok=True)
+        write_csv(data, d / "result.csv")
+        for p in sc.plots:
+            PLOTS[p](data, f"{name}: {sc.description[:70]}", d / f"{p}.png")
+        print(f"{name}: {sc.stop_time:g} s simulated in {wall:.2f} s wall -> {d}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(
+        prog="python -m auvsim",
+        description="Run the AUV co-simulation scenarios through fmpy using the packaged "
+                    "FMUs in dist/ (build them with `cargo xtask package`).")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="list the scenarios")
+    r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
+    r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
+    r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
+    r.add_argument("--out", type=Path, default=ROOT / "out", help="output folder")
+    args = ap.parse_args(argv)
+    if args.cmd == "list":
+        for s in SCENARIOS.values():
+            print(f"{s.name:20s} {s.stop_time:6g} s  {s.description}")
+        return 0
+    names = args.scenarios or list(SCENARIOS)
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        ap.error(f"unknown scenario(s): {', '.join(unknown)}; see `python -m auvsim list`")
+    run(names, args.dist, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

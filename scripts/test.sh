@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Every test: formatting, clippy (warnings are errors), the Rust tests, the
+# generated docs being current, packaging, and the Python (fmpy) tests
+# against the packaged FMUs.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+scripts/setup.sh
+echo "== cargo fmt --check"; cargo fmt --all -- --check
+echo "== cargo clippy"; cargo clippy --workspace --all-targets --quiet -- -D warnings
+echo "== cargo test"; cargo test --workspace --quiet
+echo "== cargo xtask package"; cargo xtask package
+echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"

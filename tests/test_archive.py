@@ -1,0 +1,101 @@
+"""The packaged archives themselves: ZIP layout, exported symbols, glibc
+requirement, and silence on stdout/stderr."""
+
+import re
+import subprocess
+import sys
+import textwrap
+import zipfile
+
+import pytest
+
+#: The 25 common and 9 Co-Simulation functions of FMI 2.0 (§2.1, §4.2).
+FMI2_CS_FUNCTIONS = sorted("""
+fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance
+fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate
+fmi2Reset fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger
+fmi2SetBoolean fmi2SetString fmi2GetFMUstate fmi2SetFMUstate fmi2FreeFMUstate
+fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate
+fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives
+fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus
+fmi2GetBooleanStatus fmi2GetStringStatus
+""".split())
+
+#: Highest glibc symbol version the binaries may need (stated in README.md).
+MAX_GLIBC = (2, 34)
+
+
+@pytest.fixture(params=["AuvPlant"])
+def fmu(request, plant_fmu):
+    return {"AuvPlant": plant_fmu}[request.param], request.param
+
+
+def test_zip_layout(fmu):
+    path, ident = fmu
+    with zipfile.ZipFile(path) as z:
+        infos = z.infolist()
+        names = sorted(i.filename for i in infos)
+        assert names == sorted(["modelDescription.xml", f"binaries/linux64/{ident}.so",
+                                "documentation/index.html"])
+        for i in infos:
+            assert "\\" not in i.filename and i.filename.isascii()
+            assert i.compress_type in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
+            assert i.extract_version <= 20, "no ZIP64 or newer features"
+            assert i.flag_bits & 0x1 == 0, "not encrypted"
+        assert z.testzip() is None
+
+
+def _extract_so(path, ident, tmp_path):
+    with zipfile.ZipFile(path) as z:
+        return z.extract(f"binaries/linux64/{ident}.so", tmp_path)
+
+
+def test_only_fmi2_symbols_are_exported(fmu, tmp_path):
+    path, ident = fmu
+    so = _extract_so(path, ident, tmp_path)
+    out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True,
+                         text=True).stdout
+    names = sorted(line.split()[-1] for line in out.splitlines() if line.strip())
+    assert names == FMI2_CS_FUNCTIONS
+
+
+def test_glibc_requirement(fmu, tmp_path):
+    path, ident = fmu
+    so = _extract_so(path, ident, tmp_path)
+    out = subprocess.run(["objdump", "-T", so], check=True, capture_output=True, text=True).stdout
+    versions = {tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", out)}
+    print(ident, "needs GLIBC", ".".join(map(str, max(versions))))
+    assert max(versions) <= MAX_GLIBC
+
+
+def test_nothing_is_printed_by_the_fmu(fmu):
+    """Run a whole life cycle, including failing calls, in a fresh process
+    with a logger that discards messages: stdout and stderr stay empty."""
+    path, _ = fmu
+    script = textwrap.dedent(f"""
+        import math
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        md = read_model_description({str(path)!r})
+        d = extract({str(path)!r})
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(lambda *a: None)
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="quiet")
+        fmu.instantiate(callbacks=cb, loggingOn=True)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        for k in range(100):
+            fmu.doStep(k * 0.01, 0.01)
+        for bad in (lambda: fmu.getReal([99999]), lambda: fmu.doStep(7.0, 0.01)):
+            try:
+                bad()
+            except Exception:
+                pass
+        fmu.reset()
+        fmu.freeInstance()
+    """)
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout == "" and run.stderr == ""

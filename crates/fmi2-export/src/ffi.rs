@@ -195,7 +195,7 @@ pub unsafe fn free_instance<M: FmuModel>(c: sys::fmi2Component) {
     let owned = unsafe { Box::from_raw(c as *mut Instance<M>) };
     let _ = catch_unwind(AssertUnwindSafe(move || {
         #[cfg(feature = "fault-injection")]
-        if owned.logger.instance_name() == "panic@fmi2FreeInstance" {
+        if owned.inject_panic_in == Some(Func::FreeInstance) {
             panic!("injected panic in fmi2FreeInstance");
         }
         drop(owned);

@@ -78,6 +78,9 @@ pub struct Instance<M: FmuModel> {
     outputs_current: bool,
     terminate_requested: bool,
     resource_dir: Option<PathBuf>,
+    /// Test-only: the entry point that panics (instance name `panic@<fmi2Function>`).
+    #[cfg(feature = "fault-injection")]
+    pub(crate) inject_panic_in: Option<crate::state::Func>,
 }
 
 fn within(a: f64, b: f64, scale: f64) -> bool {
@@ -89,6 +92,12 @@ impl<M: FmuModel> Instance<M> {
     pub fn new(logger: Logger, resource_dir: Option<PathBuf>) -> Instance<M> {
         let table = M::INFO.variables;
         let values = Values::from_table(table);
+        #[cfg(feature = "fault-injection")]
+        let inject_panic_in = logger.instance_name().strip_prefix("panic@").and_then(|f| {
+            crate::state::Func::ALL
+                .into_iter()
+                .find(|func| func.name() == f)
+        });
         Instance {
             magic: INSTANCE_MAGIC,
             state: ModelState::Instantiated,
@@ -103,6 +112,8 @@ impl<M: FmuModel> Instance<M> {
             outputs_current: false,
             terminate_requested: false,
             resource_dir,
+            #[cfg(feature = "fault-injection")]
+            inject_panic_in,
         }
     }
 

@@ -16,7 +16,7 @@ pub use doc::{html_variable_table, markdown_variable_table};
 pub use fmu::{Capabilities, DefaultExperiment, FmuInfo, LOG_CATEGORIES, LogCategory};
 pub use validate::validate;
 pub use variable::{
-    BaseType, Causality, Initial, VarType, Variability, Variable, count_of, index_of,
+    BaseType, Causality, Initial, VarType, Variability, Variable, concat, count_of, index_of,
     value_reference, vr_of,
 };
 

@@ -201,7 +201,8 @@ pub fn validate(info: &FmuInfo) -> Vec<String> {
                 None => findings.push(format!("'{}': unknown dependency '{dep}'", v.name)),
             }
         }
-        if !is_initial_unknown(v) && !v.initial_depends_on.is_empty() {
+        if !is_initial_unknown(v) && (!v.initial_depends_on.is_empty() || v.initial_depends_on_all)
+        {
             findings.push(format!(
                 "'{}': initial dependencies given but it is not an initial unknown",
                 v.name

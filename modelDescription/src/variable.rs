@@ -189,6 +189,9 @@ pub struct Variable {
     /// parameters and inputs whose values determine the initial value
     /// (`ModelStructure/InitialUnknowns/Unknown@dependencies`).
     pub initial_depends_on: &'static [&'static str],
+    /// The initial value depends on every known (the `dependencies`
+    /// attribute is omitted); overrides `initial_depends_on`.
+    pub initial_depends_on_all: bool,
 }
 
 const REAL_NONE: VarType = VarType::Real {
@@ -210,6 +213,7 @@ impl Variable {
             ty,
             depends_on: &[],
             initial_depends_on: &[],
+            initial_depends_on_all: false,
         }
     }
 
@@ -251,6 +255,32 @@ impl Variable {
     pub const fn discrete_real_output(name: &'static str, description: &'static str) -> Self {
         let mut v = Self::real_output(name, description);
         v.variability = Variability::Discrete;
+        v
+    }
+
+    /// An Integer output that changes only at communication points.
+    pub const fn discrete_integer_output(name: &'static str, description: &'static str) -> Self {
+        let mut v = Self::base(
+            name,
+            description,
+            VarType::Integer {
+                start: None,
+                min: None,
+                max: None,
+            },
+        );
+        v.causality = Causality::Output;
+        v.variability = Variability::Discrete;
+        v.initial = Some(Initial::Calculated);
+        v
+    }
+
+    /// A Boolean output that changes only at communication points.
+    pub const fn discrete_boolean_output(name: &'static str, description: &'static str) -> Self {
+        let mut v = Self::base(name, description, VarType::Boolean { start: None });
+        v.causality = Causality::Output;
+        v.variability = Variability::Discrete;
+        v.initial = Some(Initial::Calculated);
         v
     }
 
@@ -432,6 +462,13 @@ impl Variable {
         self
     }
 
+    /// The initial value depends on every input and exact parameter
+    /// (InitialUnknowns entry without a `dependencies` attribute).
+    pub const fn initially_from_all(mut self) -> Self {
+        self.initial_depends_on_all = true;
+        self
+    }
+
     /// Whether the variable may be set by `fmi2Set*` at all (in some state).
     pub const fn is_settable(&self) -> bool {
         matches!(self.causality, Causality::Input)
@@ -522,4 +559,26 @@ pub const fn count_of(table: &[Variable], ty: BaseType) -> usize {
         i += 1;
     }
     n
+}
+
+/// Concatenate two tables at compile time:
+/// `const T: [Variable; A + B] = concat(FIRST, SECOND);` (`C` must be `A + B`).
+pub const fn concat<const A: usize, const B: usize, const C: usize>(
+    first: [Variable; A],
+    second: [Variable; B],
+) -> [Variable; C] {
+    assert!(A + B == C, "concat: C must equal A + B");
+    assert!(A > 0, "concat: the first table must not be empty");
+    let mut out = [first[0]; C];
+    let mut i = 0;
+    while i < A {
+        out[i] = first[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < B {
+        out[A + j] = second[j];
+        j += 1;
+    }
+    out
 }

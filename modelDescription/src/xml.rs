@@ -238,9 +238,10 @@ struct UnknownList {
 struct Unknown {
     #[serde(rename = "@index")]
     index: usize,
-    /// Always written: an empty string means "depends on no known".
-    #[serde(rename = "@dependencies")]
-    dependencies: String,
+    /// An empty string means "depends on no known"; absent means "depends
+    /// on every known".
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
 }
 
 fn opt_nonzero(x: i8) -> Option<i8> {
@@ -306,7 +307,7 @@ fn model_structure(info: &FmuInfo) -> ModelStructure {
         .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(i, v)| Unknown {
             index: i + 1,
-            dependencies: index_list(info, v.depends_on),
+            dependencies: Some(index_list(info, v.depends_on)),
         })
         .collect();
     let initial: Vec<Unknown> = info
@@ -316,7 +317,8 @@ fn model_structure(info: &FmuInfo) -> ModelStructure {
         .filter(|(_, v)| is_initial_unknown(v))
         .map(|(i, v)| Unknown {
             index: i + 1,
-            dependencies: index_list(info, v.initial_depends_on),
+            dependencies: (!v.initial_depends_on_all)
+                .then(|| index_list(info, v.initial_depends_on)),
         })
         .collect();
     ModelStructure {

@@ -1,0 +1,271 @@
+//! The controller in closed loop with the plant library (no FMI): the
+//! metrics of issue #3 at the default settings, and the paper's printed forms
+//! failing as `docs/controller.md` says. The same scenarios run through the
+//! packaged FMUs in `tests/test_closed_loop.py`.
+
+use auv_control::{Controller, ControllerParams, Measurements, Output, ReachingLaw, References};
+use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
+
+struct Run {
+    t: Vec<f64>,
+    x: Vec<State>,
+    out: Vec<Output>,
+}
+
+fn simulate(plant: VehicleParams, disturbed: bool, ctrl: ControllerParams, t_end: f64) -> Run {
+    let h = 0.01;
+    let vehicle = Vehicle::new(plant).expect("plant parameters");
+    let integrator = Integrator::default();
+    let mut s = State {
+        u: 1.0,
+        ..State::default()
+    };
+    let refs = References {
+        u: 2.0,
+        z: 20.0,
+        ..References::default()
+    };
+    let meas = |s: &State| Measurements {
+        u: s.u,
+        z: s.z,
+        theta: s.theta,
+        q: s.q,
+    };
+    let mut c = Controller::new(ctrl, &meas(&s), &refs).expect("controller");
+    let mut run = Run {
+        t: vec![],
+        x: vec![],
+        out: vec![],
+    };
+    let n = (t_end / h).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * h;
+        let o = c.step(t, h, &meas(&s), &refs);
+        run.t.push(t);
+        run.x.push(s);
+        run.out.push(o);
+        let inputs = Inputs {
+            f_p: o.f_p,
+            delta: o.delta,
+            z_h: if disturbed { 0.3 * t.sin() } else { 0.0 },
+            m_p: if disturbed {
+                0.2 * (1.5 * t).cos()
+            } else {
+                0.0
+            },
+        };
+        match integrator.step(&vehicle, &s, &inputs, h) {
+            Ok(next) => s = next,
+            Err(_) => break,
+        }
+    }
+    run
+}
+
+fn settle(run: &Run, value: impl Fn(&State) -> f64, target: f64, tol: f64) -> f64 {
+    let last_bad = run.x.iter().rposition(|s| (value(s) - target).abs() > tol);
+    match last_bad {
+        None => 0.0,
+        Some(i) if i + 1 < run.t.len() => run.t[i + 1],
+        Some(_) => f64::INFINITY,
+    }
+}
+
+fn closest_approach(run: &Run) -> (f64, f64) {
+    let fz = run
+        .out
+        .iter()
+        .map(|o| o.e_z.abs() / o.funnel_z)
+        .fold(0.0, f64::max);
+    let fu = run
+        .out
+        .iter()
+        .map(|o| o.e_u.abs() / o.funnel_u)
+        .fold(0.0, f64::max);
+    (fu, fz)
+}
+
+#[test]
+fn nominal_meets_issue_3_metrics() {
+    let run = simulate(VehicleParams::REMUS, false, ControllerParams::DEFAULT, 90.0);
+    let u_settle = settle(&run, |s| s.u, 2.0, 0.04);
+    let z_settle = settle(&run, |s| s.z, 20.0, 0.4);
+    let overshoot = run.x.iter().map(|s| s.z - 20.0).fold(0.0, f64::max);
+    let last = run.x.last().expect("ran");
+    let (fu, fz) = closest_approach(&run);
+    let breaches = run.out.last().expect("ran").breaches;
+    let after5: Vec<usize> = (0..run.t.len()).filter(|&i| run.t[i] >= 5.0).collect();
+    let obs_theta = after5
+        .iter()
+        .map(|&i| (run.out[i].theta_hat - run.x[i].theta).abs())
+        .fold(0.0, f64::max);
+    let obs_q = after5
+        .iter()
+        .map(|&i| (run.out[i].q_hat - run.x[i].q).abs())
+        .fold(0.0, f64::max);
+    let obs_w = after5
+        .iter()
+        .map(|&i| (run.out[i].w_hat - run.x[i].w).abs())
+        .fold(0.0, f64::max);
+    let delta_max = run.out.iter().map(|o| o.delta.abs()).fold(0.0, f64::max);
+    println!(
+        "u_settle {u_settle} z_settle {z_settle} overshoot {overshoot:e} final {:e} fu {fu} fz {fz} \
+         obs theta {} deg q {} deg/s w {obs_w} delta_max {} deg",
+        (last.z - 20.0).abs(),
+        obs_theta.to_degrees(),
+        obs_q.to_degrees(),
+        delta_max.to_degrees()
+    );
+    assert!(u_settle <= 2.0);
+    assert!(z_settle <= 45.0);
+    assert!(overshoot <= 0.02);
+    assert!((last.z - 20.0).abs() <= 0.005);
+    assert_eq!(breaches, 0);
+    assert!(fu < 1.0 && fz < 1.0);
+    assert!(obs_theta.to_degrees() <= 1.0 && obs_q.to_degrees() <= 1.5 && obs_w <= 0.03);
+    assert!(delta_max <= ControllerParams::DEFAULT.limits.delta_max);
+}
+
+fn hydro(f: f64) -> VehicleParams {
+    VehicleParams::REMUS.scale_hydrodynamics(f)
+}
+
+#[test]
+fn robustness_cases_settle_without_breach() {
+    let cases = [
+        ("disturbances", VehicleParams::REMUS),
+        ("hydro x0.8", hydro(0.8)),
+        ("hydro x1.2", hydro(1.2)),
+        ("all x0.8", VehicleParams::REMUS.scale_all(0.8)),
+        ("all x1.2", VehicleParams::REMUS.scale_all(1.2)),
+    ];
+    for (name, plant) in cases {
+        let run = simulate(plant, true, ControllerParams::DEFAULT, 90.0);
+        let z_settle = settle(&run, |s| s.z, 20.0, 0.4);
+        let last10 = run
+            .t
+            .iter()
+            .zip(&run.x)
+            .filter(|(t, _)| **t >= 80.0)
+            .map(|(_, s)| (s.z - 20.0).abs())
+            .fold(0.0, f64::max);
+        let (fu, fz) = closest_approach(&run);
+        let breaches = run.out.last().expect("ran").breaches;
+        println!("{name}: z_settle {z_settle} last10 {last10} fu {fu} fz {fz} breaches {breaches}");
+        assert!(z_settle <= 60.0, "{name}");
+        assert!(last10 <= 0.03, "{name}");
+        assert_eq!(breaches, 0, "{name}");
+    }
+}
+
+/// The paper's depth output y = z (look-ahead l = 0) is non-minimum phase
+/// (zero at +14.1 1/s): its exact inversion diverges within seconds.
+#[test]
+fn paper_output_without_lookahead_diverges() {
+    let mut p = ControllerParams::DEFAULT;
+    p.depth.lookahead = 0.0;
+    let run = simulate(VehicleParams::REMUS, false, p, 10.0);
+    let worst_pitch = run.x.iter().map(|s| s.theta.abs()).fold(0.0, f64::max);
+    let t_diverge = run
+        .t
+        .iter()
+        .zip(&run.x)
+        .find(|(_, s)| s.theta.abs() > 1.0)
+        .map(|(t, _)| *t);
+    println!(
+        "l = 0: |theta| max {} deg, |theta| > 57 deg at t = {t_diverge:?}",
+        worst_pitch.to_degrees()
+    );
+    assert!(worst_pitch > 1.0, "pitch beyond 57 deg");
+    assert!(t_diverge.is_some_and(|t| t < 5.0));
+}
+
+/// The printed reaching law (corrective term divided by F Phi), all else
+/// equal, lets the depth error leave its funnel under +/-20 % model error.
+#[test]
+fn paper_reaching_law_breaches_the_funnel_under_model_error() {
+    let mut p = ControllerParams::DEFAULT;
+    p.law = ReachingLaw::Paper;
+    let cases = [
+        hydro(0.8),
+        hydro(1.2),
+        VehicleParams::REMUS.scale_all(0.8),
+        VehicleParams::REMUS.scale_all(1.2),
+    ];
+    let breached = cases
+        .iter()
+        .filter(|plant| {
+            simulate(**plant, true, p, 90.0)
+                .out
+                .last()
+                .expect("ran")
+                .breaches
+                > 0
+        })
+        .count();
+    println!("paper reaching law: {breached} of 4 parameter-error cases breach the funnel");
+    assert!(breached >= 3);
+}
+
+/// Without reference shaping the funnel must contain the 20 m step error;
+/// the implied demand e' ~ -a0 e exceeds what the vehicle can dive.
+#[test]
+fn unshaped_step_saturates_and_pitches_steeply() {
+    let mut p = ControllerParams::DEFAULT;
+    p.shaper = None;
+    let run = simulate(VehicleParams::REMUS, false, p, 90.0);
+    let worst_pitch = run.x.iter().map(|s| s.theta.abs()).fold(0.0, f64::max);
+    let saturated = run
+        .out
+        .iter()
+        .filter(|o| (o.delta.abs() - p.limits.delta_max).abs() < 1e-12)
+        .count();
+    let overshoot = run.x.iter().map(|s| s.z - 20.0).fold(0.0, f64::max);
+    let (_, fz) = closest_approach(&run);
+    println!(
+        "unshaped: pitch {} deg, {saturated} saturated steps, overshoot {overshoot}, closest approach {fz}",
+        worst_pitch.to_degrees()
+    );
+    assert!(worst_pitch.to_degrees() > 50.0 && saturated > 100 && overshoot > 0.02 && fz > 0.9);
+}
+
+/// At any speed the outputs stay finite and within the limits; below the
+/// threshold the fin is held at 0.
+#[test]
+fn low_speed_is_safe() {
+    let p = ControllerParams::DEFAULT;
+    for u in [0.0, 0.2, 0.49, -0.5] {
+        let m = Measurements {
+            u,
+            z: 3.0,
+            theta: 0.0,
+            q: 0.0,
+        };
+        let r = References {
+            u: 0.0,
+            z: 20.0,
+            ..References::default()
+        };
+        let mut c = Controller::new(p, &m, &r).expect("controller");
+        for k in 0..500 {
+            let o = c.step(k as f64 * 0.01, 0.01, &m, &r);
+            assert!(
+                [
+                    o.f_p,
+                    o.delta,
+                    o.w_hat,
+                    o.q_hat,
+                    o.theta_hat,
+                    o.z_dot_hat,
+                    o.e_z,
+                    o.funnel_z
+                ]
+                .iter()
+                .all(|x| x.is_finite())
+            );
+            assert_eq!(o.delta, 0.0, "u = {u}");
+            assert!(!o.depth_active);
+            assert!(o.f_p >= p.limits.f_p_min && o.f_p <= p.limits.f_p_max);
+        }
+    }
+}

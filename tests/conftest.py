@@ -22,6 +22,11 @@ def plant_fmu():
     return _fmu("AuvPlant")
 
 
+@pytest.fixture(scope="session")
+def controller_fmu():
+    return _fmu("AuvController")
+
+
 @pytest.fixture
 def plant_host(plant_fmu):
     from fmi_host import Host

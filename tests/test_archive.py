@@ -25,9 +25,9 @@ fmi2GetBooleanStatus fmi2GetStringStatus
 MAX_GLIBC = (2, 34)
 
 
-@pytest.fixture(params=["AuvPlant"])
-def fmu(request, plant_fmu):
-    return {"AuvPlant": plant_fmu}[request.param], request.param
+@pytest.fixture(params=["AuvPlant", "AuvController"])
+def fmu(request, plant_fmu, controller_fmu):
+    return {"AuvPlant": plant_fmu, "AuvController": controller_fmu}[request.param], request.param
 
 
 def test_zip_layout(fmu):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .metrics import closed_loop_metrics, markdown_table
 from .plots import PLOTS
 from .scenarios import SCENARIOS
 
@@ -23,6 +24,7 @@ def write_csv(data, path: Path):
 
 def run(names, dist: Path, out: Path):
     out.mkdir(parents=True, exist_ok=True)
+    table = {}
     for name in names:
         sc = SCENARIOS[name]
         setup = sc.build(dist)
@@ -39,6 +41,17 @@ def run(names, dist: Path, out: Path):
         for p in sc.plots:
             PLOTS[p](data, f"{name}: {sc.description[:70]}", d / f"{p}.png")
         print(f"{name}: {sc.stop_time:g} s simulated in {wall:.2f} s wall -> {d}")
+        if sc.closed_loop:
+            table[name] = closed_loop_metrics(data, z_ref=sc.z_target)
+    if table:
+        md = markdown_table(table)
+        (out / "metrics.md").write_text(md)
+        keys = list(next(iter(table.values())))
+        lines = ["scenario," + ",".join(keys)]
+        lines += [n + "," + ",".join(repr(m[k]) for k in keys) for n, m in table.items()]
+        (out / "metrics.csv").write_text("\n".join(lines) + "\n")
+        print()
+        print(md)
 
 
 def main(argv=None):

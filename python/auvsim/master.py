@@ -91,6 +91,28 @@ class Fmu:
     def get_real(self, names: list[str]) -> list[float]:
         return self._call(lambda: self.slave.getReal(self._vr(names, "Real")))
 
+    def reader(self, names: list[str]) -> Callable[[], list[float]]:
+        """A function returning the current values of ``names`` (any base
+        type, as floats), with the value references grouped once."""
+        groups: dict[str, tuple[list[int], list[int]]] = {}
+        for i, n in enumerate(names):
+            v = self.variables.get(n)
+            if v is None:
+                raise KeyError(f"{self.name} has no variable '{n}'")
+            idx, vrs = groups.setdefault(v.type, ([], []))
+            idx.append(i)
+            vrs.append(v.valueReference)
+        getters = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
+                   "Boolean": self.slave.getBoolean}
+
+        def read():
+            out = [0.0] * len(names)
+            for kind, (idx, vrs) in groups.items():
+                for i, x in zip(idx, self._call(lambda: getters[kind](vrs))):
+                    out[i] = float(x)
+            return out
+        return read
+
     def _call(self, f):
         try:
             return f()
@@ -188,10 +210,12 @@ class CoSimulation:
         data = np.empty(n_steps + 1, dtype=[("time", float)] + [(f"{n}.{v}", float)
                                                               for n, v in columns])
 
+        readers = {n: self.fmus[n].reader(names) for n, names in record.items()}
+
         def sample(k, t):
             data["time"][k] = t
             for n, names in record.items():
-                for v, x in zip(names, self.fmus[n].get_real(names)):
+                for v, x in zip(names, readers[n]()):
                     data[f"{n}.{v}"][k] = x
 
         sample(0, start_time)

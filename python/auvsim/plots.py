@@ -35,3 +35,100 @@ def plant_states(data, title: str, path: Path):
 
 
 PLOTS = {"plant-states": plant_states}
+
+
+def _finish(fig, ax, title, path):
+    for a in (ax.flat if hasattr(ax, "flat") else [ax]):
+        a.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def speed(data, title, path):
+    """Paper Fig. 2: forward speed with its funnel around u_d."""
+    t = data["time"]
+    u = data["plant.u"]
+    u_ref = u - data["controller.e_u"]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, u, label="u")
+    ax.plot(t, u_ref, "k--", label="u_d")
+    ax.fill_between(t, u_ref - data["controller.funnel_u"], u_ref + data["controller.funnel_u"],
+                    color="C0", alpha=0.12, label="funnel u_d +/- F_u")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("u [m/s]")
+    ax.set_ylim(min(u.min(), 0.8) - 0.1, max(u.max(), 2.0) + 0.2)
+    ax.legend(loc="lower right")
+    _finish(fig, ax, title, path)
+
+
+def depth(data, title, path):
+    """Paper Fig. 3/6: depth, its reference and the funnel of the look-ahead
+    error drawn around the tracked reference."""
+    t = data["time"]
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True, height_ratios=[3, 1])
+    z_d = data["controller.z_d"]
+    ax[0].plot(t, data["plant.z"], label="z")
+    ax[0].plot(t, z_d, "k--", label="z_d (tracked reference)")
+    ax[0].fill_between(t, z_d - data["controller.funnel_z"], z_d + data["controller.funnel_z"],
+                       color="C0", alpha=0.15, label="z_d +/- F_z")
+    ax[0].invert_yaxis()
+    ax[0].set_ylabel("depth [m] (down)")
+    ax[0].legend(loc="upper right")
+    ax[1].plot(t, data["plant.z"] - z_d, label="z - z_d")
+    ax[1].plot(t, data["controller.e_z"], label="e_z (look-ahead)")
+    ax[1].plot(t, data["controller.funnel_z"], "k:", label="+/- F_z")
+    ax[1].plot(t, -data["controller.funnel_z"], "k:")
+    lim = 1.5 * max(float(abs(data["controller.e_z"]).max()), 0.05)
+    ax[1].set_ylim(-lim, lim)
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("error [m]")
+    ax[1].legend(loc="upper right", fontsize=8)
+    _finish(fig, ax, title, path)
+
+
+def states(data, title, path):
+    """Paper Fig. 4/7: w, theta, q with the observer's estimates."""
+    t = data["time"]
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for a, (name, est, label, scale) in zip(ax, [
+            ("w", "w_hat", "w [m/s]", 1.0), ("theta", "theta_hat", "theta [deg]", DEG),
+            ("q", "q_hat", "q [deg/s]", DEG)]):
+        a.plot(t, data[f"plant.{name}"] * scale, label=name)
+        a.plot(t, data[f"controller.{est}"] * scale, "--", label=f"{name} estimated")
+        a.set_ylabel(label)
+        a.legend(loc="upper right", fontsize=8)
+    ax[-1].set_xlabel("t [s]")
+    _finish(fig, ax, title, path)
+
+
+def controls(data, title, path):
+    """Paper Fig. 5/8: the control laws' outputs."""
+    t = data["time"]
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax[0].plot(t, data["controller.F_P"])
+    ax[0].set_ylabel("F_P [N]")
+    ax[1].plot(t, data["controller.delta"] * DEG)
+    ax[1].set_ylabel("delta [deg]")
+    ax[1].set_xlabel("t [s]")
+    _finish(fig, ax, title, path)
+
+
+def funnels(data, title, path):
+    """Both errors normalised by their funnels: inside means |e|/F < 1."""
+    t = data["time"]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, data["controller.e_u"] / data["controller.funnel_u"], label="e_u / F_u")
+    ax.plot(t, data["controller.e_z"] / data["controller.funnel_z"], label="e_z / F_z")
+    ax.axhline(1.0, color="k", ls=":")
+    ax.axhline(-1.0, color="k", ls=":")
+    ax.set_ylim(-1.2, 1.2)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("e / F")
+    ax.legend(loc="lower right")
+    _finish(fig, ax, title, path)
+
+
+PLOTS.update({"speed": speed, "depth": depth, "states": states, "controls": controls,
+              "funnels": funnels})

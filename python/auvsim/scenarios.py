@@ -1,5 +1,22 @@
 """Named scenarios. Each builds a :class:`~auvsim.master.CoSimulation` from
-the packaged FMUs and says what to record and plot."""
+the packaged FMUs and says what to record and plot.
+
+Closed loop (issue #3): AuvController -> AuvPlant -> AuvController, coupled
+Gauss-Seidel with the controller first, 10 ms communication step:
+
+* ``nominal``: the paper's Figures 2-5 (u_d = 2 m/s, z_d = 20 m, from
+  u0 = 1 m/s at the surface);
+* ``disturbed``: Z_H = 0.3 sin t, M_P = 0.2 cos 1.5t (Figures 6-8);
+* ``hydro-0.8``, ``hydro-1.2``: disturbances and every hydrodynamic
+  coefficient of the plant scaled, the controller keeping nominal values;
+* ``all-0.8``, ``all-1.2``: disturbances and every plant parameter scaled;
+* ``depth-profile``: a smooth dive to 20 m, hold, climb to 10 m, given with
+  its derivatives (reference shaping off), 130 s;
+* ``paper-no-lookahead``, ``paper-reaching-law``: the paper's printed forms
+  (look-ahead l = 0; reaching term divided by F Phi, with hydro x0.8).
+
+Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +29,19 @@ from . import reference as ref
 from .master import CoSimulation, Fmu
 
 PLANT_STATES = ["u", "w", "q", "theta", "z", "x"]
+CONTROLLER_OUTPUTS = ["F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat", "z_d", "e_u",
+                      "funnel_u", "e_z", "funnel_z", "funnel_breaches"]
+
+#: The closed loop: commands to the plant, measurements (and, for an AUV
+#: with an attitude sensor, theta and q) to the controller.
+LOOP = [
+    "controller.F_P -> plant.F_P",
+    "controller.delta -> plant.delta",
+    "plant.u -> controller.u",
+    "plant.z -> controller.z",
+    "plant.theta -> controller.theta_meas",
+    "plant.q -> controller.q_meas",
+]
 
 
 @dataclass
@@ -30,6 +60,60 @@ class Scenario:
     build: Callable[[Path], Setup]
     plots: list[str] = field(default_factory=list)
     step: float = 0.01
+    closed_loop: bool = False
+    #: Final depth reference for the step-response metrics (None: a trajectory).
+    z_target: float | None = 20.0
+
+
+def paper_disturbances():
+    return {"Z_H": lambda t: 0.3 * math.sin(t), "M_P": lambda t: 0.2 * math.cos(1.5 * t)}
+
+
+def scaled_plant(factor: float, which: str) -> dict:
+    """Start values that scale the plant's Table 1 parameters: ``which`` is
+    ``"hydro"`` (the X_*, Z_*, M_* coefficients, added masses included) or
+    ``"all"`` (every Table 1 parameter)."""
+    names = [n for n in ref.TABLE1 if which == "all" or n[0] in "XZM"]
+    return {n: factor * ref.TABLE1[n] for n in names}
+
+
+def profile(t):
+    """Smooth (C2) depth profile: 0 -> 20 m from 0 to 50 s, hold, 20 -> 10 m
+    from 80 to 105 s, hold; quintic smoothstep, peak rate 0.75 m/s. Returns
+    (z, z', z'')."""
+    def leg(t, t0, dur, z0, z1):
+        tau = min(max((t - t0) / dur, 0.0), 1.0)
+        dz = z1 - z0
+        s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
+        s1 = 30 * tau ** 2 * (1 - tau) ** 2
+        s2 = 60 * tau * (1 - tau) * (1 - 2 * tau)
+        return z0 + dz * s, dz * s1 / dur, dz * s2 / dur ** 2
+    return leg(t, 0.0, 50.0, 0.0, 20.0) if t < 80.0 else leg(t, 80.0, 25.0, 20.0, 10.0)
+
+
+def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth_profile=False):
+    def build(dist: Path) -> Setup:
+        plant = Fmu(dist / "AuvPlant.fmu", "plant")
+        controller = Fmu(dist / "AuvController.fmu", "controller")
+        sim = CoSimulation({"controller": controller, "plant": plant}, LOOP,
+                           order=["controller", "plant"])
+        signals = {"controller": {"u_ref": lambda t: 2.0}}
+        if depth_profile:
+            signals["controller"].update({
+                "z_ref": lambda t: profile(t)[0],
+                "z_ref_dot": lambda t: profile(t)[1],
+                "z_ref_ddot": lambda t: profile(t)[2],
+            })
+        else:
+            signals["controller"]["z_ref"] = lambda t: 20.0
+        if disturbed:
+            signals["plant"] = paper_disturbances()
+        start = {"plant": dict(plant_start or {}), "controller": dict(controller_start or {})}
+        if depth_profile:
+            start["controller"]["shape_reference"] = False
+        record = {"plant": PLANT_STATES + ["Z_H", "M_P"], "controller": CONTROLLER_OUTPUTS}
+        return Setup(sim, start, signals, record)
+    return build
 
 
 def _trim_2ms():
@@ -45,23 +129,51 @@ def _plant_open_loop(fin: Callable[[float], float] | None = None, disturbed: boo
         delta = fin or (lambda t: trim["delta"])
         signals = {"plant": {"F_P": lambda t: trim["F_P"], "delta": delta}}
         if disturbed:
-            signals["plant"]["Z_H"] = lambda t: 0.3 * math.sin(t)
-            signals["plant"]["M_P"] = lambda t: 0.2 * math.cos(1.5 * t)
+            signals["plant"].update(paper_disturbances())
         start = {"plant": {"u0": 2.0, "w0": trim["w"], "theta0": trim["theta"], "z0": 20.0}}
         record = {"plant": PLANT_STATES + ["F_P", "delta", "Z_H", "M_P"]}
         return Setup(sim, start, signals, record)
     return build
 
 
+_TRIM: dict = {}
+
+
 def _fin_step(t: float) -> float:
-    d0 = _TRIM_CACHE.setdefault("delta", _trim_2ms()["delta"])
+    d0 = _TRIM.setdefault("delta", _trim_2ms()["delta"])
     return d0 + (math.radians(1.0) if t >= 1.0 else 0.0)
 
 
-_TRIM_CACHE: dict = {}
+LOOP_PLOTS = ["speed", "depth", "states", "controls", "funnels"]
 
 SCENARIOS: dict[str, Scenario] = {
     s.name: s for s in [
+        Scenario("nominal", "Closed loop, ideal model (paper Fig. 2-5): u_d = 2 m/s, z_d = 20 m",
+                 90.0, _closed_loop(), LOOP_PLOTS, closed_loop=True),
+        Scenario("disturbed", "Closed loop with Z_H = 0.3 sin t, M_P = 0.2 cos 1.5t",
+                 90.0, _closed_loop(disturbed=True), LOOP_PLOTS, closed_loop=True),
+        Scenario("hydro-0.8", "Disturbances, plant hydrodynamic coefficients x0.8 (Fig. 6-8)",
+                 90.0, _closed_loop(scaled_plant(0.8, "hydro"), disturbed=True), LOOP_PLOTS,
+                 closed_loop=True),
+        Scenario("hydro-1.2", "Disturbances, plant hydrodynamic coefficients x1.2",
+                 90.0, _closed_loop(scaled_plant(1.2, "hydro"), disturbed=True), LOOP_PLOTS,
+                 closed_loop=True),
+        Scenario("all-0.8", "Disturbances, every plant parameter x0.8",
+                 90.0, _closed_loop(scaled_plant(0.8, "all"), disturbed=True), LOOP_PLOTS,
+                 closed_loop=True),
+        Scenario("all-1.2", "Disturbances, every plant parameter x1.2",
+                 90.0, _closed_loop(scaled_plant(1.2, "all"), disturbed=True), LOOP_PLOTS,
+                 closed_loop=True),
+        Scenario("depth-profile", "Smooth dive to 20 m, hold, climb to 10 m (z_ref with derivatives)",
+                 130.0, _closed_loop(depth_profile=True), LOOP_PLOTS, closed_loop=True,
+                 z_target=None),
+        Scenario("paper-no-lookahead", "Paper's depth output y = z (look-ahead l = 0): "
+                 "non-minimum phase, diverges", 6.0,
+                 _closed_loop(controller_start={"lookahead": 0.0}), LOOP_PLOTS, closed_loop=True),
+        Scenario("paper-reaching-law", "Paper's reaching law (divided by F Phi), disturbances, "
+                 "hydrodynamics x0.8: the depth error reaches its funnel boundary", 90.0,
+                 _closed_loop(scaled_plant(0.8, "hydro"), {"reaching_law": 0}, disturbed=True),
+                 LOOP_PLOTS, closed_loop=True),
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",

@@ -21,11 +21,18 @@ struct FmuCrate {
     info: &'static FmuInfo,
 }
 
-const FMUS: &[FmuCrate] = &[FmuCrate {
-    package: "fmu-plant",
-    lib_target: "auv_plant",
-    info: &auv_plant::variables::INFO,
-}];
+const FMUS: &[FmuCrate] = &[
+    FmuCrate {
+        package: "fmu-plant",
+        lib_target: "auv_plant",
+        info: &auv_plant::variables::INFO,
+    },
+    FmuCrate {
+        package: "fmu-controller",
+        lib_target: "auv_controller",
+        info: &auv_controller::variables::INFO,
+    },
+];
 
 const USAGE: &str = "usage: cargo xtask <command>
 

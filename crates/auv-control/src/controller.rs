@@ -138,7 +138,7 @@ impl ControllerParams {
         }),
         observer: ObserverParams {
             l_z: 0.05,
-            l_u: 0.5,
+            l_u: 0.05,
             q: [1e-4, 1e-4, 1e-6, 1e-2],
             r: 1e-6,
             max_substep: 0.001,
@@ -325,6 +325,23 @@ impl Controller {
             observer,
             p,
         })
+    }
+
+    /// Largest number of observer substeps one step may take.
+    pub const MAX_SUBSTEPS: f64 = 1e7;
+
+    /// Whether a step of length `h` can be computed (the observer integrates
+    /// with substeps of at most `max_substep`); checked before anything
+    /// changes, so a refused step leaves the controller as it was.
+    pub fn check_step(&self, h: f64) -> Result<(), String> {
+        let needed = (h / self.p.observer.max_substep).ceil();
+        if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
+            return Err(format!(
+                "step size {h:e} s needs {needed:e} observer substeps, more than {:e}",
+                Self::MAX_SUBSTEPS
+            ));
+        }
+        Ok(())
     }
 
     /// The settings.
@@ -539,10 +556,18 @@ impl Controller {
         }
     }
 
-    /// [`Controller::command`] then [`Controller::propagate`].
+    /// [`Controller::command`] then [`Controller::propagate`]. The returned
+    /// output holds the commands for `[t, t + h]`, the errors and funnel
+    /// widths they were computed from (at `t`), and the estimates propagated
+    /// to `t + h`.
     pub fn step(&mut self, t: f64, h: f64, m: &Measurements, r: &References) -> Output {
-        let out = self.command(t, h, m, r);
+        self.command(t, h, m, r);
         self.propagate(m, r, h);
-        out
+        let (w, q, theta) = self.observer.attitude();
+        self.out.w_hat = w;
+        self.out.q_hat = q;
+        self.out.theta_hat = theta;
+        self.out.z_dot_hat = self.observer.z_dot();
+        self.out
     }
 }

@@ -60,6 +60,22 @@ impl Values {
             *slot = value;
         }
     }
+
+    /// Write an Integer by value reference.
+    #[inline]
+    pub fn set_integer(&mut self, vr: u32, value: i32) {
+        if let Some(slot) = self.integer.get_mut(vr as usize) {
+            *slot = value;
+        }
+    }
+
+    /// Write a Boolean by value reference.
+    #[inline]
+    pub fn set_boolean(&mut self, vr: u32, value: bool) {
+        if let Some(slot) = self.boolean.get_mut(vr as usize) {
+            *slot = value;
+        }
+    }
 }
 
 /// Value reference → table row, per base type.

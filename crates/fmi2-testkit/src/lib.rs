@@ -10,7 +10,9 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::Mutex;
 
 mod api;
+pub mod conformance;
 pub use api::{Api, DISCARD, ERROR, Instance, OK, WARNING};
+pub use conformance::Subject;
 
 pub use fmi_sys::fmi2 as sys;
 

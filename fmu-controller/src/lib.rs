@@ -1,0 +1,239 @@
+//! AuvController: the funnel-based NTSM speed and depth laws with the
+//! extended super-twisting observer (`auv-control`) as an FMI 2.0
+//! Co-Simulation FMU.
+//!
+//! Discrete-time at the communication step: `fmi2DoStep(t, h)` reads the
+//! inputs set for `t`, computes the commands, holds them over `[t, t + h]`
+//! and integrates the observer over that interval; the outputs then hold
+//! the commands until the next step. No output depends on an input at the
+//! same communication point (`dependencies=""`): connect the controller
+//! before the plant in a Gauss-Seidel master for a zero-delay sampled loop;
+//! a Jacobi master adds one communication step of delay.
+
+pub mod variables;
+
+use auv_control::funnel::FunnelShape;
+use auv_control::{
+    Controller, ControllerParams, DepthParams, Limits, Measurements, ObserverParams, Output,
+    ReachingLaw, References, ShaperParams, SpeedParams,
+};
+use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
+use model_description::FmuInfo;
+
+/// The GUID `build.rs` computed from the generated modelDescription.xml.
+pub const GUID: &str = include_str!(concat!(env!("OUT_DIR"), "/guid.txt"));
+
+/// The generated modelDescription.xml (as packaged into the FMU).
+pub const MODEL_DESCRIPTION: &str = include_str!(concat!(env!("OUT_DIR"), "/modelDescription.xml"));
+
+/// Value references, resolved from the table at compile time.
+#[allow(missing_docs, non_upper_case_globals)]
+pub mod vr {
+    use super::variables::VARIABLES as T;
+    use model_description::BaseType::{Boolean, Integer, Real};
+    use model_description::vr_of;
+
+    pub const u: u32 = vr_of(T, "u", Real);
+    pub const z: u32 = vr_of(T, "z", Real);
+    pub const u_ref: u32 = vr_of(T, "u_ref", Real);
+    pub const u_ref_dot: u32 = vr_of(T, "u_ref_dot", Real);
+    pub const z_ref: u32 = vr_of(T, "z_ref", Real);
+    pub const z_ref_dot: u32 = vr_of(T, "z_ref_dot", Real);
+    pub const z_ref_ddot: u32 = vr_of(T, "z_ref_ddot", Real);
+    pub const theta_meas: u32 = vr_of(T, "theta_meas", Real);
+    pub const q_meas: u32 = vr_of(T, "q_meas", Real);
+    pub const F_P: u32 = vr_of(T, "F_P", Real);
+    pub const delta: u32 = vr_of(T, "delta", Real);
+    pub const w_hat: u32 = vr_of(T, "w_hat", Real);
+    pub const q_hat: u32 = vr_of(T, "q_hat", Real);
+    pub const theta_hat: u32 = vr_of(T, "theta_hat", Real);
+    pub const z_dot_hat: u32 = vr_of(T, "z_dot_hat", Real);
+    pub const z_d: u32 = vr_of(T, "z_d", Real);
+    pub const e_u: u32 = vr_of(T, "e_u", Real);
+    pub const funnel_u: u32 = vr_of(T, "funnel_u", Real);
+    pub const e_z: u32 = vr_of(T, "e_z", Real);
+    pub const funnel_z: u32 = vr_of(T, "funnel_z", Real);
+    pub const depth_active: u32 = vr_of(T, "depth_active", Boolean);
+    pub const funnel_breaches: u32 = vr_of(T, "funnel_breaches", Integer);
+    pub const k_u: u32 = vr_of(T, "k_u", Real);
+    pub const rho_u: u32 = vr_of(T, "rho_u", Real);
+    pub const gamma0_u: u32 = vr_of(T, "gamma0_u", Real);
+    pub const gamma_inf_u: u32 = vr_of(T, "gamma_inf_u", Real);
+    pub const a0_u: u32 = vr_of(T, "a0_u", Real);
+    pub const k_z: u32 = vr_of(T, "k_z", Real);
+    pub const rho_z: u32 = vr_of(T, "rho_z", Real);
+    pub const alpha_z: u32 = vr_of(T, "alpha_z", Real);
+    pub const gamma0_z: u32 = vr_of(T, "gamma0_z", Real);
+    pub const gamma_inf_z: u32 = vr_of(T, "gamma_inf_z", Real);
+    pub const a0_z: u32 = vr_of(T, "a0_z", Real);
+    pub const lookahead: u32 = vr_of(T, "lookahead", Real);
+    pub const ki_z: u32 = vr_of(T, "ki_z", Real);
+    pub const zeta_max: u32 = vr_of(T, "zeta_max", Real);
+    pub const zeta_band: u32 = vr_of(T, "zeta_band", Real);
+    pub const reaching_law: u32 = vr_of(T, "reaching_law", Integer);
+    pub const kappa: u32 = vr_of(T, "kappa", Real);
+    pub const arm_margin: u32 = vr_of(T, "arm_margin", Real);
+    pub const rearm_threshold_u: u32 = vr_of(T, "rearm_threshold_u", Real);
+    pub const rearm_threshold_z: u32 = vr_of(T, "rearm_threshold_z", Real);
+    pub const shape_reference: u32 = vr_of(T, "shape_reference", Boolean);
+    pub const z_rate_max: u32 = vr_of(T, "z_rate_max", Real);
+    pub const shaper_bandwidth: u32 = vr_of(T, "shaper_bandwidth", Real);
+    pub const L_z: u32 = vr_of(T, "L_z", Real);
+    pub const L_u: u32 = vr_of(T, "L_u", Real);
+    pub const obs_q_w: u32 = vr_of(T, "obs_q_w", Real);
+    pub const obs_q_q: u32 = vr_of(T, "obs_q_q", Real);
+    pub const obs_q_theta: u32 = vr_of(T, "obs_q_theta", Real);
+    pub const obs_q_b: u32 = vr_of(T, "obs_q_b", Real);
+    pub const obs_r_zdot: u32 = vr_of(T, "obs_r_zdot", Real);
+    pub const observer_max_substep: u32 = vr_of(T, "observer_max_substep", Real);
+    pub const observer_design_step: u32 = vr_of(T, "observer_design_step", Real);
+    pub const compensate_drift: u32 = vr_of(T, "compensate_drift", Boolean);
+    pub const use_attitude_sensor: u32 = vr_of(T, "use_attitude_sensor", Boolean);
+    pub const delta_max: u32 = vr_of(T, "delta_max", Real);
+    pub const F_P_min: u32 = vr_of(T, "F_P_min", Real);
+    pub const F_P_max: u32 = vr_of(T, "F_P_max", Real);
+    pub const u_min: u32 = vr_of(T, "u_min", Real);
+}
+
+/// The FMU model: the controller and its last output.
+#[derive(Clone, Debug)]
+pub struct ControllerFmu {
+    controller: Controller,
+    out: Output,
+}
+
+fn params(v: &Values) -> Result<ControllerParams, ModelError> {
+    let r = |vr| v.real(vr);
+    let vehicle = vehicle_params::vehicle_params(variables::VARIABLES, r).map_err(ModelError)?;
+    let law = match v.integer(vr::reaching_law) {
+        0 => ReachingLaw::Paper,
+        _ => ReachingLaw::Robust,
+    };
+    let p = ControllerParams {
+        vehicle,
+        speed: SpeedParams {
+            k: r(vr::k_u),
+            rho: r(vr::rho_u),
+            funnel: FunnelShape {
+                gamma0: r(vr::gamma0_u),
+                gamma_inf: r(vr::gamma_inf_u),
+                a0: r(vr::a0_u),
+            },
+        },
+        depth: DepthParams {
+            k: r(vr::k_z),
+            rho: r(vr::rho_z),
+            alpha: r(vr::alpha_z),
+            funnel: FunnelShape {
+                gamma0: r(vr::gamma0_z),
+                gamma_inf: r(vr::gamma_inf_z),
+                a0: r(vr::a0_z),
+            },
+            lookahead: r(vr::lookahead),
+            integral_gain: r(vr::ki_z),
+            integral_limit: r(vr::zeta_max),
+            integral_band: r(vr::zeta_band),
+        },
+        law,
+        kappa: r(vr::kappa),
+        arm_margin: r(vr::arm_margin),
+        rearm_threshold_u: r(vr::rearm_threshold_u),
+        rearm_threshold_z: r(vr::rearm_threshold_z),
+        shaper: v.boolean(vr::shape_reference).then(|| ShaperParams {
+            rate_max: r(vr::z_rate_max),
+            omega: r(vr::shaper_bandwidth),
+        }),
+        observer: ObserverParams {
+            l_z: r(vr::L_z),
+            l_u: r(vr::L_u),
+            q: [
+                r(vr::obs_q_w),
+                r(vr::obs_q_q),
+                r(vr::obs_q_theta),
+                r(vr::obs_q_b),
+            ],
+            r: r(vr::obs_r_zdot),
+            max_substep: r(vr::observer_max_substep),
+        },
+        design_step: r(vr::observer_design_step),
+        compensate_drift: v.boolean(vr::compensate_drift),
+        use_attitude_sensor: v.boolean(vr::use_attitude_sensor),
+        limits: Limits {
+            delta_max: r(vr::delta_max),
+            f_p_min: r(vr::F_P_min),
+            f_p_max: r(vr::F_P_max),
+        },
+        u_min: r(vr::u_min),
+    };
+    if p.limits.f_p_min > p.limits.f_p_max {
+        return Err(ModelError(format!(
+            "F_P_min = {} is greater than F_P_max = {}",
+            p.limits.f_p_min, p.limits.f_p_max
+        )));
+    }
+    Ok(p)
+}
+
+fn measurements(v: &Values) -> Measurements {
+    Measurements {
+        u: v.real(vr::u),
+        z: v.real(vr::z),
+        theta: v.real(vr::theta_meas),
+        q: v.real(vr::q_meas),
+    }
+}
+
+fn references(v: &Values) -> References {
+    References {
+        u: v.real(vr::u_ref),
+        u_dot: v.real(vr::u_ref_dot),
+        z: v.real(vr::z_ref),
+        z_dot: v.real(vr::z_ref_dot),
+        z_ddot: v.real(vr::z_ref_ddot),
+    }
+}
+
+impl FmuModel for ControllerFmu {
+    const INFO: &'static FmuInfo = &variables::INFO;
+    const GUID: &'static str = GUID;
+
+    fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
+        let p = params(v)?;
+        let (m, r) = (measurements(v), references(v));
+        let mut controller = Controller::new(p, &m, &r).map_err(|e| ModelError(e.to_string()))?;
+        // The outputs at the start: the command the controller applies at t0.
+        let out = controller.command(start_time, p.design_step, &m, &r);
+        Ok(ControllerFmu { controller, out })
+    }
+
+    fn write_outputs(&self, v: &mut Values) {
+        let o = &self.out;
+        v.set_real(vr::F_P, o.f_p);
+        v.set_real(vr::delta, o.delta);
+        v.set_real(vr::w_hat, o.w_hat);
+        v.set_real(vr::q_hat, o.q_hat);
+        v.set_real(vr::theta_hat, o.theta_hat);
+        v.set_real(vr::z_dot_hat, o.z_dot_hat);
+        v.set_real(vr::z_d, o.z_d);
+        v.set_real(vr::e_u, o.e_u);
+        v.set_real(vr::funnel_u, o.funnel_u);
+        v.set_real(vr::e_z, o.e_z);
+        v.set_real(vr::funnel_z, o.funnel_z);
+        v.set_boolean(vr::depth_active, o.depth_active);
+        v.set_integer(
+            vr::funnel_breaches,
+            i32::try_from(o.breaches).unwrap_or(i32::MAX),
+        );
+    }
+
+    fn do_step(&mut self, v: &Values, t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+        self.controller
+            .check_step(h)
+            .map_err(StepFailure::Discard)?;
+        let (m, r) = (measurements(v), references(v));
+        self.out = self.controller.step(t, h, &m, &r);
+        Ok(())
+    }
+}
+
+fmi2_export::export_fmi2!(ControllerFmu);

@@ -1,0 +1,99 @@
+"""Control metrics of a closed-loop run, computed from the recorded FMU
+outputs (columns ``plant.*`` and ``controller.*`` of a run)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DEG = 180.0 / math.pi
+
+
+def settling_time(t, x, target, tol):
+    """First time after which |x - target| <= tol for the rest of the run
+    (inf if it never settles, 0 if always inside)."""
+    bad = np.nonzero(np.abs(x - target) > tol)[0]
+    if len(bad) == 0:
+        return 0.0
+    i = bad[-1] + 1
+    return float(t[i]) if i < len(t) else math.inf
+
+
+def chatter_rms(t, x, after):
+    """RMS of the step-to-step increments of x for t >= after."""
+    d = np.diff(x[t >= after])
+    return float(np.sqrt(np.mean(d * d))) if len(d) else 0.0
+
+
+def closed_loop_metrics(data, u_ref=2.0, z_ref=20.0, observer_after=5.0, last=10.0):
+    """The metrics of issue #3 for a run against constant references
+    (``z_ref=None`` for a trajectory: the step-response metrics are NaN)."""
+    t = data["time"]
+    u, z = data["plant.u"], data["plant.z"]
+    c = lambda n: data[f"controller.{n}"]  # noqa: E731
+    after = t >= observer_after
+    tail = t >= t[-1] - last
+    step = z_ref is not None
+    nan = math.nan
+    m = {
+        "u_settle_2pct": settling_time(t, u, u_ref, 0.02 * abs(u_ref)),
+        "z_settle_2pct": settling_time(t, z, z_ref, 0.02 * abs(z_ref)) if step else nan,
+        "z_overshoot": float(max(0.0, np.max((z - z_ref) * np.sign(z_ref - z[0])))) if step else nan,
+        "z_final_error": float(abs(z[-1] - z_ref)) if step else nan,
+        "z_last_error": float(np.max(np.abs(z[tail] - z_ref))) if step else nan,
+        "delta_peak_deg": float(np.max(np.abs(c("delta"))) * DEG),
+        "F_P_peak": float(np.max(np.abs(c("F_P")))),
+        "delta_chatter_rms_deg": chatter_rms(t, c("delta"), 10.0) * DEG,
+        "F_P_chatter_rms": chatter_rms(t, c("F_P"), 10.0),
+        "obs_theta_err_deg": float(np.max(np.abs(c("theta_hat") - data["plant.theta"])[after]) * DEG),
+        "obs_q_err_degps": float(np.max(np.abs(c("q_hat") - data["plant.q"])[after]) * DEG),
+        "obs_w_err": float(np.max(np.abs(c("w_hat") - data["plant.w"])[after])),
+        "funnel_u_closest": float(np.max(np.abs(c("e_u")) / c("funnel_u"))),
+        "funnel_z_closest": float(np.max(np.abs(c("e_z")) / c("funnel_z"))),
+        "funnel_breaches": int(c("funnel_breaches")[-1]),
+        "F_z_at_30s": float(np.interp(30.0, t, c("funnel_z"))) if t[-1] >= 30 else math.nan,
+        "theta_peak_deg": float(np.max(np.abs(data["plant.theta"])) * DEG),
+        "z_track_max": float(np.max(np.abs(z - c("z_d"))[after])),
+    }
+    return m
+
+
+#: Column order and formats of the metrics table.
+TABLE = [
+    ("u_settle_2pct", "u 2% [s]", "{:.2f}"),
+    ("z_settle_2pct", "z 2% [s]", "{:.1f}"),
+    ("z_overshoot", "z overshoot [m]", "{:.4f}"),
+    ("z_final_error", "final abs(z-z_d) [m]", "{:.2e}"),
+    ("z_last_error", "max abs(z-z_d) last 10 s [m]", "{:.4f}"),
+    ("delta_peak_deg", "peak abs(delta) [deg]", "{:.1f}"),
+    ("F_P_peak", "peak abs(F_P) [N]", "{:.1f}"),
+    ("delta_chatter_rms_deg", "delta chatter RMS [deg]", "{:.2e}"),
+    ("F_P_chatter_rms", "F_P chatter RMS [N]", "{:.2e}"),
+    ("obs_theta_err_deg", "obs theta err [deg]", "{:.3f}"),
+    ("obs_q_err_degps", "obs q err [deg/s]", "{:.3f}"),
+    ("obs_w_err", "obs w err [m/s]", "{:.4f}"),
+    ("funnel_u_closest", "max abs(e_u)/F_u", "{:.2f}"),
+    ("funnel_z_closest", "max abs(e_z)/F_z", "{:.2f}"),
+    ("funnel_breaches", "breaches", "{:d}"),
+    ("theta_peak_deg", "peak abs(theta) [deg]", "{:.1f}"),
+    ("z_track_max", "max abs(z - z_d) after 5 s [m]", "{:.3f}"),
+]
+
+
+def markdown_table(rows: dict[str, dict]) -> str:
+    head = "| scenario | " + " | ".join(label for _, label, _ in TABLE) + " |"
+    sep = "|---" * (len(TABLE) + 1) + "|"
+    lines = [head, sep]
+    for name, m in rows.items():
+        cells = []
+        for key, _, fmt in TABLE:
+            v = m.get(key)
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                cells.append("n/a")
+            elif isinstance(v, float) and math.isinf(v):
+                cells.append("inf")
+            else:
+                cells.append(fmt.format(v))
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

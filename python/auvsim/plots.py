@@ -47,19 +47,22 @@ def _finish(fig, ax, title, path):
 
 
 def speed(data, title, path):
-    """Paper Fig. 2: forward speed with its funnel around u_d."""
+    """Paper Fig. 2: forward speed with its funnel around u_d (whole run and
+    the first 5 s)."""
     t = data["time"]
-    u = data["plant.u"]
-    u_ref = u - data["controller.e_u"]
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, u, label="u")
-    ax.plot(t, u_ref, "k--", label="u_d")
-    ax.fill_between(t, u_ref - data["controller.funnel_u"], u_ref + data["controller.funnel_u"],
-                    color="C0", alpha=0.12, label="funnel u_d +/- F_u")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("u [m/s]")
-    ax.set_ylim(min(u.min(), 0.8) - 0.1, max(u.max(), 2.0) + 0.2)
-    ax.legend(loc="lower right")
+    u, u_ref, f = data["plant.u"], data["controller.u_ref"], data["controller.funnel_u"]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4), width_ratios=[2, 1])
+    for a, end in zip(ax, (t[-1], min(5.0, t[-1]))):
+        k = t <= end
+        a.plot(t[k], u[k], label="u")
+        a.plot(t[k], u_ref[k], "k--", label="u_d")
+        a.fill_between(t[k], (u_ref - f)[k], (u_ref + f)[k], color="C0", alpha=0.12,
+                       label="funnel u_d +/- F_u")
+        a.set_xlabel("t [s]")
+        a.set_ylim(min(u.min(), 0.8) - 0.1, max(u.max(), 2.0) + 0.2)
+    ax[0].set_ylabel("u [m/s]")
+    ax[1].set_title("first 5 s")
+    ax[0].legend(loc="lower right")
     _finish(fig, ax, title, path)
 
 

@@ -111,7 +111,8 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
         start = {"plant": dict(plant_start or {}), "controller": dict(controller_start or {})}
         if depth_profile:
             start["controller"]["shape_reference"] = False
-        record = {"plant": PLANT_STATES + ["Z_H", "M_P"], "controller": CONTROLLER_OUTPUTS}
+        record = {"plant": PLANT_STATES + ["Z_H", "M_P"],
+                  "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref"]}
         return Setup(sim, start, signals, record)
     return build
 

@@ -11,11 +11,7 @@ use auv_dynamics::{ActuatorLimits, Inputs, Integrator, State, StepError, Vehicle
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
 use model_description::FmuInfo;
 
-/// The GUID `build.rs` computed from the generated modelDescription.xml.
-pub const GUID: &str = include_str!(concat!(env!("OUT_DIR"), "/guid.txt"));
-
-/// The generated modelDescription.xml (as packaged into the FMU).
-pub const MODEL_DESCRIPTION: &str = include_str!(concat!(env!("OUT_DIR"), "/modelDescription.xml"));
+fmi2_export::generated_description!();
 
 /// Value references, resolved from the table at compile time.
 #[allow(missing_docs, non_upper_case_globals)]

@@ -5,6 +5,7 @@
 //! (generation and validation) and by the runtime export layer (start values,
 //! causality, bounds), so both read the very same table.
 
+pub mod build;
 pub mod doc;
 pub mod fmu;
 pub mod units;

@@ -25,6 +25,20 @@ pub use model::{FmuModel, ModelError, StepFailure};
 pub use state::{Func, ModelState};
 pub use values::Values;
 
+/// Define `GUID` and `MODEL_DESCRIPTION` in an FMU crate from the files its
+/// `build.rs` wrote (`model_description::build::build_fmu`).
+#[macro_export]
+macro_rules! generated_description {
+    () => {
+        /// The GUID `build.rs` computed from the generated modelDescription.xml.
+        pub const GUID: &str = include_str!(concat!(env!("OUT_DIR"), "/guid.txt"));
+
+        /// The generated modelDescription.xml (as packaged into the FMU).
+        pub const MODEL_DESCRIPTION: &str =
+            include_str!(concat!(env!("OUT_DIR"), "/modelDescription.xml"));
+    };
+}
+
 /// Export the FMI 2.0 Co-Simulation API for the model type `$model`.
 ///
 /// Emits one `#[unsafe(no_mangle)] pub unsafe extern "C" fn fmi2…` per

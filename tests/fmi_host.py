@@ -1,6 +1,10 @@
 """A thin host around fmpy's low-level FMU2Slave for tests: instantiates
 with fmpy's own callbacks and logger proxy (which formats messages with
-vsnprintf, as in every fmpy simulation) and records every message."""
+vsnprintf, as in every fmpy simulation) and records every message.
+
+fmpy's logger proxy keeps one Python callback for the whole process (the
+last one registered wins), so a single module-level callback routes each
+message to the Host that created the instance, by instance name."""
 
 import shutil
 from ctypes import byref
@@ -20,6 +24,24 @@ class Messages(list):
         return any(all(f in t for f in fragments) for t in self.texts(status))
 
 
+_ROUTES: dict[str, "Messages"] = {}
+_COUNTER = [0]
+
+
+def _log(env, name, status, category, message):
+    name = name.decode(errors="replace")
+    target = _ROUTES.get(name)
+    if target is not None:
+        target.append((name, status, message.decode(errors="replace"), category.decode()))
+
+
+CALLBACKS = fmi2CallbackFunctions()
+CALLBACKS.logger = fmi2CallbackLoggerTYPE(_log)
+CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+addLoggerProxy(byref(CALLBACKS))
+
+
 class Host:
     """Owns an extracted FMU and instances of it."""
 
@@ -30,18 +52,12 @@ class Host:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.messages = Messages()
         self._instances = []
-
-        def log(env, name, status, category, message):
-            self.messages.append((name.decode(errors="replace"), status,
-                                  message.decode(errors="replace"), category.decode()))
-
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self.callbacks))
+        self.callbacks = CALLBACKS
 
     def slave(self, name="instance", guid=None, instantiate=True, logging_on=False):
+        _COUNTER[0] += 1
+        name = f"{name}#{_COUNTER[0]}"
+        _ROUTES[name] = self.messages
         fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.unzipdir,
                         modelIdentifier=self.md.coSimulation.modelIdentifier,
                         instanceName=name)

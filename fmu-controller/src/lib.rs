@@ -92,7 +92,7 @@ pub mod vr {
 }
 
 /// The FMU model: the controller and its last output.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ControllerFmu {
     controller: Controller,
     out: Output,
@@ -220,6 +220,18 @@ impl FmuModel for ControllerFmu {
             vr::funnel_breaches,
             i32::try_from(o.breaches).unwrap_or(i32::MAX),
         );
+    }
+
+    fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
+        if self.controller.params() != &params(v)? {
+            return Err(ModelError(
+                "controller does not match its parameter values".into(),
+            ));
+        }
+        if !self.controller.observer().is_finite() {
+            return Err(ModelError("observer state is not finite".into()));
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, v: &Values, t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {

@@ -127,7 +127,7 @@ pub const INFO: FmuInfo = FmuInfo {
     },
     capabilities: Capabilities {
         variable_step: true,
-        get_set_state: false,
-        serialize_state: false,
+        get_set_state: true,
+        serialize_state: true,
     },
 };

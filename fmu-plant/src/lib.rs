@@ -46,7 +46,7 @@ pub mod vr {
 }
 
 /// The plant: validated vehicle, integrator, limits and the current state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Plant {
     vehicle: Vehicle,
     integrator: Integrator,
@@ -99,6 +99,25 @@ impl FmuModel for Plant {
         v.set_real(vr::theta, s.theta);
         v.set_real(vr::z, s.z);
         v.set_real(vr::x, s.x);
+    }
+
+    fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
+        // The model must be the one these parameters build, and its state sane.
+        let rebuilt = Self::initialize(v, 0.0)?;
+        if rebuilt.vehicle != self.vehicle
+            || rebuilt.limits != self.limits
+            || rebuilt.integrator != self.integrator
+        {
+            return Err(ModelError(
+                "model does not match its parameter values".into(),
+            ));
+        }
+        match self.integrator.bounds.violation(&self.state) {
+            Some((name, value, bound)) => Err(ModelError(format!(
+                "state {name} = {value:e} is outside |{name}| <= {bound:e}"
+            ))),
+            None => Ok(()),
+        }
     }
 
     fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {

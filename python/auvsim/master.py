@@ -35,6 +35,26 @@ class SimulationError(RuntimeError):
     """An FMI call failed; carries the FMU's log messages."""
 
 
+# fmpy's logger proxy keeps one Python callback per process (the last one
+# registered wins), so one module-level callback routes messages to the Fmu
+# that owns the instance name.
+_ROUTES: dict[str, list] = {}
+
+
+def _route(_env, instance, status, category, message):
+    target = _ROUTES.get(instance.decode(errors="replace"))
+    if target is not None:
+        target.append((STATUS[status] if 0 <= status < 6 else str(status),
+                       category.decode(errors="replace"), message.decode(errors="replace")))
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_route)
+_CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+_CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+addLoggerProxy(byref(_CALLBACKS))
+
+
 class Fmu:
     """One instance of an FMU archive, addressed by variable name."""
 
@@ -45,22 +65,11 @@ class Fmu:
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.unzipdir = extract(self.path)
         self.messages: list[tuple[str, str, str]] = []
-
-        def log(_env, _instance, status, category, message):
-            self.messages.append((STATUS[status] if 0 <= status < 6 else str(status),
-                                  category.decode(errors="replace"),
-                                  message.decode(errors="replace")))
-
-        self._log = log
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._callbacks))
+        _ROUTES[self.name] = self.messages
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=self.name)
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
 
     def _vr(self, names: Iterable[str], kind: str):
         vrs = []
@@ -124,6 +133,7 @@ class Fmu:
         try:
             self.slave.freeInstance()
         finally:
+            _ROUTES.pop(self.name, None)
             shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 

@@ -11,6 +11,16 @@ use std::process::{Command, Stdio};
 
 use model_description::FmuInfo;
 
+// The FMU crates' variable tables, compiled here as in their build.rs (the
+// FMU crates themselves are not linked: both export the fmi2* symbols).
+#[path = "../../fmu-plant/src/variables.rs"]
+#[allow(dead_code, missing_docs)]
+mod plant_variables;
+
+#[path = "../../fmu-controller/src/variables.rs"]
+#[allow(dead_code, missing_docs)]
+mod controller_variables;
+
 /// An FMU crate of the workspace.
 struct FmuCrate {
     /// Cargo package name.
@@ -25,12 +35,12 @@ const FMUS: &[FmuCrate] = &[
     FmuCrate {
         package: "fmu-plant",
         lib_target: "auv_plant",
-        info: &auv_plant::variables::INFO,
+        info: &plant_variables::INFO,
     },
     FmuCrate {
         package: "fmu-controller",
         lib_target: "auv_controller",
-        info: &auv_controller::variables::INFO,
+        info: &controller_variables::INFO,
     },
 ];
 

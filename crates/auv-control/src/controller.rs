@@ -17,7 +17,7 @@ use crate::reaching::{ReachingLaw, reach};
 use crate::reference::{ShapedReference, Shaper, ShaperParams};
 
 /// Speed-loop settings (eq. 25-40).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SpeedParams {
     /// Reaching gain `k = 1/beta` [1/s].
     pub k: f64,
@@ -28,7 +28,7 @@ pub struct SpeedParams {
 }
 
 /// Depth-loop settings (eq. 54-67).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DepthParams {
     /// Reaching gain `k = 1/beta_2` [1/s^(2-rho)].
     pub k: f64,
@@ -51,7 +51,7 @@ pub struct DepthParams {
 }
 
 /// Actuator limits the commands are clamped to.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Limits {
     /// `|delta| <= delta_max` [rad].
     pub delta_max: f64,
@@ -62,7 +62,7 @@ pub struct Limits {
 }
 
 /// Every controller setting.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerParams {
     /// The internal vehicle model.
     pub vehicle: VehicleParams,
@@ -175,7 +175,7 @@ pub struct Measurements {
 }
 
 /// References at a communication point.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct References {
     /// `u_d` [m/s].
     pub u: f64,
@@ -190,7 +190,7 @@ pub struct References {
 }
 
 /// What the controller outputs at a communication point.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Output {
     /// Propulsion force command [N].
     pub f_p: f64,
@@ -241,7 +241,7 @@ impl std::fmt::Display for ControlError {
 impl std::error::Error for ControlError {}
 
 /// The controller's state.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Controller {
     p: ControllerParams,
     model: InternalModel,

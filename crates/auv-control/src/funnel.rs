@@ -6,7 +6,7 @@
 //! that a new error starts inside the funnel.
 
 /// Shape parameters of eq. (35).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FunnelShape {
     /// Decaying part `gamma_0` (same unit as the error).
     pub gamma0: f64,
@@ -28,7 +28,7 @@ pub struct FunnelValue {
 }
 
 /// A funnel with its arming time and initial width.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Funnel {
     shape: FunnelShape,
     t0: f64,

@@ -20,7 +20,7 @@ pub struct HeavePitch {
 }
 
 /// The internal model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InternalModel {
     vehicle: Vehicle,
 }

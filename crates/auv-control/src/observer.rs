@@ -32,7 +32,7 @@ use nalgebra::{Matrix4, RowVector4, Vector4};
 use crate::model::{InternalModel, z_ddot, z_dot};
 
 /// Observer settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ObserverParams {
     /// `L` of the depth observer [m/s³]: bound on the derivative of the
     /// lumped drift.
@@ -156,7 +156,7 @@ pub fn reconstruction_gain(
 }
 
 /// Observer state and gain.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Observer {
     params: ObserverParams,
     gain: Vector4<f64>,

@@ -25,7 +25,7 @@
 //! actuator limits do not turn the deadbeat behaviour into a limit cycle.
 
 /// Which form of the reaching law.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ReachingLaw {
     /// As printed in eq. (40) and (67): corrective term divided by `F Phi`.
     Paper,

@@ -13,7 +13,7 @@
 //! trajectory and can be tight.
 
 /// Shaper settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShaperParams {
     /// Largest depth rate of the shaped reference [m/s].
     pub rate_max: f64,
@@ -35,7 +35,7 @@ pub struct ShapedReference {
 }
 
 /// Shaper state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Shaper {
     params: ShaperParams,
     /// Slew-limited command.

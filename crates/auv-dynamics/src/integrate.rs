@@ -11,7 +11,7 @@ use crate::model::{Inputs, State, Vehicle};
 
 /// Bounds beyond which the state is declared a runaway: the model is far
 /// outside its validity (a REMUS-class vehicle moves at about 2 m/s).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StateBounds {
     /// Bound on `|u|` and `|w|` [m/s].
     pub speed: f64,
@@ -110,7 +110,7 @@ impl std::fmt::Display for StepError {
 impl std::error::Error for StepError {}
 
 /// RK4 with a bounded substep.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Integrator {
     /// Largest substep [s].
     pub max_substep: f64,

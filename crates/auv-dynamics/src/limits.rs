@@ -3,7 +3,7 @@
 use crate::model::Inputs;
 
 /// Fin-angle and thrust limits. `None` means "no limit".
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ActuatorLimits {
     /// Largest `|δ|` [rad].
     pub delta_max: Option<f64>,

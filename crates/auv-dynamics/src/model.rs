@@ -23,7 +23,7 @@ use crate::params::VehicleParams;
 /// Vehicle state: the paper's `x = [u, w, q, θ, z]` of eq. (2) plus the
 /// horizontal (north) position `x_n`, which no equation of eq. (1) needs but
 /// every user plots.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Surge velocity `u` [m/s] (body x).
     pub u: f64,
@@ -64,7 +64,7 @@ impl State {
 }
 
 /// Control and disturbance inputs, held constant over a step.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Inputs {
     /// Propulsion force `F_P` [N] (eq. 3).
     pub f_p: f64,
@@ -99,7 +99,7 @@ impl std::error::Error for ParamError {}
 
 /// A validated parameter set with the inverse of the inertia matrix (4)
 /// precomputed.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vehicle {
     params: VehicleParams,
     inertia: Matrix3<f64>,

@@ -7,7 +7,7 @@
 
 /// Rigid-body, hydrostatic and hydrodynamic parameters of the vertical-plane
 /// model of eq. (1). Angles are in radians, everything else SI.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VehicleParams {
     /// Weight `W` [N].
     pub weight: f64,

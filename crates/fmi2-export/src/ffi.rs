@@ -13,6 +13,7 @@ use crate::guard::{guard, instance_mut};
 use crate::instance::{FmiError, Instance};
 use crate::logger::{Logger, Status};
 use crate::model::FmuModel;
+use crate::snapshot::{Snapshot, StateHandle, decode, encode, handle_magic};
 use crate::state::Func;
 use crate::uri::resource_directory;
 
@@ -446,93 +447,178 @@ pub unsafe fn set_string<M: FmuModel>(
     }
 }
 
-const NO_STATE: &str = "FMU state (canGetAndSetFMUstate is false in modelDescription.xml)";
-
-/// `fmi2GetFMUstate`.
+/// The state handle behind `state`, if it is one of this FMU's.
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `state` is NULL or a handle returned by this FMU and not yet freed.
+unsafe fn handle<'a, M: FmuModel>(
+    state: sys::fmi2FMUstate,
+) -> Result<&'a mut StateHandle<M>, FmiError> {
+    if state.is_null() || !(state as *const StateHandle<M>).is_aligned() {
+        return Err(FmiError::error("FMUstate is NULL"));
+    }
+    // SAFETY: per the contract, a live handle from Box::into_raw.
+    let h = unsafe { &mut *(state as *mut StateHandle<M>) };
+    if h.magic != handle_magic(M::GUID) {
+        return Err(FmiError::error(
+            "FMUstate was not created by this FMU (or was already freed)",
+        ));
+    }
+    Ok(h)
+}
+
+fn new_handle<M: FmuModel>(snapshot: Snapshot<M>) -> sys::fmi2FMUstate {
+    Box::into_raw(Box::new(StateHandle {
+        magic: handle_magic(M::GUID),
+        snapshot,
+    })) as sys::fmi2FMUstate
+}
+
+/// `fmi2GetFMUstate`: a new handle, or the given one (`*state != NULL`)
+/// overwritten.
+///
+/// # Safety
+/// `state` NULL or writable; `*state` NULL or a live handle of this FMU.
 pub unsafe fn get_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
-    _state: *mut sys::fmi2FMUstate,
+    state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard::<M>(c, Func::GetFMUstate, |inst| inst.unsupported(NO_STATE)) }
+    unsafe {
+        guard::<M>(c, Func::GetFMUstate, |inst| {
+            let slot = out_ptr(state, "FMUstate")?;
+            let snapshot = inst.snapshot();
+            if slot.is_null() {
+                *slot = new_handle(snapshot);
+            } else {
+                handle::<M>(*slot)?.snapshot = snapshot;
+            }
+            Ok(Status::Ok)
+        })
+    }
 }
 
 /// `fmi2SetFMUstate`.
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `state` NULL or a live handle of this FMU.
 pub unsafe fn set_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
-    _state: sys::fmi2FMUstate,
+    state: sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard::<M>(c, Func::SetFMUstate, |inst| inst.unsupported(NO_STATE)) }
+    unsafe {
+        guard::<M>(c, Func::SetFMUstate, |inst| {
+            let snapshot = handle::<M>(state)?.snapshot.clone();
+            inst.restore(&snapshot)
+        })
+    }
 }
 
-/// `fmi2FreeFMUstate`.
+/// `fmi2FreeFMUstate`: NULL or `*state == NULL` is a no-op; sets `*state =
+/// NULL`.
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `state` NULL or writable; `*state` NULL or a live handle of this FMU.
 pub unsafe fn free_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
-    _state: *mut sys::fmi2FMUstate,
+    state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard::<M>(c, Func::FreeFMUstate, |inst| inst.unsupported(NO_STATE)) }
+    unsafe {
+        guard::<M>(c, Func::FreeFMUstate, |_inst| {
+            if state.is_null() {
+                return Ok(Status::Ok);
+            }
+            let slot = out_ptr(state, "FMUstate")?;
+            if slot.is_null() {
+                return Ok(Status::Ok);
+            }
+            let h = handle::<M>(*slot)?;
+            h.magic = 0;
+            drop(Box::from_raw(h as *mut StateHandle<M>));
+            *slot = std::ptr::null_mut();
+            Ok(Status::Ok)
+        })
+    }
 }
 
 /// `fmi2SerializedFMUstateSize`.
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `state` a live handle of this FMU; `size` NULL or writable.
 pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
     c: sys::fmi2Component,
-    _state: sys::fmi2FMUstate,
-    _size: *mut usize,
+    state: sys::fmi2FMUstate,
+    size: *mut usize,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard::<M>(c, Func::SerializedFMUstateSize, |inst| {
-            inst.unsupported(NO_STATE)
+        guard::<M>(c, Func::SerializedFMUstateSize, |_inst| {
+            let out = out_ptr(size, "size")?;
+            let blob = encode(M::GUID, &handle::<M>(state)?.snapshot).map_err(FmiError::error)?;
+            *out = blob.len();
+            Ok(Status::Ok)
         })
     }
 }
 
-/// `fmi2SerializeFMUstate`.
+/// `fmi2SerializeFMUstate`: writes the blob into a buffer of at least
+/// `fmi2SerializedFMUstateSize` bytes.
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `state` a live handle of this FMU; `bytes` NULL or `size` writable bytes.
 pub unsafe fn serialize_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
-    _state: sys::fmi2FMUstate,
-    _bytes: *mut sys::fmi2Byte,
-    _size: usize,
+    state: sys::fmi2FMUstate,
+    bytes: *mut sys::fmi2Byte,
+    size: usize,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard::<M>(c, Func::SerializeFMUstate, |inst| {
-            inst.unsupported(NO_STATE)
+        guard::<M>(c, Func::SerializeFMUstate, |_inst| {
+            let blob = encode(M::GUID, &handle::<M>(state)?.snapshot).map_err(FmiError::error)?;
+            if size < blob.len() {
+                return Err(FmiError::error(format!(
+                    "buffer of {size} bytes is smaller than the serialized FMU state ({} bytes)",
+                    blob.len()
+                )));
+            }
+            let out = output(bytes, blob.len(), "serializedState")?;
+            for (o, b) in out.iter_mut().zip(&blob) {
+                *o = *b as sys::fmi2Byte;
+            }
+            Ok(Status::Ok)
         })
     }
 }
 
-/// `fmi2DeSerializeFMUstate`.
+/// `fmi2DeSerializeFMUstate`: checks the blob completely, then creates a
+/// handle (or overwrites `*state`).
 ///
 /// # Safety
-/// `c` is NULL or a live instance.
+/// `bytes` NULL or `size` readable bytes; `state` NULL or writable, `*state`
+/// NULL or a live handle of this FMU.
 pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
-    _bytes: *const sys::fmi2Byte,
-    _size: usize,
-    _state: *mut sys::fmi2FMUstate,
+    bytes: *const sys::fmi2Byte,
+    size: usize,
+    state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
-            inst.unsupported(NO_STATE)
+            let slot = out_ptr(state, "FMUstate")?;
+            let raw = input(bytes, size, "serializedState")?;
+            let blob: Vec<u8> = raw.iter().map(|&b| b as u8).collect();
+            let snapshot: Snapshot<M> = decode(M::GUID, &blob).map_err(FmiError::error)?;
+            inst.check_snapshot(&snapshot)?;
+            if slot.is_null() {
+                *slot = new_handle(snapshot);
+            } else {
+                handle::<M>(*slot)?.snapshot = snapshot;
+            }
+            Ok(Status::Ok)
         })
     }
 }

@@ -10,6 +10,7 @@ use model_description::{BaseType, Causality, VarType, Variability};
 
 use crate::logger::{Logger, Status};
 use crate::model::{FmuModel, StepFailure};
+use crate::snapshot::Snapshot;
 use crate::state::ModelState;
 use crate::values::{Layout, Values, check_integer, check_real, check_settable};
 
@@ -43,7 +44,7 @@ impl FmiError {
 pub type CallResult = Result<Status, FmiError>;
 
 /// Experiment set by `fmi2SetupExperiment`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Experiment {
     /// Start time [s].
     pub start_time: f64,
@@ -509,6 +510,90 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
+    // ---- FMU state -----------------------------------------------------------
+
+    /// A snapshot of everything that determines the instance's future.
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            state: self.state,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            outputs_current: self.outputs_current,
+            terminate_requested: self.terminate_requested,
+            experiment: self.experiment,
+            values: self.values.clone(),
+            model: self.model.clone(),
+        }
+    }
+
+    /// Whether `s` fits this FMU: value counts of the table, finite Reals,
+    /// a model exactly when the mode needs one, the model's own check.
+    pub fn check_snapshot(&self, s: &Snapshot<M>) -> Result<(), FmiError> {
+        for ty in [BaseType::Real, BaseType::Integer, BaseType::Boolean] {
+            let (have, want) = (s.values.count_of(ty), self.layout.count(ty));
+            if have != want {
+                return Err(FmiError::error(format!(
+                    "FMU state has {have} {} values, this FMU has {want}",
+                    ty.as_str()
+                )));
+            }
+        }
+        if let Some(bad) = s.values.real.iter().position(|x| !x.is_finite()) {
+            let name = self
+                .layout
+                .variable(BaseType::Real, bad as u32)
+                .map_or("?", |v| v.name);
+            return Err(FmiError::error(format!(
+                "FMU state: value of '{name}' is not finite"
+            )));
+        }
+        if ![s.time, s.last_successful_time]
+            .iter()
+            .all(|t| t.is_finite())
+        {
+            return Err(FmiError::error("FMU state: time is not finite"));
+        }
+        let needs_model = matches!(
+            s.state,
+            ModelState::StepComplete | ModelState::StepFailed | ModelState::Terminated
+        );
+        if needs_model && s.model.is_none() {
+            return Err(FmiError::error(format!(
+                "FMU state in mode {} carries no model",
+                s.state
+            )));
+        }
+        if matches!(s.state, ModelState::StepInProgress | ModelState::Fatal) {
+            return Err(FmiError::error(format!(
+                "FMU state in mode {} cannot be restored",
+                s.state
+            )));
+        }
+        if let Some(m) = &s.model {
+            m.check_restored(&s.values)
+                .map_err(|e| FmiError::error(format!("FMU state: {}", e.0)))?;
+        }
+        Ok(())
+    }
+
+    /// Continue from `s` (checked first): `fmi2SetFMUstate`.
+    pub fn restore(&mut self, s: &Snapshot<M>) -> CallResult {
+        self.check_snapshot(s)?;
+        self.state = s.state;
+        self.time = s.time;
+        self.last_successful_time = s.last_successful_time;
+        self.outputs_current = s.outputs_current;
+        self.terminate_requested = s.terminate_requested;
+        self.experiment = s.experiment;
+        self.values = s.values.clone();
+        self.model = s.model.clone();
+        self.logger.event(&format!(
+            "fmi2SetFMUstate: restored mode {} at t = {}",
+            self.state, self.time
+        ));
+        Ok(Status::Ok)
+    }
+
     /// Unsupported optional functions: an error naming the capability flag.
     pub fn unsupported(&mut self, what: &str) -> CallResult {
         Err(FmiError::error(format!("not supported: {what}")))
@@ -529,6 +614,15 @@ impl<M: FmuModel> Instance<M> {
 }
 
 impl Values {
+    /// Number of values of base type `ty`.
+    pub fn count_of(&self, ty: BaseType) -> usize {
+        match ty {
+            BaseType::Real => self.real.len(),
+            BaseType::Integer => self.integer.len(),
+            BaseType::Boolean => self.boolean.len(),
+        }
+    }
+
     /// An empty store (placeholder when no rollback copy is needed).
     pub(crate) fn empty() -> Values {
         Values {

@@ -14,6 +14,7 @@ mod guard;
 pub mod instance;
 pub mod logger;
 pub mod model;
+pub mod snapshot;
 pub mod state;
 pub mod uri;
 pub mod values;

@@ -34,7 +34,12 @@ pub enum StepFailure {
 /// The export layer owns a [`Values`] store built from `INFO.variables`; it
 /// checks every `fmi2Set*` against the table (causality, variability, state,
 /// finiteness, bounds) before the model ever sees a value.
-pub trait FmuModel: Sized + 'static {
+///
+/// The model is plain data (`Clone`, serde): an FMU state is a copy of it,
+/// and a serialised FMU state its bincode encoding.
+pub trait FmuModel:
+    Sized + Clone + serde::Serialize + serde::de::DeserializeOwned + 'static
+{
     /// The variable table and FMU metadata (the same `const` that `build.rs`
     /// turned into `modelDescription.xml`).
     const INFO: &'static FmuInfo;
@@ -58,6 +63,13 @@ pub trait FmuModel: Sized + 'static {
     /// A tunable parameter was set in Step Mode; `values` holds the new
     /// values. On error the export layer restores the previous values.
     fn tunables_changed(&mut self, values: &Values) -> Result<(), ModelError> {
+        let _ = values;
+        Ok(())
+    }
+
+    /// Check a model decoded from a serialised FMU state (after its checksum
+    /// matched) before it replaces the instance's model.
+    fn check_restored(&self, values: &Values) -> Result<(), ModelError> {
         let _ = values;
         Ok(())
     }

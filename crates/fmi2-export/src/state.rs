@@ -5,7 +5,7 @@ use std::fmt;
 
 /// Instance states. `S` (no instance) is not a state of an instance: an
 /// instance exists from `fmi2Instantiate` to `fmi2FreeInstance`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum ModelState {
     /// After `fmi2Instantiate` or `fmi2Reset` (I).
     Instantiated,

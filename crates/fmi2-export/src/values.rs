@@ -7,7 +7,7 @@ use crate::state::ModelState;
 
 /// Current values of all variables, indexed by value reference within each
 /// base type.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Values {
     /// fmi2Real values.
     pub real: Vec<f64>,
@@ -114,6 +114,15 @@ impl Layout {
             BaseType::Boolean => &self.boolean,
         };
         rows.get(vr as usize).map(|&i| &self.table[i])
+    }
+
+    /// Number of variables of base type `ty`.
+    pub fn count(&self, ty: BaseType) -> usize {
+        match ty {
+            BaseType::Real => self.real.len(),
+            BaseType::Integer => self.integer.len(),
+            BaseType::Boolean => self.boolean.len(),
+        }
     }
 
     /// The variable for `vr`, or a message saying why there is none (naming

@@ -282,6 +282,71 @@ impl<'a> Instance<'a> {
     }
 }
 
+/// An FMU state handle of an instance (freed by [`Instance::free_state`]).
+pub type State = sys::fmi2FMUstate;
+
+// The test host passes handles through unchecked on purpose: validating a
+// NULL, freed or foreign handle is the FMU's job, and the tests check it.
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
+impl Instance<'_> {
+    /// `fmi2GetFMUstate` into a new handle.
+    pub fn get_state(&self) -> (u32, State) {
+        let mut s: State = std::ptr::null_mut();
+        // SAFETY: valid out pointer.
+        let r = unsafe { f(self.api.get_fmu_state)(self.c, &mut s) };
+        (r, s)
+    }
+
+    /// `fmi2GetFMUstate` into an existing handle.
+    pub fn get_state_into(&self, s: &mut State) -> u32 {
+        // SAFETY: valid out pointer holding a handle of this FMU.
+        unsafe { f(self.api.get_fmu_state)(self.c, s) }
+    }
+
+    /// `fmi2SetFMUstate`.
+    pub fn set_state(&self, s: State) -> u32 {
+        // SAFETY: a handle of this FMU (or NULL, which must be refused).
+        unsafe { f(self.api.set_fmu_state)(self.c, s) }
+    }
+
+    /// `fmi2FreeFMUstate`; sets `*s` to NULL.
+    pub fn free_state(&self, s: &mut State) -> u32 {
+        // SAFETY: valid pointer to a handle or NULL.
+        unsafe { f(self.api.free_fmu_state)(self.c, s) }
+    }
+
+    /// `fmi2SerializedFMUstateSize` then `fmi2SerializeFMUstate`.
+    pub fn serialize(&self, s: State) -> (u32, Vec<u8>) {
+        let mut size = 0usize;
+        // SAFETY: valid out pointer.
+        let r = unsafe { f(self.api.serialized_fmu_state_size)(self.c, s, &mut size) };
+        if r != OK {
+            return (r, Vec::new());
+        }
+        let mut buf = vec![0u8; size];
+        // SAFETY: buffer of `size` bytes.
+        let r = unsafe {
+            f(self.api.serialize_fmu_state)(self.c, s, buf.as_mut_ptr() as *mut sys::fmi2Byte, size)
+        };
+        (r, buf)
+    }
+
+    /// `fmi2DeSerializeFMUstate` into a new handle.
+    pub fn deserialize(&self, bytes: &[u8]) -> (u32, State) {
+        let mut s: State = std::ptr::null_mut();
+        // SAFETY: `bytes.len()` readable bytes, valid out pointer.
+        let r = unsafe {
+            f(self.api.deserialize_fmu_state)(
+                self.c,
+                bytes.as_ptr() as *const sys::fmi2Byte,
+                bytes.len(),
+                &mut s,
+            )
+        };
+        (r, s)
+    }
+}
+
 impl Drop for Instance<'_> {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once.

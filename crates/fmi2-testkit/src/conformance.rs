@@ -391,20 +391,36 @@ pub fn debug_logging_categories(s: Subject) {
     assert!(host.messages().is_empty());
 }
 
-/// FMU state, cancel, status queries: errors or statuses as documented.
+/// Directional derivatives, cancel, status queries: errors or statuses as
+/// documented.
 pub fn optional_functions(s: Subject) {
     let host = Host::new();
     let api = s.api;
     let f = s.new_instance(&host, "opt");
     f.initialize();
-    let mut state: sys::fmi2FMUstate = std::ptr::null_mut();
-    // SAFETY: live instance, valid out pointer.
-    assert_eq!(
-        unsafe { api.get_fmu_state.expect("fn")(f.c, &mut state) },
-        ERROR
-    );
+    let vr = [s.output];
+    let mut dv = [0.0];
+    // SAFETY: live instance, arrays of length 1.
+    let r = unsafe {
+        api.get_directional_derivative.expect("fn")(
+            f.c,
+            vr.as_ptr(),
+            1,
+            vr.as_ptr(),
+            1,
+            dv.as_ptr(),
+            dv.as_mut_ptr(),
+        )
+    };
+    assert_eq!(r, ERROR);
     assert!(
-        host.has(ERROR, &["fmi2GetFMUstate", "canGetAndSetFMUstate"]),
+        host.has(
+            ERROR,
+            &[
+                "fmi2GetDirectionalDerivative",
+                "providesDirectionalDerivative"
+            ]
+        ),
         "{}",
         host.dump()
     );
@@ -568,6 +584,153 @@ pub fn platform_and_version(s: Subject) {
     }
 }
 
+/// Drive an instance to StepComplete, set the input, step `n` times from `t`.
+fn run<'a>(f: &Instance<'a>, s: &Subject, t0: f64, n: usize, value: f64) -> f64 {
+    let mut t = t0;
+    for _ in 0..n {
+        assert_eq!(f.set_real(&[s.input.0], &[value]), OK);
+        let r = f.do_step(t, 0.01);
+        assert_eq!(r, OK, "doStep at t = {t}");
+        t += 0.01;
+    }
+    t
+}
+
+fn all_reals<'a>(f: &Instance<'a>, count: u32) -> Vec<f64> {
+    let vrs: Vec<u32> = (1..count).collect();
+    f.get_real(&vrs).1
+}
+
+/// Number of Real variables, probed on a scratch instance (the first unknown
+/// value reference puts that instance into the Error state).
+fn real_count(s: &Subject, host: &Host) -> u32 {
+    let probe = s.new_instance(host, "probe");
+    probe.initialize();
+    (1..10_000)
+        .find(|&vr| probe.get_real(&[vr]).0 != OK)
+        .unwrap_or(10_000)
+}
+
+/// Rollback: save, step, restore, step again gives bit-identical values;
+/// restoring also leaves the Error state; handles are reused and freed.
+pub fn fmu_state_rollback(s: Subject) {
+    let host = Host::new();
+    let f = s.new_instance(&host, "rollback");
+    f.initialize();
+    let n_real = real_count(&s, &host);
+    let t = run(&f, &s, 0.0, 50, s.input.1);
+    let (r, mut saved) = f.get_state();
+    assert_eq!(r, OK);
+    let end = run(&f, &s, t, 80, s.input.1 * 0.5);
+    let first = all_reals(&f, n_real);
+    assert_eq!(f.set_state(saved), OK, "{}", host.dump());
+    let end2 = run(&f, &s, t, 80, s.input.1 * 0.5);
+    assert_eq!(end, end2);
+    assert_eq!(all_reals(&f, n_real), first, "bit-identical after rollback");
+    // an error state is left by restoring
+    assert_eq!(f.do_step(123.0, 0.01), ERROR);
+    assert_eq!(f.set_state(saved), OK);
+    run(&f, &s, t, 80, s.input.1 * 0.5);
+    assert_eq!(all_reals(&f, n_real), first);
+    // reuse the handle, then free it twice (the second sees NULL)
+    assert_eq!(f.get_state_into(&mut saved), OK);
+    assert_eq!(f.free_state(&mut saved), OK);
+    assert!(saved.is_null());
+    assert_eq!(f.free_state(&mut saved), OK);
+    assert_eq!(f.set_state(std::ptr::null_mut()), ERROR);
+    assert!(host.has(ERROR, &["fmi2SetFMUstate", "FMUstate is NULL"]));
+    // a state saved in Initialization Mode restores that mode
+    let g = s.new_instance(&host, "init-state");
+    g.setup(0.0, None);
+    g.enter_init();
+    let (_, mut st) = g.get_state();
+    g.exit_init();
+    assert_eq!(g.do_step(0.0, 0.01), OK);
+    assert_eq!(g.set_state(st), OK);
+    assert_eq!(g.exit_init(), OK, "back in Initialization Mode");
+    assert_eq!(g.free_state(&mut st), OK);
+}
+
+/// Serialise, deserialise into another instance, continue: identical.
+pub fn fmu_state_serialization(s: Subject) {
+    let host = Host::new();
+    let n_real = real_count(&s, &host);
+    let a = s.new_instance(&host, "a");
+    a.initialize();
+    let t = run(&a, &s, 0.0, 40, s.input.1);
+    let (_, mut st) = a.get_state();
+    let (r, blob) = a.serialize(st);
+    assert_eq!(r, OK);
+    assert_eq!(a.free_state(&mut st), OK);
+    run(&a, &s, t, 60, s.input.1);
+    let b = s.new_instance(&host, "b");
+    let (r, mut st_b) = b.deserialize(&blob);
+    assert_eq!(r, OK, "{}", host.dump());
+    assert_eq!(b.set_state(st_b), OK);
+    run(&b, &s, t, 60, s.input.1);
+    assert_eq!(all_reals(&b, n_real), all_reals(&a, n_real));
+    assert_eq!(b.free_state(&mut st_b), OK);
+    // the blob is deterministic
+    let (_, st2) = b.deserialize(&blob);
+    let (_, blob2) = b.serialize(st2);
+    assert_eq!(blob, blob2);
+}
+
+/// Corrupted, truncated, extended, empty and foreign blobs are refused with
+/// a message and change nothing.
+pub fn fmu_state_refusals(s: Subject) {
+    let host = Host::new();
+    let f = s.new_instance(&host, "blob");
+    f.initialize();
+    run(&f, &s, 0.0, 10, s.input.1);
+    let (_, st) = f.get_state();
+    let (_, blob) = f.serialize(st);
+    let mut cases: Vec<(String, Vec<u8>, &str)> = vec![
+        ("empty".into(), vec![], "truncated"),
+        (
+            "truncated".into(),
+            blob[..blob.len() - 1].to_vec(),
+            "expected payload",
+        ),
+        (
+            "extended".into(),
+            [blob.as_slice(), &[0u8]].concat(),
+            "expected payload",
+        ),
+        (
+            "magic".into(),
+            [b"XXXXXXXX".as_slice(), &blob[8..]].concat(),
+            "wrong magic",
+        ),
+        ("header only".into(), blob[..20].to_vec(), "truncated"),
+    ];
+    let mut version = blob.clone();
+    version[8] ^= 0x02;
+    cases.push(("version".into(), version, "layout version"));
+    let mut guid = blob.clone();
+    guid[17] ^= 0x01;
+    cases.push(("guid".into(), guid, "belongs to GUID"));
+    let header = 8 + 4 + 4 + s.guid.len() + 8;
+    for pos in [header + 3, blob.len() / 2, blob.len() - 40, blob.len() - 1] {
+        let mut flipped = blob.clone();
+        flipped[pos] ^= 0x10;
+        cases.push((format!("bit flip at {pos}"), flipped, "checksum"));
+    }
+    for (name, bytes, why) in cases {
+        host.take();
+        let (r, h) = f.deserialize(&bytes);
+        assert_eq!(r, ERROR, "{name}");
+        assert!(h.is_null(), "{name}: no handle");
+        assert!(
+            host.has(ERROR, &["fmi2DeSerializeFMUstate", why]),
+            "{name}: {}",
+            host.dump()
+        );
+        assert_eq!(f.reset(), OK);
+        f.initialize();
+    }
+}
+
 /// One `#[test]` per check for a subject: `fmi2_testkit::conformance_tests!(subject());`
 #[macro_export]
 macro_rules! conformance_tests {
@@ -576,7 +739,8 @@ macro_rules! conformance_tests {
             instantiate_refusals, resource_uris, null_logger, unknown_value_reference,
             non_finite_inputs, bad_step_sizes_and_times, illegal_call_sequences, reset_everywhere,
             logger_format, debug_logging_categories, optional_functions, null_arguments,
-            injected_panics, platform_and_version);
+            injected_panics, platform_and_version, fmu_state_rollback, fmu_state_serialization,
+            fmu_state_refusals);
     };
     (@each $subject:expr; $($name:ident),*) => {
         $(

@@ -11,7 +11,7 @@ use std::sync::Mutex;
 
 mod api;
 pub mod conformance;
-pub use api::{Api, DISCARD, ERROR, Instance, OK, WARNING};
+pub use api::{Api, DISCARD, ERROR, Instance, OK, State, WARNING};
 pub use conformance::Subject;
 
 pub use fmi_sys::fmi2 as sys;

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Prepare a fresh Debian machine for this project (idempotent):
 #   * Debian packages: libclang-dev (bindgen in fmi-sys), gcc, binutils (nm,
-#     objdump), python3-venv; installed with apt-get when run as root or with
-#     sudo, otherwise the exact missing packages are named and it stops;
+#     objdump), python3-venv, libtbb12 (Ecos, through ecospy); installed with
+#     apt-get when run as root or with sudo, otherwise the exact missing
+#     packages are named and it stops;
 #   * Rust: cargo must be on PATH (https://rustup.rs); it is not installed here;
 #   * Python: .venv with the pinned requirements.txt.
 set -euo pipefail
@@ -24,6 +25,7 @@ command -v cc >/dev/null 2>&1 || missing+=(gcc)
 command -v nm >/dev/null 2>&1 && command -v objdump >/dev/null 2>&1 || missing+=(binutils)
 command -v python3 >/dev/null 2>&1 || missing+=(python3)
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=(python3-venv)
+/sbin/ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' || missing+=(libtbb12)
 
 if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1; then sudo="sudo"; else

@@ -1,6 +1,7 @@
 """The packaged archives themselves: ZIP layout, exported symbols, glibc
 requirement, and silence on stdout/stderr."""
 
+import pathlib
 import re
 import subprocess
 import sys
@@ -66,6 +67,20 @@ def test_glibc_requirement(fmu, tmp_path):
     versions = {tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", out)}
     print(ident, "needs GLIBC", ".".join(map(str, max(versions))))
     assert max(versions) <= MAX_GLIBC
+
+
+def test_fmu_manipulation_toolbox_check_is_clean(fmu):
+    """`fmutool -input X.fmu -check` (fmu-manipulation-toolbox 2.0): generic
+    conformity and semantic checks against FMI 2.0."""
+    path, _ = fmu
+    fmutool = pathlib.Path(sys.executable).with_name("fmutool")
+    run = subprocess.run([str(fmutool), "-input", str(path), "-check"], capture_output=True,
+                         text=True)
+    text = run.stdout + run.stderr
+    assert run.returncode == 0, text
+    assert "This FMU seems to be compliant with FMI-2.0." in text
+    assert "No semantic error against the FMI-2 standard." in text
+    assert not any(level in text for level in ("ERROR", "WARNING")), text
 
 
 def test_nothing_is_printed_by_the_fmu(fmu):

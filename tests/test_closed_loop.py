@@ -26,13 +26,7 @@ def runs(plant_fmu, controller_fmu):
         key = (name, coupling)
         if key not in cache:
             sc = SCENARIOS[name]
-            setup = sc.build(dist)
-            setup.sim.coupling = coupling
-            try:
-                data = setup.sim.run(sc.stop_time, sc.step, setup.start_values, setup.signals,
-                                     setup.record)
-            finally:
-                setup.sim.close()
+            data = sc.build(dist).run(sc.stop_time, sc.step, coupling)
             cache[key] = (data, closed_loop_metrics(data, z_ref=sc.z_target))
         return cache[key]
     return run

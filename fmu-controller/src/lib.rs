@@ -91,10 +91,19 @@ pub mod vr {
     pub const u_min: u32 = vr_of(T, "u_min", Real);
 }
 
-/// The FMU model: the controller and its last output.
+/// The FMU model: the controller, its clock and its last output.
+///
+/// The controller's time is the start time plus the sum of the step sizes,
+/// not the master's `currentCommunicationPoint` (checked to agree within
+/// 1e-9 by the export layer): masters compute communication points
+/// differently (`k h`, `t += h`, integer nanoseconds) and differ in the last
+/// bits, and the sliding-mode observer's `sgn` would turn such differences
+/// into visible ones. With the same step sizes every master then gets
+/// bit-identical results.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ControllerFmu {
     controller: Controller,
+    clock: f64,
     out: Output,
 }
 
@@ -199,7 +208,11 @@ impl FmuModel for ControllerFmu {
         let mut controller = Controller::new(p, &m, &r).map_err(|e| ModelError(e.to_string()))?;
         // The outputs at the start: the command the controller applies at t0.
         let out = controller.command(start_time, p.design_step, &m, &r);
-        Ok(ControllerFmu { controller, out })
+        Ok(ControllerFmu {
+            controller,
+            clock: start_time,
+            out,
+        })
     }
 
     fn write_outputs(&self, v: &mut Values) {
@@ -234,12 +247,13 @@ impl FmuModel for ControllerFmu {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
         self.controller
             .check_step(h)
             .map_err(StepFailure::Discard)?;
         let (m, r) = (measurements(v), references(v));
-        self.out = self.controller.step(t, h, &m, &r);
+        self.out = self.controller.step(self.clock, h, &m, &r);
+        self.clock += h;
         Ok(())
     }
 }

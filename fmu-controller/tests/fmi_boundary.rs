@@ -80,6 +80,8 @@ fn outputs_equal_the_library_controller_bit_for_bit() {
     );
     assert_eq!(fmu.exit_init(), OK);
     let h = 0.01;
+    // The FMU's clock is the sum of the step sizes, not k h.
+    let mut clock = 0.0;
     for k in 0..300 {
         let t = f64::from(k) * h;
         let m = Measurements {
@@ -90,7 +92,8 @@ fn outputs_equal_the_library_controller_bit_for_bit() {
         };
         assert_eq!(fmu.set_real(&[vr::u, vr::z], &[m.u, m.z]), OK);
         assert_eq!(fmu.do_step(t, h), OK, "{}", host.dump());
-        let o = lib.step(t, h, &m, &r);
+        let o = lib.step(clock, h, &m, &r);
+        clock += h;
         assert_eq!(fmu.get_real(&OUTPUTS), (OK, flatten(&o)), "step {k}");
         assert_eq!(
             fmu.get_boolean(&[vr::depth_active]),

@@ -27,13 +27,8 @@ def run(names, dist: Path, out: Path):
     table = {}
     for name in names:
         sc = SCENARIOS[name]
-        setup = sc.build(dist)
         t0 = time.perf_counter()
-        try:
-            data = setup.sim.run(sc.stop_time, sc.step, setup.start_values, setup.signals,
-                                 setup.record)
-        finally:
-            setup.sim.close()
+        data = sc.build(dist).run(sc.stop_time, sc.step)
         wall = time.perf_counter() - t0
         d = out / name
         d.mkdir(exist_ok=True)

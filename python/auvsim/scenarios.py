@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import reference as ref
-from .master import CoSimulation, Fmu
+from .master import CoSimulation, Fmu, Signal
 
 PLANT_STATES = ["u", "w", "q", "theta", "z", "x"]
 CONTROLLER_OUTPUTS = ["F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat", "z_d", "e_u",
@@ -45,11 +45,26 @@ LOOP = [
 
 
 @dataclass
-class Setup:
-    sim: CoSimulation
-    start_values: dict
-    signals: dict
-    record: dict
+class System:
+    """A co-simulation described independently of any master: FMU archives
+    by instance name, connections ``"a.x -> b.y"``, start values, input
+    signals (functions of time, sampled at each communication point),
+    variables to record, and the Gauss-Seidel order."""
+    fmus: dict[str, Path]
+    connections: list[str]
+    order: list[str]
+    start_values: dict[str, dict]
+    signals: dict[str, dict[str, Signal]]
+    record: dict[str, list[str]]
+
+    def run(self, stop_time: float, step: float, coupling: str = "gauss-seidel"):
+        """Run with the project's fmpy master; returns the recorded array."""
+        sim = CoSimulation({n: Fmu(p, n) for n, p in self.fmus.items()}, self.connections,
+                           order=self.order, coupling=coupling)
+        try:
+            return sim.run(stop_time, step, self.start_values, self.signals, self.record)
+        finally:
+            sim.close()
 
 
 @dataclass
@@ -57,7 +72,7 @@ class Scenario:
     name: str
     description: str
     stop_time: float
-    build: Callable[[Path], Setup]
+    build: Callable[[Path], System]
     plots: list[str] = field(default_factory=list)
     step: float = 0.01
     closed_loop: bool = False
@@ -92,11 +107,8 @@ def profile(t):
 
 
 def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth_profile=False):
-    def build(dist: Path) -> Setup:
-        plant = Fmu(dist / "AuvPlant.fmu", "plant")
-        controller = Fmu(dist / "AuvController.fmu", "controller")
-        sim = CoSimulation({"controller": controller, "plant": plant}, LOOP,
-                           order=["controller", "plant"])
+    def build(dist: Path) -> System:
+        fmus = {"controller": dist / "AuvController.fmu", "plant": dist / "AuvPlant.fmu"}
         signals = {"controller": {"u_ref": lambda t: 2.0}}
         if depth_profile:
             signals["controller"].update({
@@ -113,7 +125,7 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
             start["controller"]["shape_reference"] = False
         record = {"plant": PLANT_STATES + ["Z_H", "M_P"],
                   "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref"]}
-        return Setup(sim, start, signals, record)
+        return System(fmus, LOOP, ["controller", "plant"], start, signals, record)
     return build
 
 
@@ -123,17 +135,15 @@ def _trim_2ms():
 
 
 def _plant_open_loop(fin: Callable[[float], float] | None = None, disturbed: bool = False):
-    def build(dist: Path) -> Setup:
+    def build(dist: Path) -> System:
         trim = _trim_2ms()
-        plant = Fmu(dist / "AuvPlant.fmu", "plant")
-        sim = CoSimulation({"plant": plant}, [])
         delta = fin or (lambda t: trim["delta"])
         signals = {"plant": {"F_P": lambda t: trim["F_P"], "delta": delta}}
         if disturbed:
             signals["plant"].update(paper_disturbances())
         start = {"plant": {"u0": 2.0, "w0": trim["w"], "theta0": trim["theta"], "z0": 20.0}}
         record = {"plant": PLANT_STATES + ["F_P", "delta", "Z_H", "M_P"]}
-        return Setup(sim, start, signals, record)
+        return System({"plant": dist / "AuvPlant.fmu"}, [], ["plant"], start, signals, record)
     return build
 
 

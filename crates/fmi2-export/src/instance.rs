@@ -84,6 +84,23 @@ pub struct Instance<M: FmuModel> {
     pub(crate) inject_panic_in: Option<crate::state::Func>,
 }
 
+/// The step size the model integrates: `h` rounded to whole nanoseconds for
+/// `1 ns <= h <= 1e6 s` (unchanged outside).
+///
+/// Masters compute step sizes differently (`h`, `t_(k+1) - t_k` from integer
+/// nanoseconds as OSP libcosim does, ...) and differ in the last bits; the
+/// controller's sliding-mode observer turns such differences into visible
+/// ones. On a 1 ns grid every master that means the same step passes the
+/// same `h` to the model, and co-simulations agree bit for bit. The change
+/// of `h` is at most 0.5 ns.
+pub fn model_step(h: f64) -> f64 {
+    if (1e-9..=1e6).contains(&h) {
+        (h * 1e9).round() / 1e9
+    } else {
+        h
+    }
+}
+
 fn within(a: f64, b: f64, scale: f64) -> bool {
     (a - b).abs() <= TIME_TOLERANCE * scale.abs().max(1.0)
 }
@@ -429,7 +446,7 @@ impl<M: FmuModel> Instance<M> {
         let Some(model) = self.model.as_mut() else {
             return Err(FmiError::error("internal error: no model in StepComplete"));
         };
-        match model.do_step(&self.values, tc, h, &self.logger) {
+        match model.do_step(&self.values, tc, model_step(h), &self.logger) {
             Ok(()) => {
                 model.write_outputs(&mut self.values);
                 self.time = t_end;

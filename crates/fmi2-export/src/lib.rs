@@ -20,7 +20,7 @@ pub mod uri;
 pub mod values;
 
 pub use fmi_sys::fmi2 as sys;
-pub use instance::{Experiment, FmiError, Instance, TIME_TOLERANCE};
+pub use instance::{Experiment, FmiError, Instance, TIME_TOLERANCE, model_step};
 pub use logger::{Category, Logger, Status};
 pub use model::{FmuModel, ModelError, StepFailure};
 pub use state::{Func, ModelState};

@@ -55,8 +55,9 @@ pub trait FmuModel:
 
     /// Advance from `t` to `t + h` with the inputs currently in `values`.
     /// `t` and `h` have been checked: finite, `h > 0`, `t` equal to the end of
-    /// the previous step. On failure the model must keep its state from
-    /// before the call.
+    /// the previous step; `h` is the master's step rounded to whole
+    /// nanoseconds ([`crate::model_step`]). On failure the model must keep its
+    /// state from before the call.
     fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Logger)
     -> Result<(), StepFailure>;
 

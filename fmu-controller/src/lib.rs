@@ -205,9 +205,14 @@ impl FmuModel for ControllerFmu {
     fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
         let p = params(v)?;
         let (m, r) = (measurements(v), references(v));
-        let mut controller = Controller::new(p, &m, &r).map_err(|e| ModelError(e.to_string()))?;
-        // The outputs at the start: the command the controller applies at t0.
-        let out = controller.command(start_time, p.design_step, &m, &r);
+        let controller = Controller::new(p, &m, &r).map_err(|e| ModelError(e.to_string()))?;
+        // The outputs at the start: the command the controller would apply at
+        // t0 with these inputs, computed on a copy so that the first
+        // fmi2DoStep arms the funnels with the inputs it actually gets (a
+        // master may change them between initialisation and the first step).
+        let out = controller
+            .clone()
+            .command(start_time, p.design_step, &m, &r);
         Ok(ControllerFmu {
             controller,
             clock: start_time,

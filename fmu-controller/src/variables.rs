@@ -20,8 +20,7 @@ const LAW: i32 = match D.law {
 
 /// Inputs and outputs.
 #[rustfmt::skip]
-const HEAD: [Variable; 23] = [
-    Variable::independent("time", "Simulation time"),
+const HEAD: [Variable; 22] = [
     // --- inputs, sampled at each communication point -----------------------
     Variable::real_input("u", 1.0, "Measured forward speed (eq. 7, y1)").unit("m/s"),
     Variable::real_input("z", 0.0, "Measured depth, positive down (eq. 7, y2)").unit("m"),
@@ -97,12 +96,12 @@ const TAIL: [Variable; 38] = [
     Variable::real_parameter("u_min", D.u_min, "Depth control engages at u >= u_min (fin authority ~ u^2)").unit("m/s").min(1e-3),
 ];
 
-const ALL: [Variable; 23 + COUNT + 38] = concat(
-    concat::<23, COUNT, { 23 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
+const ALL: [Variable; 22 + COUNT + 38] = concat(
+    concat::<22, COUNT, { 22 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
     TAIL,
 );
 
-/// Every variable of the FMU, in modelDescription order: time, inputs,
+/// Every variable of the FMU, in modelDescription order: inputs,
 /// outputs, the internal vehicle model (Table 1, `vehicle-params`), gains,
 /// funnels, observer, limits.
 pub const VARIABLES: &[Variable] = &ALL;

@@ -9,9 +9,8 @@ use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
 /// Default fin-angle limit: 25 deg.
 const DELTA_MAX_DEFAULT: f64 = 25.0f64.to_radians();
 
-/// Time, inputs and outputs.
-const HEAD: [Variable; 11] = [
-    Variable::independent("time", "Simulation time"),
+/// Inputs and outputs.
+const HEAD: [Variable; 10] = [
     // --- inputs (zero-order held over a communication step) -----------------
     Variable::real_input("F_P", 0.0, "Propulsion force along body x (eq. 1, 3)").unit("N"),
     Variable::real_input("delta", 0.0, "Fin (stern plane) angle (eq. 1, 3)")
@@ -108,12 +107,12 @@ const TAIL: [Variable; 11] = [
     .range(1e-6, 1.0),
 ];
 
-const ALL: [Variable; 11 + COUNT + 11] = concat(
-    concat::<11, COUNT, { 11 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
+const ALL: [Variable; 10 + COUNT + 11] = concat(
+    concat::<10, COUNT, { 10 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
     TAIL,
 );
 
-/// Every variable of the FMU, in modelDescription order: time, inputs,
+/// Every variable of the FMU, in modelDescription order: inputs,
 /// outputs, the Table 1 parameters (`vehicle-params`), initial state,
 /// actuator limits, integrator.
 pub const VARIABLES: &[Variable] = &ALL;

@@ -49,6 +49,16 @@ def run(names, dist: Path, out: Path):
         print(md)
 
 
+def export(dist: Path, out: Path):
+    """The documented command behind `python -m auvsim export`."""
+    from .structure import write_osp, write_ssp
+    from .scenarios import SSP_PARAMETER_SETS, SCENARIOS as S
+    system = S["nominal"].build(dist)
+    ssp = write_ssp(system, out / "AuvClosedLoop.ssp", "AuvClosedLoop", SSP_PARAMETER_SETS, 90.0)
+    osp = write_osp(system, out / "osp", SSP_PARAMETER_SETS["nominal"], 0.01, 90.0)
+    return [ssp, osp]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(
         prog="python -m auvsim",
@@ -56,11 +66,20 @@ def main(argv=None):
                     "FMUs in dist/ (build them with `cargo xtask package`).")
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the scenarios")
+    e = sub.add_parser("export", help="write the closed loop as an SSP archive and an OSP-IS "
+                                      "configuration (from the same system description)")
+    e.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
+    e.add_argument("--out", type=Path, default=ROOT / "dist",
+                   help="where AuvClosedLoop.ssp and osp/ are written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     r.add_argument("--out", type=Path, default=ROOT / "out", help="output folder")
     args = ap.parse_args(argv)
+    if args.cmd == "export":
+        for path in export(args.dist, args.out):
+            print(path)
+        return 0
     if args.cmd == "list":
         for s in SCENARIOS.values():
             print(f"{s.name:20s} {s.stop_time:6g} s  {s.description}")

@@ -199,3 +199,15 @@ SCENARIOS: dict[str, Scenario] = {
                  20.0, _plant_open_loop(disturbed=True), ["plant-states"]),
     ]
 }
+
+
+#: Parameter sets written into the SSP archive. The first is applied by
+#: libcosim by default; Ecos applies one by name; fmpy.ssp ignores them (and
+#: gets the same nominal values from the FMUs' start values). SSP 1.0 has no
+#: signal sources, so the disturbances of the robustness scenarios are not
+#: part of the archive.
+SSP_PARAMETER_SETS = {
+    "nominal": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0}},
+    "hydro-0.8": {"controller": {"u_ref": 2.0, "z_ref": 20.0},
+                  "plant": {"u0": 1.0, **scaled_plant(0.8, "hydro")}},
+}

@@ -1,0 +1,220 @@
+"""System structure files generated from one :class:`~auvsim.scenarios.System`:
+
+* an SSP 1.0 archive (``.ssp``): ``SystemStructure.ssd`` with both FMUs under
+  ``resources/``, every output and every connected input as a connector (an
+  unconnected input is left out: fmpy.ssp would drive every input connector,
+  0 when nothing is connected to it), the connections, the
+  units (read from the FMUs' own modelDescription.xml), and named parameter
+  sets as ParameterBindings (the first set is the one libcosim applies by
+  default; Ecos applies a set chosen by name; fmpy.ssp ignores them);
+* an OSP-IS configuration directory (``OspSystemStructure.xml``, the FMUs and
+  one ``<model>_OspModelDescription.xml`` per FMU with variable groups) for
+  OSP libcosim.
+
+The XML is built with lxml's element API, never by string concatenation.
+"""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+from pathlib import Path
+
+from fmpy import read_model_description
+from lxml import etree
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+NSMAP = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
+
+
+def _q(ns, tag):
+    return f"{{{ns}}}{tag}"
+
+
+def _number(x) -> str:
+    return repr(float(x))
+
+
+def _base_unit_attributes(unit):
+    bu = unit.baseUnit
+    attrs = {}
+    for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
+        v = getattr(bu, k, 0) if bu is not None else 0
+        if v:
+            attrs[k] = str(v)
+    if bu is not None and bu.factor not in (None, 1.0):
+        attrs["factor"] = _number(bu.factor)
+    if bu is not None and bu.offset not in (None, 0.0):
+        attrs["offset"] = _number(bu.offset)
+    return attrs
+
+
+def ssd_document(system, name: str, parameter_sets: dict[str, dict[str, dict]],
+                 stop_time: float, fmu_dir: str = "resources"):
+    """The SystemStructure.ssd element tree. ``parameter_sets`` maps a set
+    name to ``{instance: {variable: value}}``; only Real values are written
+    (Ecos' SSP reader mis-reads Integer and Boolean parameter values)."""
+    mds = {n: read_model_description(str(p)) for n, p in system.fmus.items()}
+    root = etree.Element(_q(SSD, "SystemStructureDescription"), nsmap=NSMAP,
+                         version="1.0", name=name)
+    sysel = etree.SubElement(root, _q(SSD, "System"), name=name)
+    elements = etree.SubElement(sysel, _q(SSD, "Elements"))
+    used_units = {}
+    connected = set()
+    for spec in system.connections:
+        right = spec.split("->")[1].strip()
+        connected.add(tuple(right.split(".", 1)))
+    for inst, path in system.fmus.items():
+        md = mds[inst]
+        comp = etree.SubElement(elements, _q(SSD, "Component"), name=inst,
+                                type="application/x-fmu-sharedlibrary",
+                                source=f"{fmu_dir}/{Path(path).name}")
+        connectors = etree.SubElement(comp, _q(SSD, "Connectors"))
+        for v in md.modelVariables:
+            if v.causality not in ("input", "output"):
+                continue
+            if v.causality == "input" and (inst, v.name) not in connected:
+                continue
+            con = etree.SubElement(connectors, _q(SSD, "Connector"), name=v.name,
+                                   kind=v.causality)
+            t = etree.SubElement(con, _q(SSC, v.type))
+            if v.type == "Real" and v.unit:
+                t.set("unit", v.unit)
+                used_units[v.unit] = next(u for u in md.unitDefinitions if u.name == v.unit)
+        bindings = [(set_name, values.get(inst, {})) for set_name, values in parameter_sets.items()]
+        bindings = [(n, vals) for n, vals in bindings if vals]
+        if bindings:
+            pb = etree.SubElement(comp, _q(SSD, "ParameterBindings"))
+            variables = {v.name: v for v in md.modelVariables}
+            for set_name, values in bindings:
+                binding = etree.SubElement(pb, _q(SSD, "ParameterBinding"))
+                pv = etree.SubElement(binding, _q(SSD, "ParameterValues"))
+                ps = etree.SubElement(pv, _q(SSV, "ParameterSet"), version="1.0", name=set_name)
+                params = etree.SubElement(ps, _q(SSV, "Parameters"))
+                for var, value in values.items():
+                    if variables[var].type != "Real":
+                        raise ValueError(f"{inst}.{var}: only Real parameter values are written")
+                    p = etree.SubElement(params, _q(SSV, "Parameter"), name=var)
+                    etree.SubElement(p, _q(SSV, "Real"), value=_number(value))
+    conns = etree.SubElement(sysel, _q(SSD, "Connections"))
+    for spec in system.connections:
+        left, right = (x.strip() for x in spec.split("->"))
+        a, av = left.split(".", 1)
+        b, bv = right.split(".", 1)
+        etree.SubElement(conns, _q(SSD, "Connection"), startElement=a, startConnector=av,
+                         endElement=b, endConnector=bv)
+    if used_units:
+        units = etree.SubElement(root, _q(SSD, "Units"))
+        for uname in sorted(used_units):
+            u = etree.SubElement(units, _q(SSC, "Unit"), name=uname)
+            etree.SubElement(u, _q(SSC, "BaseUnit"), **_base_unit_attributes(used_units[uname]))
+    etree.SubElement(root, _q(SSD, "DefaultExperiment"), startTime="0.0",
+                     stopTime=_number(stop_time))
+    return root
+
+
+def write_ssp(system, path: Path, name: str, parameter_sets: dict, stop_time: float) -> Path:
+    """Write the ``.ssp`` archive: SystemStructure.ssd and resources/*.fmu."""
+    root = ssd_document(system, name, parameter_sets, stop_time)
+    xml = etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", xml)
+        for fmu in system.fmus.values():
+            z.write(fmu, f"resources/{Path(fmu).name}")
+    return path
+
+
+def copy_fmus(system, directory: Path):
+    directory.mkdir(parents=True, exist_ok=True)
+    for fmu in system.fmus.values():
+        shutil.copy2(fmu, directory / Path(fmu).name)
+
+
+OSP_SYSTEM = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+OSP_MODEL = "https://open-simulation-platform.com/OspModelDescription/1.0.0"
+
+#: OSP-IS 1.0 variable-group type of a variable, by its FMI unit, in the
+#: order the OSP-IS schema lists the group elements.
+OSP_GROUP_BY_UNIT = {
+    "N": "Force",
+    "m/s": "LinearVelocity",
+    "m": "LinearDisplacement",
+    "rad": "AngularDisplacement",
+}
+
+
+def osp_model_description(md, names: list[str]):
+    """``<modelName>_OspModelDescription.xml``: one single-variable group per
+    connected variable, named like the variable, typed by its unit."""
+    variables = {v.name: v for v in md.modelVariables}
+    root = etree.Element(f"{{{OSP_MODEL}}}OspModelDescription", nsmap={None: OSP_MODEL},
+                         version="1.0")
+    groups = etree.SubElement(root, f"{{{OSP_MODEL}}}VariableGroups")
+    order = list(OSP_GROUP_BY_UNIT.values())
+    typed = []
+    for name in names:
+        unit = variables[name].unit
+        if unit not in OSP_GROUP_BY_UNIT:
+            raise ValueError(f"{md.modelName}.{name}: no OSP-IS group for unit '{unit}'")
+        typed.append((order.index(OSP_GROUP_BY_UNIT[unit]), name, unit))
+    for _, name, unit in sorted(typed):
+        g = etree.SubElement(groups, f"{{{OSP_MODEL}}}{OSP_GROUP_BY_UNIT[unit]}", name=name)
+        etree.SubElement(g, f"{{{OSP_MODEL}}}Variable", ref=name, unit=unit)
+    return root
+
+
+def write_osp(system, directory: Path, initial_values: dict[str, dict], step: float,
+              stop_time: float) -> Path:
+    """An OSP-IS configuration directory for libcosim: the FMUs,
+    ``OspSystemStructure.xml`` (initial values, fixed-step algorithm,
+    ``VariableGroupConnection`` s) and the OspModelDescription files."""
+    copy_fmus(system, directory)
+    mds = {n: read_model_description(str(p)) for n, p in system.fmus.items()}
+    variables = {n: {v.name: v for v in md.modelVariables} for n, md in mds.items()}
+    root = etree.Element(f"{{{OSP_SYSTEM}}}OspSystemStructure", nsmap={None: OSP_SYSTEM},
+                         version="0.1")
+    for tag, text in (("StartTime", "0.0"), ("EndTime", _number(stop_time)),
+                      ("BaseStepSize", _number(step)), ("Algorithm", "fixedStep")):
+        etree.SubElement(root, f"{{{OSP_SYSTEM}}}{tag}").text = text
+    sims = etree.SubElement(root, f"{{{OSP_SYSTEM}}}Simulators")
+    for inst, path in system.fmus.items():
+        sim = etree.SubElement(sims, f"{{{OSP_SYSTEM}}}Simulator", name=inst,
+                               source=Path(path).name, stepSize=_number(step))
+        values = initial_values.get(inst, {})
+        if values:
+            ivs = etree.SubElement(sim, f"{{{OSP_SYSTEM}}}InitialValues")
+            for var, value in values.items():
+                iv = etree.SubElement(ivs, f"{{{OSP_SYSTEM}}}InitialValue", variable=var)
+                kind = variables[inst][var].type
+                text = {"Real": _number, "Integer": lambda x: str(int(x)),
+                        "Boolean": lambda x: "true" if x else "false"}[kind](value)
+                etree.SubElement(iv, f"{{{OSP_SYSTEM}}}{kind}", value=text)
+    conns = etree.SubElement(root, f"{{{OSP_SYSTEM}}}Connections")
+    grouped: dict[str, list[str]] = {n: [] for n in system.fmus}
+    for spec in system.connections:
+        left, right = (x.strip() for x in spec.split("->"))
+        a, av = left.split(".", 1)
+        b, bv = right.split(".", 1)
+        if variables[a][av].unit in OSP_GROUP_BY_UNIT and variables[b][bv].unit in OSP_GROUP_BY_UNIT:
+            c = etree.SubElement(conns, f"{{{OSP_SYSTEM}}}VariableGroupConnection")
+            etree.SubElement(c, f"{{{OSP_SYSTEM}}}VariableGroup", simulator=a, name=av)
+            etree.SubElement(c, f"{{{OSP_SYSTEM}}}VariableGroup", simulator=b, name=bv)
+            grouped[a].append(av)
+            grouped[b].append(bv)
+        else:
+            c = etree.SubElement(conns, f"{{{OSP_SYSTEM}}}VariableConnection")
+            etree.SubElement(c, f"{{{OSP_SYSTEM}}}Variable", simulator=a, name=av)
+            etree.SubElement(c, f"{{{OSP_SYSTEM}}}Variable", simulator=b, name=bv)
+    config = directory / "OspSystemStructure.xml"
+    config.write_bytes(etree.tostring(root, xml_declaration=True, encoding="UTF-8",
+                                      pretty_print=True))
+    for inst, names in grouped.items():
+        if names:
+            md = mds[inst]
+            doc = osp_model_description(md, sorted(set(names)))
+            (directory / f"{md.modelName}_OspModelDescription.xml").write_bytes(
+                etree.tostring(doc, xml_declaration=True, encoding="UTF-8", pretty_print=True))
+    return directory

@@ -26,7 +26,7 @@ def runs(plant_fmu, controller_fmu):
         key = (name, coupling)
         if key not in cache:
             sc = SCENARIOS[name]
-            data = sc.build(dist).run(sc.stop_time, sc.step, coupling)
+            data = sc.run(dist, coupling)
             cache[key] = (data, closed_loop_metrics(data, z_ref=sc.z_target))
         return cache[key]
     return run

@@ -107,3 +107,22 @@ def test_ssp_runs_in_fmpy_ssp(exported):
     assert abs(z[-1] - 20.0) <= 0.005
     assert np.max(z) - 20.0 <= 0.02
     assert r["controller.funnel_breaches"][-1] == 0
+
+
+def test_container_fmu_validates_and_reproduces_the_runner(exported, plant_fmu):
+    """The closed loop as one FMU (fmu-manipulation-toolbox's fmucontainer,
+    Jacobi inside): validates in fmpy, runs in simulate_fmu, and equals the
+    runner's nominal run in the same coupling."""
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+    container = exported / "AuvClosedLoop.fmu"
+    assert validate_fmu(str(container)) == []
+    r = simulate_fmu(str(container), stop_time=90.0, output_interval=0.01,
+                     logger=lambda *args: None)
+    ref = SCENARIOS["nominal"].build(plant_fmu.parent).run(90.0, 0.01, "jacobi")
+    assert len(r) == len(ref) == N + 1
+    for name in ("u", "w", "q", "theta", "z", "x"):
+        assert np.max(np.abs(r[name] - ref[f"plant.{name}"])) <= 1e-9, name
+    for name in ("F_P", "delta", "e_z", "funnel_z"):
+        assert np.max(np.abs(r[name][1:] - ref[f"controller.{name}"][1:])) <= 1e-9, name
+    assert abs(r["z"][-1] - 20.0) <= 0.005

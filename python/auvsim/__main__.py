@@ -1,4 +1,4 @@
-"""Command line: ``python -m auvsim {list,run}``."""
+"""Command line: ``python -m auvsim {list,export,run}``."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def run(names, dist: Path, out: Path):
     for name in names:
         sc = SCENARIOS[name]
         t0 = time.perf_counter()
-        data = sc.build(dist).run(sc.stop_time, sc.step)
+        data = sc.run(dist)
         wall = time.perf_counter() - t0
         d = out / name
         d.mkdir(exist_ok=True)
@@ -51,12 +51,16 @@ def run(names, dist: Path, out: Path):
 
 def export(dist: Path, out: Path):
     """The documented command behind `python -m auvsim export`."""
-    from .structure import write_osp, write_ssp
-    from .scenarios import SSP_PARAMETER_SETS, SCENARIOS as S
+    from .structure import build_third_party, write_container, write_osp, write_ssp
+    from .scenarios import CONTAINER_INPUTS, CONTAINER_OUTPUTS, SSP_PARAMETER_SETS
+    from .scenarios import SCENARIOS as S
     system = S["nominal"].build(dist)
     ssp = write_ssp(system, out / "AuvClosedLoop.ssp", "AuvClosedLoop", SSP_PARAMETER_SETS, 90.0)
     osp = write_osp(system, out / "osp", SSP_PARAMETER_SETS["nominal"], 0.01, 90.0)
-    return [ssp, osp]
+    container = write_container(system, out / "AuvClosedLoop.fmu", CONTAINER_INPUTS,
+                                CONTAINER_OUTPUTS, 0.01)
+    vehicle = build_third_party(out / "thirdparty")
+    return [ssp, osp, container, vehicle]
 
 
 def main(argv=None):
@@ -66,11 +70,14 @@ def main(argv=None):
                     "FMUs in dist/ (build them with `cargo xtask package`).")
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the scenarios")
-    e = sub.add_parser("export", help="write the closed loop as an SSP archive and an OSP-IS "
-                                      "configuration (from the same system description)")
+    e = sub.add_parser("export", help="write the closed loop as an SSP archive, an OSP-IS "
+                                      "configuration and a container FMU (all from the same "
+                                      "system description), and build the third-party "
+                                      "PythonFMU plant")
     e.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     e.add_argument("--out", type=Path, default=ROOT / "dist",
-                   help="where AuvClosedLoop.ssp and osp/ are written")
+                   help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu and "
+                        "thirdparty/RemusVehicle.fmu are written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")

@@ -13,7 +13,9 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``depth-profile``: a smooth dive to 20 m, hold, climb to 10 m, given with
   its derivatives (reference shaping off), 130 s;
 * ``paper-no-lookahead``, ``paper-reaching-law``: the paper's printed forms
-  (look-ahead l = 0; reaching term divided by F Phi, with hydro x0.8).
+  (look-ahead l = 0; reaching term divided by F Phi, with hydro x0.8);
+* ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
+  plant with other variable and parameter names.
 
 Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
@@ -78,6 +80,19 @@ class Scenario:
     closed_loop: bool = False
     #: Final depth reference for the step-response metrics (None: a trajectory).
     z_target: float | None = 20.0
+    #: Column renames applied to the result (a third-party plant's names to
+    #: the ``plant.*`` names the metrics and plots use).
+    aliases: dict[str, str] = field(default_factory=dict)
+
+    def run(self, dist: Path, coupling: str = "gauss-seidel"):
+        """Build and run; returns the recorded array with ``aliases`` applied."""
+        data = self.build(dist).run(self.stop_time, self.step, coupling)
+        if not self.aliases:
+            return data
+        names = [self.aliases.get(n, n) for n in data.dtype.names]
+        out = data.copy()
+        out.dtype.names = names
+        return out
 
 
 def paper_disturbances():
@@ -147,6 +162,59 @@ def _plant_open_loop(fin: Callable[[float], float] | None = None, disturbed: boo
     return build
 
 
+#: How AuvController is paired with the third-party RemusVehicle FMU
+#: (PythonFMU, other names): the connection table ...
+THIRD_PARTY_CONNECTIONS = [
+    "controller.F_P -> vehicle.propeller_force",
+    "controller.delta -> vehicle.elevator_angle",
+    "vehicle.forward_speed -> controller.u",
+    "vehicle.depth -> controller.z",
+]
+
+#: ... and the parameter table: controller internal-model parameter <-
+#: vehicle parameter (the vehicle's values configure the controller).
+THIRD_PARTY_PARAMETERS = {
+    "W": "weight_N", "B": "buoyancy_N", "m": "mass_kg", "Iyy": "inertia_yy",
+    "xG": "cg_x", "zG": "cg_z", "xB": "cb_x", "zB": "cb_z",
+    "X_qq": "Xqq", "X_udot": "Xudot", "X_wq": "Xwq", "X_qdelta": "Xqde", "X_ww": "Xww",
+    "X_wdelta": "Xwde", "X_deltadelta": "Xdede", "X_uabsu": "Xuu",
+    "Z_qdot": "Zqdot", "Z_wdot": "Zwdot", "Z_uq": "Zuq", "Z_uw": "Zuw", "Z_uudelta": "Zuude",
+    "Z_wabsw": "Zww", "Z_qabsq": "Zqq",
+    "M_qdot": "Mqdot", "M_wdot": "Mwdot", "M_uq": "Muq", "M_uw": "Muw", "M_uudelta": "Muude",
+    "M_wabsw": "Mww", "M_qabsq": "Mqq",
+}
+
+#: The vehicle's outputs under the names the metrics and plots use.
+THIRD_PARTY_ALIASES = {
+    "vehicle.forward_speed": "plant.u", "vehicle.heave_speed": "plant.w",
+    "vehicle.pitch_rate": "plant.q", "vehicle.pitch_angle": "plant.theta",
+    "vehicle.depth": "plant.z", "vehicle.north": "plant.x",
+}
+
+
+def third_party_system(controller: Path, vehicle: Path) -> System:
+    """AuvController driving the RemusVehicle FMU at ``vehicle``: the
+    connection table, the controller's internal model configured from the
+    vehicle's own parameter start values, u_ref = 2 m/s, z_ref = 20 m."""
+    from fmpy import read_model_description
+    starts = {v.name: float(v.start) for v in read_model_description(str(vehicle)).modelVariables
+              if v.causality == "parameter"}
+    controller_start = {ours: starts[theirs] for ours, theirs in THIRD_PARTY_PARAMETERS.items()}
+    record = {"vehicle": [k.split(".", 1)[1] for k in THIRD_PARTY_ALIASES],
+              "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref"]}
+    return System({"controller": controller, "vehicle": vehicle},
+                  THIRD_PARTY_CONNECTIONS, ["controller", "vehicle"],
+                  {"controller": controller_start, "vehicle": {}},
+                  {"controller": {"u_ref": lambda t: 2.0, "z_ref": lambda t: 20.0}}, record)
+
+
+def _third_party(dist: Path) -> System:
+    vehicle = dist / "thirdparty" / "RemusVehicle.fmu"
+    if not vehicle.exists():
+        raise FileNotFoundError(f"{vehicle} is missing: run `python -m auvsim export` first")
+    return third_party_system(dist / "AuvController.fmu", vehicle)
+
+
 _TRIM: dict = {}
 
 
@@ -185,6 +253,9 @@ SCENARIOS: dict[str, Scenario] = {
                  "hydrodynamics x0.8: the depth error reaches its funnel boundary", 90.0,
                  _closed_loop(scaled_plant(0.8, "hydro"), {"reaching_law": 0}, disturbed=True),
                  LOOP_PLOTS, closed_loop=True),
+        Scenario("third-party-plant", "AuvController driving RemusVehicle, a PythonFMU plant "
+                 "with other variable and parameter names, mapped by tables", 90.0,
+                 _third_party, LOOP_PLOTS, closed_loop=True, aliases=THIRD_PARTY_ALIASES),
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",
@@ -211,3 +282,10 @@ SSP_PARAMETER_SETS = {
     "hydro-0.8": {"controller": {"u_ref": 2.0, "z_ref": 20.0},
                   "plant": {"u0": 1.0, **scaled_plant(0.8, "hydro")}},
 }
+
+#: What the container FMU (dist/AuvClosedLoop.fmu) exposes.
+CONTAINER_INPUTS = {"u_ref": "controller.u_ref", "z_ref": "controller.z_ref",
+                    "plant_u0": "plant.u0", "plant_z0": "plant.z0"}
+CONTAINER_OUTPUTS = [f"plant.{s}" for s in PLANT_STATES] + [
+    f"controller.{n}" for n in ("F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat",
+                                "z_d", "e_u", "funnel_u", "e_z", "funnel_z")]

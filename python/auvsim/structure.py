@@ -9,7 +9,11 @@
   default; Ecos applies a set chosen by name; fmpy.ssp ignores them);
 * an OSP-IS configuration directory (``OspSystemStructure.xml``, the FMUs and
   one ``<model>_OspModelDescription.xml`` per FMU with variable groups) for
-  OSP libcosim.
+  OSP libcosim;
+* a container FMU (``AuvClosedLoop.fmu``, fmu-manipulation-toolbox's
+  fmucontainer) holding both FMUs, for masters that take a single FMU;
+* the third-party RemusVehicle FMU (PythonFMU), built from
+  ``python/thirdparty/RemusVehicle.py``.
 
 The XML is built with lxml's element API, never by string concatenation.
 """
@@ -17,6 +21,8 @@ The XML is built with lxml's element API, never by string concatenation.
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -218,3 +224,64 @@ def write_osp(system, directory: Path, initial_values: dict[str, dict], step: fl
             (directory / f"{md.modelName}_OspModelDescription.xml").write_bytes(
                 etree.tostring(doc, xml_declaration=True, encoding="UTF-8", pretty_print=True))
     return directory
+
+
+def write_container(system, path: Path, expose_inputs: dict[str, str],
+                    expose_outputs: list[str], step: float) -> Path:
+    """The closed loop packed as one FMU with fmu-manipulation-toolbox's
+    ``fmucontainer`` (it validates in fmpy; fmpy 0.3.32's own container
+    writer leaves the guid and ModelStructure empty and mis-numbers value
+    references). ``expose_inputs`` maps container names to ``"fmu.var"``,
+    ``expose_outputs`` lists ``"fmu.var"`` (exposed under ``var``).
+
+    The container couples Jacobi-style. Its first FMU is initialised with
+    zeros in its link inputs, so FMUs are listed sources first (the plant,
+    whose outputs depend only on parameters, before the controller)."""
+    import json
+    import tempfile
+
+    order = sorted(system.fmus, key=lambda n: 0 if n == "plant" else 1)
+    fname = {n: Path(p).name for n, p in system.fmus.items()}
+    links = []
+    for spec in system.connections:
+        left, right = (x.strip() for x in spec.split("->"))
+        a, av = left.split(".", 1)
+        b, bv = right.split(".", 1)
+        links.append([fname[a], av, fname[b], bv])
+    config = {
+        "name": path.name,
+        "step_size": step,
+        "auto_link": False, "auto_input": False, "auto_output": False,
+        "auto_parameter": False, "sequential": False,
+        "fmu": [fname[n] for n in order],
+        "link": links,
+        "input": [[name, fname[t.split(".")[0]], t.split(".", 1)[1]]
+                  for name, t in expose_inputs.items()],
+        "output": [[fname[o.split(".")[0]], o.split(".", 1)[1], o.split(".", 1)[1]]
+                   for o in expose_outputs],
+    }
+    fmucontainer = Path(sys.executable).with_name("fmucontainer")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        copy_fmus(system, work)
+        (work / "container.json").write_text(json.dumps(config, indent=2))
+        run = subprocess.run([str(fmucontainer), "-fmu-directory", str(work), "-container",
+                              str(work / "container.json")], capture_output=True, text=True)
+        built = work / path.name
+        if run.returncode != 0 or not built.exists():
+            raise RuntimeError(f"fmucontainer failed:\n{run.stdout}\n{run.stderr}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(str(built), path)
+    return path
+
+
+def build_third_party(out: Path) -> Path:
+    """Build the PythonFMU RemusVehicle into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    pythonfmu = Path(sys.executable).with_name("pythonfmu")
+    source = Path(__file__).resolve().parents[2] / "python" / "thirdparty" / "RemusVehicle.py"
+    run = subprocess.run([str(pythonfmu), "build", "-f", str(source), "-d", str(out),
+                          "--no-external-tool"], capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"pythonfmu build failed:\n{run.stdout}\n{run.stderr}")
+    return out / "RemusVehicle.fmu"

@@ -17,8 +17,10 @@ fi
 missing=()
 has_libclang() {
     [ -n "${LIBCLANG_PATH:-}" ] && return 0
+    # libclang itself, not libclang-cpp (which some base images carry alone)
     compgen -G "/usr/lib/llvm-*/lib/libclang.so*" >/dev/null \
-        || compgen -G "/usr/lib/x86_64-linux-gnu/libclang*.so*" >/dev/null
+        || compgen -G "/usr/lib/x86_64-linux-gnu/libclang.so*" >/dev/null \
+        || compgen -G "/usr/lib/x86_64-linux-gnu/libclang-[0-9]*.so*" >/dev/null
 }
 has_libclang || missing+=(libclang-dev)
 command -v cc >/dev/null 2>&1 || missing+=(gcc)

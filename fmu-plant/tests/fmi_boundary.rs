@@ -22,6 +22,8 @@ fn subject() -> Subject<'static> {
         other_input: (vr::F_P, 3.0),
         output: vr::z,
         fixed_parameter: (vr::u0, 1.7),
+        variables: auv_plant::variables::VARIABLES,
+        output_bounds: None,
     }
 }
 

@@ -154,8 +154,11 @@ impl Vehicle {
         let det23 = m22 * m33 - inertia[(1, 2)] * inertia[(2, 1)];
         if m11 <= 0.0 || m22 <= 0.0 || m33 <= 0.0 || det23 <= 0.0 {
             return Err(ParamError::Inertia(format!(
-                "need m - X_udot > 0, m - Z_wdot > 0, Iyy - M_qdot > 0 and a positive \
-                 heave-pitch determinant; got {m11}, {m22}, {m33}, {det23}"
+                "need m - X_udot > 0, m - Z_wdot > 0, Iyy - M_qdot > 0 and \
+                 (m - Z_wdot)(Iyy - M_qdot) - Z_qdot M_wdot > 0; got {m11}, {m22}, {m33}, \
+                 {det23} (m = {}, X_udot = {}, Z_wdot = {}, Iyy = {}, M_qdot = {}, \
+                 Z_qdot = {}, M_wdot = {})",
+                p.mass, p.x_udot, p.z_wdot, p.iyy, p.m_qdot, p.z_qdot, p.m_wdot
             )));
         }
         let inertia_inv = inertia

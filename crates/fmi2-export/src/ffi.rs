@@ -131,7 +131,9 @@ pub unsafe fn instantiate<M: FmuModel>(
         }
         if fmu_type != sys::fmi2Type_fmi2CoSimulation {
             return fail(format!(
-                "fmuType = {fmu_type} requested, but {} supports only fmi2CoSimulation (1)",
+                "fmuType = {} requested, but {} supports only fmi2CoSimulation (1)",
+                // fmi2Type is a C enum (an int): show what the host passed.
+                fmu_type as i32,
                 M::INFO.model_identifier
             ));
         }
@@ -153,8 +155,14 @@ pub unsafe fn instantiate<M: FmuModel>(
             None => None,
             Some(loc) if loc.is_empty() => None,
             Some(loc) => {
-                let text = loc.to_string_lossy();
-                match resource_directory(&text) {
+                let parsed = match loc.to_str() {
+                    Ok(text) => resource_directory(text).map_err(|e| e.to_string()),
+                    Err(_) => Err(format!(
+                        "'{}' is not UTF-8",
+                        loc.to_string_lossy().escape_debug()
+                    )),
+                };
+                match parsed {
                     Ok(dir) => Some(dir),
                     Err(e) => {
                         logger.status(

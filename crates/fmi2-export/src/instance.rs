@@ -84,6 +84,11 @@ pub struct Instance<M: FmuModel> {
     pub(crate) inject_panic_in: Option<crate::state::Func>,
 }
 
+/// The smallest communication step size accepted, in seconds: the time
+/// resolution of the step grid of [`model_step`]. Smaller steps (including
+/// subnormal ones) are refused with `fmi2Error`.
+pub const MIN_STEP_SIZE: f64 = 1e-9;
+
 /// The step size the model integrates: `h` rounded to whole nanoseconds for
 /// `1 ns <= h <= 1e6 s` (unchanged outside).
 ///
@@ -94,7 +99,7 @@ pub struct Instance<M: FmuModel> {
 /// same `h` to the model, and co-simulations agree bit for bit. The change
 /// of `h` is at most 0.5 ns.
 pub fn model_step(h: f64) -> f64 {
-    if (1e-9..=1e6).contains(&h) {
+    if (MIN_STEP_SIZE..=1e6).contains(&h) {
         (h * 1e9).round() / 1e9
     } else {
         h
@@ -269,17 +274,26 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
-    fn check_known(&self, ty: BaseType, vrs: &[u32]) -> Result<(), FmiError> {
+    /// Check that every value reference is known; returns whether any of
+    /// them is computed by the model (an output, a local or a calculated
+    /// parameter), i.e. whether Initialization-Mode outputs must be current.
+    fn check_known(&self, ty: BaseType, vrs: &[u32]) -> Result<bool, FmiError> {
+        let mut computed = false;
         for &vr in vrs {
-            self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+            let variable = self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+            computed |= matches!(
+                variable.causality,
+                Causality::Output | Causality::Local | Causality::CalculatedParameter
+            );
         }
-        Ok(())
+        Ok(computed)
     }
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.check_known(BaseType::Real, vrs)?;
-        self.refresh_initial_outputs()?;
+        if self.check_known(BaseType::Real, vrs)? {
+            self.refresh_initial_outputs()?;
+        }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
             *slot = self.values.real[vr as usize];
         }
@@ -288,8 +302,9 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.check_known(BaseType::Integer, vrs)?;
-        self.refresh_initial_outputs()?;
+        if self.check_known(BaseType::Integer, vrs)? {
+            self.refresh_initial_outputs()?;
+        }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
             *slot = self.values.integer[vr as usize];
         }
@@ -298,8 +313,9 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
-        self.check_known(BaseType::Boolean, vrs)?;
-        self.refresh_initial_outputs()?;
+        if self.check_known(BaseType::Boolean, vrs)? {
+            self.refresh_initial_outputs()?;
+        }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
             *slot = self.values.boolean[vr as usize];
         }
@@ -427,6 +443,11 @@ impl<M: FmuModel> Instance<M> {
             return Err(FmiError::error(format!(
                 "expected currentCommunicationPoint = {:.17} but was {tc:.17}",
                 self.time
+            )));
+        }
+        if h < MIN_STEP_SIZE {
+            return Err(FmiError::error(format!(
+                "communicationStepSize = {h:e} is below the 1 ns time resolution of this FMU"
             )));
         }
         let t_end = tc + h;

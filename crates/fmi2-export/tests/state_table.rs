@@ -1,40 +1,9 @@
-//! The allowed-state table against FMI 2.0 §4.2.4 as transcribed in the
-//! project's checklist (section B/C), written out independently here.
+//! The export layer's allowed-state table against the independent
+//! transcription of FMI 2.0 §4.2.4 in `fmi2_testkit::table` (checklist
+//! section C).
 
 use fmi2_export::{Func, ModelState};
-
-/// Legal states per function; letters as in the checklist:
-/// I instantiated, N initMode, C stepComplete, P stepInProgress,
-/// F stepFailed, X stepCanceled, T terminated, E error, Z fatal.
-fn legal(func: Func) -> &'static str {
-    match func {
-        Func::SetDebugLogging => "INCPFXTE",
-        // Freeing is accepted everywhere (documented leniency: never leak).
-        Func::FreeInstance => "INCPFXTEZ",
-        Func::SetupExperiment | Func::EnterInitializationMode => "I",
-        Func::ExitInitializationMode => "N",
-        Func::Terminate => "CF",
-        Func::Reset => "INCFXTE",
-        Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => "NCFXTE",
-        Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => "INC",
-        Func::GetFMUstate
-        | Func::SetFMUstate
-        | Func::FreeFMUstate
-        | Func::SerializedFMUstateSize
-        | Func::SerializeFMUstate
-        | Func::DeSerializeFMUstate => "INCFXTE",
-        Func::GetDirectionalDerivative => "NCFXTE",
-        Func::SetRealInputDerivatives => "INC",
-        Func::GetRealOutputDerivatives => "CFXTE",
-        Func::DoStep => "C",
-        Func::CancelStep => "P",
-        Func::GetStatus
-        | Func::GetRealStatus
-        | Func::GetIntegerStatus
-        | Func::GetBooleanStatus
-        | Func::GetStringStatus => "CPFT",
-    }
-}
+use fmi2_testkit::table::{LEGAL, is_legal};
 
 fn letter(s: ModelState) -> char {
     match s {
@@ -55,12 +24,21 @@ fn allowed_states_match_the_standard() {
     let mut checked = 0;
     for func in Func::ALL {
         for state in ModelState::ALL {
-            let want = legal(func).contains(letter(state));
+            let want = is_legal(func.name(), letter(state));
             assert_eq!(func.allowed_in(state), want, "{} in {state}", func.name());
             checked += 1;
         }
     }
     assert_eq!(checked, 31 * 9);
+}
+
+#[test]
+fn both_tables_name_the_same_functions() {
+    let mut ours: Vec<&str> = Func::ALL.iter().map(|f| f.name()).collect();
+    let mut theirs: Vec<&str> = LEGAL.iter().map(|(n, _)| *n).collect();
+    ours.sort_unstable();
+    theirs.sort_unstable();
+    assert_eq!(ours, theirs);
 }
 
 #[test]

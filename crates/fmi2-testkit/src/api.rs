@@ -139,6 +139,33 @@ impl<'a> Instance<'a> {
         (!c.is_null()).then_some(Instance { api, c })
     }
 
+    /// `fmi2Instantiate` with raw byte strings (a NUL is appended to each;
+    /// `None` passes NULL), for names and URIs that are not UTF-8.
+    pub fn instantiate_bytes(
+        api: &'a Api,
+        name: Option<&[u8]>,
+        guid: Option<&[u8]>,
+        resources: Option<&[u8]>,
+        callbacks: &sys::fmi2CallbackFunctions,
+    ) -> Option<Instance<'a>> {
+        let own = |b: Option<&[u8]>| b.map(|b| [b, &[0u8]].concat());
+        let (name, guid, res) = (own(name), own(guid), own(resources));
+        let ptr = |b: &Option<Vec<u8>>| b.as_ref().map_or(std::ptr::null(), |v| v.as_ptr().cast());
+        // SAFETY: NUL-terminated byte strings or NULL, valid callbacks.
+        let c = unsafe {
+            f(api.instantiate)(
+                ptr(&name),
+                sys::fmi2Type_fmi2CoSimulation,
+                ptr(&guid),
+                ptr(&res),
+                callbacks,
+                0,
+                1,
+            )
+        };
+        (!c.is_null()).then_some(Instance { api, c })
+    }
+
     /// A Co-Simulation instance with the right GUID, logging on.
     pub fn new(api: &'a Api, host: &Host, name: &str, guid: &str) -> Instance<'a> {
         Self::instantiate_with(

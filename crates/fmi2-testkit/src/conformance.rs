@@ -5,6 +5,12 @@
 use crate::api::{Api, DISCARD, ERROR, Instance, OK, WARNING};
 use crate::{Host, sys};
 
+pub use crate::state_machine::state_machine_exhaustive;
+
+/// `(value reference, lowest, highest)` of every bounded output, read from
+/// the instance's parameters (e.g. actuator limits).
+pub type OutputBounds = fn(&Instance) -> Vec<(u32, f64, f64)>;
+
 /// What the checks need to know about an FMU.
 #[derive(Clone, Copy)]
 pub struct Subject<'a> {
@@ -20,6 +26,12 @@ pub struct Subject<'a> {
     pub output: u32,
     /// A fixed Real parameter and a legal value for it.
     pub fixed_parameter: (u32, f64),
+    /// The FMU's variable table (the one its modelDescription.xml is
+    /// generated from), for checks over every input and parameter.
+    pub variables: &'a [model_description::Variable],
+    /// Bounds the Real outputs must respect, read from the instance (e.g.
+    /// actuator limits that are parameters): `(vr, lower, upper)`.
+    pub output_bounds: Option<OutputBounds>,
 }
 
 impl<'a> Subject<'a> {
@@ -735,18 +747,94 @@ pub fn fmu_state_refusals(s: Subject) {
 #[macro_export]
 macro_rules! conformance_tests {
     ($subject:expr) => {
-        $crate::conformance_tests!(@each $subject;
+        $crate::conformance_tests!(@each $subject; conformance;
             instantiate_refusals, resource_uris, null_logger, unknown_value_reference,
             non_finite_inputs, bad_step_sizes_and_times, illegal_call_sequences, reset_everywhere,
             logger_format, debug_logging_categories, optional_functions, null_arguments,
             injected_panics, platform_and_version, fmu_state_rollback, fmu_state_serialization,
-            fmu_state_refusals);
+            fmu_state_refusals, state_machine_exhaustive);
+        $crate::conformance_tests!(@each $subject; battery;
+            instantiate_wrong_guid,
+            instantiate_null_guid,
+            instantiate_guid_in_other_case,
+            instantiate_model_exchange,
+            instantiate_invalid_fmu_type,
+            instantiate_null_instance_name,
+            instantiate_blank_instance_name,
+            instantiate_null_callbacks,
+            instantiate_non_utf8_guid,
+            instance_name_non_utf8,
+            instance_name_with_printf_directives,
+            uri_null,
+            uri_empty,
+            uri_file_triple_slash,
+            uri_file_single_slash,
+            uri_file_localhost,
+            uri_percent_encoded,
+            uri_http,
+            uri_relative,
+            uri_bad_percent_escape,
+            uri_non_utf8,
+            null_component_every_function,
+            foreign_component_pointer,
+            null_value_array_with_n,
+            null_vr_array_with_n,
+            zero_length_with_null_arrays,
+            huge_length,
+            null_status_out_pointers,
+            null_fmu_state_out_pointers,
+            bad_serialization_buffers,
+            debug_logging_bad_categories,
+            unknown_real_value_reference,
+            unknown_integer_and_boolean_value_references,
+            string_value_references,
+            wrong_type_value_reference,
+            duplicated_value_reference_in_set,
+            duplicated_value_reference_in_get,
+            set_batch_is_atomic,
+            set_output,
+            set_fixed_parameter_after_initialization,
+            set_fixed_parameter_in_initialization_mode,
+            boolean_values_other_than_zero_and_one,
+            integer_parameter_out_of_range,
+            real_parameter_out_of_range,
+            nan_on_every_input_and_parameter,
+            positive_infinity_on_every_input_and_parameter,
+            negative_infinity_on_every_input_and_parameter,
+            negative_zero_on_every_input_and_parameter,
+            subnormal_on_every_input_and_parameter,
+            huge_on_every_input_and_parameter,
+            negative_huge_on_every_input_and_parameter,
+            step_size_zero,
+            step_size_negative,
+            step_size_nan,
+            step_size_infinite,
+            step_size_below_resolution,
+            step_size_too_long_to_compute,
+            communication_point_mismatch,
+            communication_point_within_tolerance,
+            many_steps_without_drift,
+            step_past_stop_time,
+            bad_experiment_setup,
+            no_setup_experiment,
+            nonzero_start_time,
+            terminate_twice,
+            terminate_before_initialization_and_in_error,
+            get_after_terminate,
+            get_before_initialization,
+            initialization_mode_twice,
+            free_in_every_state,
+            reinstantiate_after_free,
+            invalid_status_kinds,
+            category_with_printf_directives,
+            state_of_another_instance,
+            free_null_fmu_state);
     };
-    (@each $subject:expr; $($name:ident),*) => {
+    (@each $subject:expr; $module:ident; $($name:ident),*) => {
         $(
             #[test]
             fn $name() {
-                $crate::conformance::$name($subject)
+                $crate::$module::$name($subject)
             }
         )*
     };

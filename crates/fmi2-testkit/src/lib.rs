@@ -10,7 +10,10 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::Mutex;
 
 mod api;
+pub mod battery;
 pub mod conformance;
+pub mod state_machine;
+pub mod table;
 pub use api::{Api, DISCARD, ERROR, Instance, OK, State, WARNING};
 pub use conformance::Subject;
 

@@ -38,6 +38,8 @@ pub mod vr {
     pub const z_ref_ddot: u32 = vr_of(T, "z_ref_ddot", Real);
     pub const theta_meas: u32 = vr_of(T, "theta_meas", Real);
     pub const q_meas: u32 = vr_of(T, "q_meas", Real);
+    pub const u_valid: u32 = vr_of(T, "u_valid", Boolean);
+    pub const z_valid: u32 = vr_of(T, "z_valid", Boolean);
     pub const F_P: u32 = vr_of(T, "F_P", Real);
     pub const delta: u32 = vr_of(T, "delta", Real);
     pub const w_hat: u32 = vr_of(T, "w_hat", Real);
@@ -198,14 +200,52 @@ fn references(v: &Values) -> References {
     }
 }
 
+/// The Real parameters whose values differ from their start values, as
+/// `" (parameters changed from their defaults: a = 1, b = 2)"`, so that a
+/// failed design (observer gain, trim) names what the user changed.
+fn changed_parameters(v: &Values) -> String {
+    use model_description::{Causality, VarType, value_reference};
+    let changed: Vec<String> = variables::VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, var)| var.causality == Causality::Parameter)
+        .filter_map(|(index, var)| match var.ty {
+            VarType::Real {
+                start: Some(start), ..
+            } => {
+                let value = v.real(value_reference(variables::VARIABLES, index));
+                (value.to_bits() != start.to_bits()).then(|| format!("{} = {value:e}", var.name))
+            }
+            _ => None,
+        })
+        .collect();
+    if changed.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (parameters changed from their defaults: {})",
+            changed.join(", ")
+        )
+    }
+}
+
 impl FmuModel for ControllerFmu {
     const INFO: &'static FmuInfo = &variables::INFO;
     const GUID: &'static str = GUID;
 
     fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
+        for (name, vr) in [("u_valid", vr::u_valid), ("z_valid", vr::z_valid)] {
+            if !v.boolean(vr) {
+                return Err(ModelError(format!(
+                    "{name} = false at initialization: the observer starts from a first \
+                     measurement of u and z"
+                )));
+            }
+        }
         let p = params(v)?;
         let (m, r) = (measurements(v), references(v));
-        let controller = Controller::new(p, &m, &r).map_err(|e| ModelError(e.to_string()))?;
+        let controller = Controller::new(p, &m, &r)
+            .map_err(|e| ModelError(format!("{e}{}", changed_parameters(v))))?;
         // The outputs at the start: the command the controller would apply at
         // t0 with these inputs, computed on a copy so that the first
         // fmi2DoStep arms the funnels with the inputs it actually gets (a
@@ -256,7 +296,12 @@ impl FmuModel for ControllerFmu {
         self.controller
             .check_step(h)
             .map_err(StepFailure::Discard)?;
-        let (m, r) = (measurements(v), references(v));
+        let m = self.controller.fill_missing(
+            &measurements(v),
+            v.boolean(vr::u_valid),
+            v.boolean(vr::z_valid),
+        );
+        let r = references(v);
         self.out = self.controller.step(self.clock, h, &m, &r);
         self.clock += h;
         Ok(())

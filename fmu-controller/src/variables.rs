@@ -20,7 +20,7 @@ const LAW: i32 = match D.law {
 
 /// Inputs and outputs.
 #[rustfmt::skip]
-const HEAD: [Variable; 22] = [
+const HEAD: [Variable; 24] = [
     // --- inputs, sampled at each communication point -----------------------
     Variable::real_input("u", 1.0, "Measured forward speed (eq. 7, y1)").unit("m/s"),
     Variable::real_input("z", 0.0, "Measured depth, positive down (eq. 7, y2)").unit("m"),
@@ -31,6 +31,8 @@ const HEAD: [Variable; 22] = [
     Variable::real_input("z_ref_ddot", 0.0, "Second derivative of z_ref, used when shape_reference = false").unit("m/s2"),
     Variable::real_input("theta_meas", 0.0, "Measured pitch angle, used when use_attitude_sensor").unit("rad").display("deg"),
     Variable::real_input("q_meas", 0.0, "Measured pitch rate, used when use_attitude_sensor").unit("rad/s").display("deg/s"),
+    Variable::discrete_boolean_input("u_valid", true, "u holds a measurement; false (dropout): the observer predicts u and the speed law uses the estimate"),
+    Variable::discrete_boolean_input("z_valid", true, "z holds a measurement; false (dropout): the observer predicts z and the depth law uses the estimate"),
     // --- outputs, held from one communication point to the next ------------
     Variable::discrete_real_output("F_P", "Propulsion force command (eq. 40, corrected)").unit("N").initially_from_all(),
     Variable::discrete_real_output("delta", "Fin angle command (eq. 67, corrected)").unit("rad").display("deg").initially_from_all(),
@@ -76,7 +78,7 @@ const TAIL: [Variable; 38] = [
     // --- reference shaping ------------------------------------------------------
     Variable::boolean_parameter("shape_reference", D.shaper.is_some(), "Shape z_ref by a slew-rate limit and a 3rd-order filter (false: track z_ref, z_ref_dot, z_ref_ddot as given)"),
     Variable::real_parameter("z_rate_max", SHAPER.rate_max, "Largest depth rate of the shaped reference").unit("m/s").min(1e-6),
-    Variable::real_parameter("shaper_bandwidth", SHAPER.omega, "Bandwidth of the 3rd-order reference filter").unit("1/s").min(1e-6),
+    Variable::real_parameter("shaper_bandwidth", SHAPER.omega, "Bandwidth of the 3rd-order reference filter (integrated with omega h <= 0.5 per substep)").unit("1/s").range(1e-6, 1e3),
     // --- observer ---------------------------------------------------------------
     Variable::real_parameter("L_z", D.observer.l_z, "Depth observer constant L: gains 6 L^(1/3), 11 L^(2/3), 6 L").unit("m/s2").min(0.0),
     Variable::real_parameter("L_u", D.observer.l_u, "Speed observer constant L: gains 1.5 L^(1/2), 1.1 L").unit("m/s2").min(0.0),
@@ -96,8 +98,8 @@ const TAIL: [Variable; 38] = [
     Variable::real_parameter("u_min", D.u_min, "Depth control engages at u >= u_min (fin authority ~ u^2)").unit("m/s").min(1e-3),
 ];
 
-const ALL: [Variable; 22 + COUNT + 38] = concat(
-    concat::<22, COUNT, { 22 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
+const ALL: [Variable; 24 + COUNT + 38] = concat(
+    concat::<24, COUNT, { 24 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
     TAIL,
 );
 

@@ -16,7 +16,15 @@ fn subject() -> Subject<'static> {
         other_input: (vr::u, 1.5),
         output: vr::F_P,
         fixed_parameter: (vr::k_z, 2.0),
+        variables: auv_controller::variables::VARIABLES,
+        output_bounds: Some(actuator_bounds),
     }
+}
+
+/// The commands stay within the actuator limits the instance is set to.
+fn actuator_bounds(f: &Instance) -> Vec<(u32, f64, f64)> {
+    let (_, l) = f.get_real(&[vr::delta_max, vr::F_P_min, vr::F_P_max]);
+    vec![(vr::delta, -l[0], l[0]), (vr::F_P, l[1], l[2])]
 }
 
 // The FMI boundary checks shared by every FMU of the project.

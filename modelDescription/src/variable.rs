@@ -284,6 +284,18 @@ impl Variable {
         v
     }
 
+    /// A Boolean input (Booleans change only at communication points).
+    pub const fn discrete_boolean_input(
+        name: &'static str,
+        start: bool,
+        description: &'static str,
+    ) -> Self {
+        let mut v = Self::base(name, description, VarType::Boolean { start: Some(start) });
+        v.causality = Causality::Input;
+        v.variability = Variability::Discrete;
+        v
+    }
+
     /// A fixed Real parameter (settable until the end of initialisation).
     pub const fn real_parameter(name: &'static str, start: f64, description: &'static str) -> Self {
         let mut v = Self::base(name, description, REAL_NONE);

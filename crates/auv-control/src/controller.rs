@@ -258,6 +258,12 @@ pub struct Controller {
     last_refs: References,
     depth_active: bool,
     breaches: u32,
+    /// Whether `u` / `z` were missing at the last [`Controller::fill_missing`].
+    u_missing: bool,
+    z_missing: bool,
+    /// A funnel to re-arm at the next command: a measurement came back.
+    rearm_speed: bool,
+    rearm_depth: bool,
     out: Output,
 }
 
@@ -320,6 +326,10 @@ impl Controller {
             last_refs: *r,
             depth_active: false,
             breaches: 0,
+            u_missing: false,
+            z_missing: false,
+            rearm_speed: false,
+            rearm_depth: false,
             out: Output::default(),
             model,
             observer,
@@ -340,6 +350,17 @@ impl Controller {
                 "step size {h:e} s needs {needed:e} observer substeps, more than {:e}",
                 Self::MAX_SUBSTEPS
             ));
+        }
+        if let Some(shaper) = &self.shaper {
+            let needed = shaper.substeps(h);
+            if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
+                return Err(format!(
+                    "step size {h:e} s needs {needed:e} reference-shaper substeps \
+                     (shaper_bandwidth {:e} rad/s), more than {:e}",
+                    self.p.shaper.map_or(f64::NAN, |s| s.omega),
+                    Self::MAX_SUBSTEPS
+                ));
+            }
         }
         Ok(())
     }
@@ -392,8 +413,11 @@ impl Controller {
         let p = self.p;
         // Speed-reference steps: re-arm, re-trim, re-design the observer gain.
         let u_jump = (r.u - self.last_refs.u - h * r.u_dot).abs() > p.rearm_threshold_u;
-        if u_jump {
+        if u_jump || self.rearm_speed {
             self.speed_funnel.arm(t, m.u - r.u, p.arm_margin);
+        }
+        self.rearm_speed = false;
+        if u_jump {
             let op = operating_point(&self.model, r.u, p.u_min);
             self.theta_trim = op.theta;
             if let Ok(gain) = observer_gain(&self.model, &p, op) {
@@ -458,9 +482,20 @@ impl Controller {
         let e_z_dot = y_dot - y_d_dot;
 
         let active = m.u >= p.u_min;
-        if !self.armed || (active && !self.depth_active) || (z_jump && self.shaper.is_none()) {
+        // Re-arm the depth funnel when the error jumps for a reason the
+        // funnel cannot contain: first command, depth control engaging, an
+        // unshaped reference step, a speed-reference step (the trim
+        // feed-forward `theta_trim` in `y` changes), a depth measurement
+        // returning after a dropout.
+        if !self.armed
+            || (active && !self.depth_active)
+            || (z_jump && self.shaper.is_none())
+            || u_jump
+            || self.rearm_depth
+        {
             self.depth_funnel.arm(t, e_z, p.arm_margin);
         }
+        self.rearm_depth = false;
         if !self.armed {
             self.speed_funnel.arm(t, m.u - r.u, p.arm_margin);
             self.armed = true;
@@ -536,6 +571,32 @@ impl Controller {
             breaches: self.breaches,
         };
         self.out
+    }
+
+    /// The measurements with a missing one (sensor dropout) replaced by the
+    /// observer's prediction: `u` by the speed observer's `u`, `z` by the
+    /// depth observer's `z` (both propagated to now by the last step).
+    ///
+    /// Feeding the observer its own prediction makes its correction terms
+    /// `e_u = u - u_hat` and `e_z = z - z_hat` zero, so during a dropout it
+    /// integrates the internal model with the commands applied, and the
+    /// laws act on the estimates. The paper assumes continuous measurements
+    /// and is silent on dropouts; this is the usual open-loop prediction of
+    /// a state observer. When a measurement returns, the tracking error
+    /// jumps by the prediction error, which the funnel never promised to
+    /// contain: the funnel of that loop is re-armed around the new error
+    /// (as for a reference step, not counted as a breach), and the
+    /// super-twisting terms pull the estimate back in finite time.
+    pub fn fill_missing(&mut self, m: &Measurements, u_valid: bool, z_valid: bool) -> Measurements {
+        self.rearm_speed |= self.u_missing && u_valid;
+        self.rearm_depth |= self.z_missing && z_valid;
+        self.u_missing = !u_valid;
+        self.z_missing = !z_valid;
+        Measurements {
+            u: if u_valid { m.u } else { self.observer.u[0] },
+            z: if z_valid { m.z } else { self.observer.z[0] },
+            ..*m
+        }
     }
 
     /// Advance the observer, the integral and the reference shaper over

@@ -12,7 +12,39 @@ struct Run {
     out: Vec<Output>,
 }
 
+/// What changes over a run: references, sensor dropouts, extra loads.
+struct Events {
+    /// References at `t`.
+    refs: fn(f64) -> References,
+    /// `(u_valid, z_valid)` at `t`.
+    valid: fn(f64) -> (bool, bool),
+    /// Extra `(Z_H, M_P)` at `t` on top of the paper's disturbances.
+    load: fn(f64) -> (f64, f64),
+}
+
+const PAPER_REFS: fn(f64) -> References = |_| References {
+    u: 2.0,
+    z: 20.0,
+    ..References::default()
+};
+
+const NOMINAL: Events = Events {
+    refs: PAPER_REFS,
+    valid: |_| (true, true),
+    load: |_| (0.0, 0.0),
+};
+
 fn simulate(plant: VehicleParams, disturbed: bool, ctrl: ControllerParams, t_end: f64) -> Run {
+    simulate_events(plant, disturbed, ctrl, t_end, &NOMINAL)
+}
+
+fn simulate_events(
+    plant: VehicleParams,
+    disturbed: bool,
+    ctrl: ControllerParams,
+    t_end: f64,
+    events: &Events,
+) -> Run {
     let h = 0.01;
     let vehicle = Vehicle::new(plant).expect("plant parameters");
     let integrator = Integrator::default();
@@ -20,18 +52,13 @@ fn simulate(plant: VehicleParams, disturbed: bool, ctrl: ControllerParams, t_end
         u: 1.0,
         ..State::default()
     };
-    let refs = References {
-        u: 2.0,
-        z: 20.0,
-        ..References::default()
-    };
     let meas = |s: &State| Measurements {
         u: s.u,
         z: s.z,
         theta: s.theta,
         q: s.q,
     };
-    let mut c = Controller::new(ctrl, &meas(&s), &refs).expect("controller");
+    let mut c = Controller::new(ctrl, &meas(&s), &(events.refs)(0.0)).expect("controller");
     let mut run = Run {
         t: vec![],
         x: vec![],
@@ -40,19 +67,31 @@ fn simulate(plant: VehicleParams, disturbed: bool, ctrl: ControllerParams, t_end
     let n = (t_end / h).round() as usize;
     for k in 0..n {
         let t = k as f64 * h;
-        let o = c.step(t, h, &meas(&s), &refs);
+        let (u_valid, z_valid) = (events.valid)(t);
+        // A missing measurement carries garbage; the controller must not read it.
+        let mut m = meas(&s);
+        if !u_valid {
+            m.u = f64::NAN;
+        }
+        if !z_valid {
+            m.z = f64::NAN;
+        }
+        let m = c.fill_missing(&m, u_valid, z_valid);
+        let o = c.step(t, h, &m, &(events.refs)(t));
         run.t.push(t);
         run.x.push(s);
         run.out.push(o);
+        let (z_extra, m_extra) = (events.load)(t);
         let inputs = Inputs {
             f_p: o.f_p,
             delta: o.delta,
-            z_h: if disturbed { 0.3 * t.sin() } else { 0.0 },
-            m_p: if disturbed {
-                0.2 * (1.5 * t).cos()
-            } else {
-                0.0
-            },
+            z_h: z_extra + if disturbed { 0.3 * t.sin() } else { 0.0 },
+            m_p: m_extra
+                + if disturbed {
+                    0.2 * (1.5 * t).cos()
+                } else {
+                    0.0
+                },
         };
         match integrator.step(&vehicle, &s, &inputs, h) {
             Ok(next) => s = next,
@@ -60,6 +99,45 @@ fn simulate(plant: VehicleParams, disturbed: bool, ctrl: ControllerParams, t_end
         }
     }
     run
+}
+
+/// Every command finite and within the actuator limits.
+fn commands_sane(run: &Run, p: &ControllerParams, name: &str) {
+    for (t, o) in run.t.iter().zip(&run.out) {
+        let values = [
+            o.f_p,
+            o.delta,
+            o.w_hat,
+            o.q_hat,
+            o.theta_hat,
+            o.z_dot_hat,
+            o.e_z,
+            o.e_u,
+        ];
+        assert!(
+            values.iter().all(|v| v.is_finite()),
+            "{name}: t = {t}: {o:?}"
+        );
+        assert!(
+            o.delta.abs() <= p.limits.delta_max,
+            "{name}: t = {t}: delta {}",
+            o.delta
+        );
+        assert!(
+            o.f_p >= p.limits.f_p_min && o.f_p <= p.limits.f_p_max,
+            "{name}: t = {t}: F_P {}",
+            o.f_p
+        );
+    }
+}
+
+fn max_over(run: &Run, from: f64, to: f64, value: impl Fn(&State) -> f64) -> f64 {
+    run.t
+        .iter()
+        .zip(&run.x)
+        .filter(|(t, _)| **t >= from && **t < to)
+        .map(|(_, s)| value(s).abs())
+        .fold(0.0, f64::max)
 }
 
 fn settle(run: &Run, value: impl Fn(&State) -> f64, target: f64, tol: f64) -> f64 {
@@ -268,4 +346,136 @@ fn low_speed_is_safe() {
             assert!(o.f_p >= p.limits.f_p_min && o.f_p <= p.limits.f_p_max);
         }
     }
+}
+
+struct DropoutRun {
+    /// Largest `|z - 20|` from the start of the dropout to 10 s after it.
+    z_dev: f64,
+    /// Largest `|u - 2|` over the same window.
+    u_dev: f64,
+    /// Largest `|z - 20|` over the last 5 s (90-95 s).
+    last: f64,
+    breaches: u32,
+}
+
+fn dropout(valid: fn(f64) -> (bool, bool), from: f64, name: &str) -> DropoutRun {
+    let p = ControllerParams::DEFAULT;
+    let events = Events { valid, ..NOMINAL };
+    let run = simulate_events(VehicleParams::REMUS, true, p, 95.0, &events);
+    commands_sane(&run, &p, name);
+    let r = DropoutRun {
+        z_dev: max_over(&run, from, from + 10.0, |s| s.z - 20.0),
+        u_dev: max_over(&run, from, from + 10.0, |s| s.u - 2.0),
+        last: max_over(&run, 90.0, 95.0, |s| s.z - 20.0),
+        breaches: run.out.last().expect("ran").breaches,
+    };
+    println!(
+        "{name}: max |z - 20| {} m, max |u - 2| {} m/s over the 10 s from the dropout, last 5 s \
+         {} m, breaches {}",
+        r.z_dev, r.u_dev, r.last, r.breaches
+    );
+    r
+}
+
+/// Short dropouts (1 s of depth at t = 50 s, 3 s of speed at t = 70 s; the
+/// readings are NaN, `fill_missing` replaces them by the observer's
+/// predictions): the loop rides through on prediction, stays at depth and
+/// inside its funnels.
+#[test]
+fn short_sensor_dropouts_are_bridged_by_prediction() {
+    let depth = dropout(
+        |t| (true, !(50.0..51.0).contains(&t)),
+        50.0,
+        "1 s depth dropout",
+    );
+    let speed = dropout(
+        |t| (!(70.0..73.0).contains(&t), true),
+        70.0,
+        "3 s speed dropout",
+    );
+    for r in [&depth, &speed] {
+        assert!(r.z_dev <= 0.05 && r.u_dev <= 0.02 && r.last <= 0.03 && r.breaches == 0);
+    }
+}
+
+/// A long depth dropout (3 s): the open-loop pitch mode (+0.83 1/s) and the
+/// unmeasured pitching moment M_P make the prediction drift, so the vehicle
+/// leaves its depth by decimetres; when the sensor returns the funnel
+/// re-arms, the observer transient breaches it (counted), and the loop
+/// recovers. Every command stays finite and within limits.
+#[test]
+fn long_depth_dropout_drifts_then_recovers() {
+    let r = dropout(
+        |t| (true, !(50.0..53.0).contains(&t)),
+        50.0,
+        "3 s depth dropout",
+    );
+    assert!(r.z_dev > 0.05, "a 3 s prediction does drift");
+    assert!(r.z_dev <= 0.5 && r.last <= 0.03);
+}
+
+/// Reference steps after settling: depth 20 -> 30 m at t = 60 s and speed
+/// 2 -> 1.5 m/s at t = 40 s; the funnels re-arm around the new errors (no
+/// breach is counted), and both settle.
+#[test]
+fn reference_steps_rearm_and_settle() {
+    let p = ControllerParams::DEFAULT;
+    let events = Events {
+        refs: |t| References {
+            u: if t < 40.0 { 2.0 } else { 1.5 },
+            z: if t < 60.0 { 20.0 } else { 30.0 },
+            ..References::default()
+        },
+        ..NOMINAL
+    };
+    let run = simulate_events(VehicleParams::REMUS, true, p, 120.0, &events);
+    commands_sane(&run, &p, "reference steps");
+    let u_end = max_over(&run, 50.0, 60.0, |s| s.u - 1.5);
+    let z_end = max_over(&run, 110.0, 120.0, |s| s.z - 30.0);
+    let overshoot = run.x.iter().map(|s| s.z - 30.0).fold(0.0, f64::max);
+    let breaches = run.out.last().expect("ran").breaches;
+    println!(
+        "reference steps: |u - 1.5| over 50-60 s {u_end}, |z - 30| over 110-120 s {z_end}, \
+         overshoot {overshoot}, breaches {breaches}"
+    );
+    assert!(u_end <= 0.02 && z_end <= 0.05 && overshoot <= 0.05);
+    assert_eq!(breaches, 0);
+}
+
+/// A 2 s pitching-moment kick of 30 N.m (150 times the paper's disturbance)
+/// at t = 60 s pushes the depth error out of its funnel: the controller
+/// counts the breach, re-arms the funnel around the error and recovers,
+/// with every command finite and within limits throughout.
+#[test]
+fn funnel_escape_is_counted_rearmed_and_recovered() {
+    let p = ControllerParams::DEFAULT;
+    let events = Events {
+        load: |t| (0.0, if (60.0..62.0).contains(&t) { 30.0 } else { 0.0 }),
+        ..NOMINAL
+    };
+    let run = simulate_events(VehicleParams::REMUS, true, p, 120.0, &events);
+    commands_sane(&run, &p, "kick");
+    let breaches = run.out.last().expect("ran").breaches;
+    let worst = max_over(&run, 60.0, 120.0, |s| s.z - 20.0);
+    let last = max_over(&run, 110.0, 120.0, |s| s.z - 20.0);
+    let last_breach = run
+        .out
+        .windows(2)
+        .zip(&run.t[1..])
+        .filter(|(w, _)| w[1].breaches > w[0].breaches)
+        .map(|(_, t)| *t)
+        .fold(f64::NAN, f64::max);
+    println!(
+        "kick: breaches {breaches}, last at t = {last_breach} s, max |z - 20| {worst} m, last \
+         10 s {last} m"
+    );
+    assert!(
+        breaches >= 1,
+        "the kick must push the error out of the funnel"
+    );
+    assert!(
+        last_breach < 80.0,
+        "the funnel holds again within 20 s of the kick"
+    );
+    assert!(worst > 0.1 && last <= 0.03);
 }

@@ -10,6 +10,21 @@
 //! before the plant in a Gauss-Seidel master for a zero-delay sampled loop;
 //! a Jacobi master adds one communication step of delay.
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 pub mod variables;
 
 use auv_control::funnel::FunnelShape;

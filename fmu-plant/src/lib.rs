@@ -5,6 +5,21 @@
 //! between the FMI value store and [`auv_dynamics`]; the FMI machinery is in
 //! `fmi2-export`.
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 pub mod variables;
 
 use auv_dynamics::{ActuatorLimits, Inputs, Integrator, State, StepError, Vehicle};

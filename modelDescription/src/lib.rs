@@ -5,6 +5,23 @@
 //! (generation and validation) and by the runtime export layer (start values,
 //! causality, bounds), so both read the very same table.
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
+// Build-script code: a panic fails the build, which is what it should do.
+#[allow(clippy::panic, clippy::expect_used)]
 pub mod build;
 pub mod doc;
 pub mod fmu;

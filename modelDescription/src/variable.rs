@@ -548,6 +548,7 @@ pub const fn index_of(table: &[Variable], name: &str) -> Option<usize> {
 /// Value reference of the variable called `name`, which must be of base type
 /// `ty`. Meant for `const` items: a missing name or a wrong type is a
 /// compile-time error.
+#[allow(clippy::panic)] // evaluated in const items only: a panic is a compile error
 pub const fn vr_of(table: &[Variable], name: &str, ty: BaseType) -> u32 {
     match index_of(table, name) {
         Some(i) => {

@@ -6,6 +6,21 @@
 //! the controller crate reuses [`Vehicle::forces`] for its internal model.
 //! See `docs/plant-model.md` for the equations and the typo corrections.
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 pub mod integrate;
 pub mod limits;
 pub mod model;

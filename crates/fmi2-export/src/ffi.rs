@@ -127,7 +127,10 @@ pub unsafe fn instantiate<M: FmuModel>(
         }
         #[cfg(feature = "fault-injection")]
         if owned_name.as_c_str() == c"panic@fmi2Instantiate" {
-            panic!("injected panic in fmi2Instantiate");
+            #[allow(clippy::panic)] // test-only fault injection
+            {
+                panic!("injected panic in fmi2Instantiate");
+            }
         }
         if fmu_type != sys::fmi2Type_fmi2CoSimulation {
             return fail(format!(
@@ -205,7 +208,10 @@ pub unsafe fn free_instance<M: FmuModel>(c: sys::fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(move || {
         #[cfg(feature = "fault-injection")]
         if owned.inject_panic_in == Some(Func::FreeInstance) {
-            panic!("injected panic in fmi2FreeInstance");
+            #[allow(clippy::panic)] // test-only fault injection
+            {
+                panic!("injected panic in fmi2FreeInstance");
+            }
         }
         drop(owned);
     }));

@@ -109,6 +109,7 @@ pub(crate) unsafe fn guard<M: FmuModel>(
 
 /// Test-only: panic when the instance is named `panic@<function name>`.
 #[cfg(feature = "fault-injection")]
+#[allow(clippy::panic)] // test-only fault injection
 pub(crate) fn inject_panic<M: FmuModel>(inst: &Instance<M>, func: Func) {
     if inst.inject_panic_in == Some(func) {
         panic!("injected panic in {}", func.name());

@@ -9,6 +9,21 @@
 //! §4.2.4, `catch_unwind`); the logger is always called with `"%s"`; there is
 //! no global mutable state: everything lives in the instance.
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 pub mod ffi;
 mod guard;
 pub mod instance;

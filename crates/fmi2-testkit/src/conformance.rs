@@ -753,6 +753,7 @@ macro_rules! conformance_tests {
             logger_format, debug_logging_categories, optional_functions, null_arguments,
             injected_panics, platform_and_version, fmu_state_rollback, fmu_state_serialization,
             fmu_state_refusals, state_machine_exhaustive);
+        $crate::conformance_tests!(@each $subject; fuzz; call_sequences_agree_with_the_table);
         $crate::conformance_tests!(@each $subject; battery;
             instantiate_wrong_guid,
             instantiate_null_guid,
@@ -828,7 +829,9 @@ macro_rules! conformance_tests {
             invalid_status_kinds,
             category_with_printf_directives,
             state_of_another_instance,
-            free_null_fmu_state);
+            free_null_fmu_state,
+            panic_in_every_entry_point,
+            release_profile_unwinds);
     };
     (@each $subject:expr; $module:ident; $($name:ident),*) => {
         $(

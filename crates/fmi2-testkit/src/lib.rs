@@ -12,6 +12,7 @@ use std::sync::Mutex;
 mod api;
 pub mod battery;
 pub mod conformance;
+pub mod fuzz;
 pub mod state_machine;
 pub mod table;
 pub use api::{Api, DISCARD, ERROR, Instance, OK, State, WARNING};

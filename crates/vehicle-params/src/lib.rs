@@ -5,6 +5,21 @@
 //! declaration and the mapping from the FMU value store back to
 //! [`VehicleParams`].
 
+// Code reachable from an exported FMI function must not panic on purpose:
+// errors are values (statuses at the edge). Enforced by clippy in CI and by
+// crates/fmi2-export/tests/no_panics.rs.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 use auv_dynamics::VehicleParams;
 use model_description::{BaseType, Variable, index_of, value_reference};
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Prepare a fresh Debian machine for this project (idempotent):
 #   * Debian packages: libclang-dev (bindgen in fmi-sys), gcc, binutils (nm,
-#     objdump), python3-venv, libtbb12 (Ecos, through ecospy); installed with
+#     objdump), python3-venv, libtbb12 (Ecos, through ecospy), valgrind (the
+#     memory tests); installed with
 #     apt-get when run as root or with sudo, otherwise the exact missing
 #     packages are named and it stops;
 #   * Rust: cargo must be on PATH (https://rustup.rs); it is not installed here;
@@ -28,6 +29,7 @@ command -v nm >/dev/null 2>&1 && command -v objdump >/dev/null 2>&1 || missing+=
 command -v python3 >/dev/null 2>&1 || missing+=(python3)
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=(python3-venv)
 /sbin/ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' || missing+=(libtbb12)
+command -v valgrind >/dev/null 2>&1 || missing+=(valgrind)
 
 if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1; then sudo="sudo"; else

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test: formatting, clippy (warnings are errors), the Rust tests, the
-# generated docs being current, packaging, and the Python (fmpy) tests
-# against the packaged FMUs.
+# generated docs being current, packaging, the Python (fmpy) tests against
+# the packaged FMUs, and the valgrind memory check of the FMU binaries.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
@@ -10,3 +10,4 @@ echo "== cargo clippy"; cargo clippy --workspace --all-targets --quiet -- -D war
 echo "== cargo test"; cargo test --workspace --quiet
 echo "== cargo xtask package"; cargo xtask package
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"
+echo "== memcheck (10,000 cycles per FMU under valgrind)"; scripts/memcheck.sh

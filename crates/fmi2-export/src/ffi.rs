@@ -231,7 +231,8 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     unsafe {
         guard::<M>(c, Func::SetDebugLogging, |inst| {
             let raw = input(categories, n, "categories")?;
-            let mut names = Vec::with_capacity(raw.len());
+            // No allocation sized by the host's n before every entry is checked.
+            let mut names = Vec::new();
             for (k, &p) in raw.iter().enumerate() {
                 match c_str(p) {
                     Some(s) => names.push(s),
@@ -348,12 +349,7 @@ pub unsafe fn get_boolean<M: FmuModel>(
         guard::<M>(c, Func::GetBoolean, |inst| {
             let vrs = input(vr, nvr, "vr")?;
             let out = output(value, nvr, "value")?;
-            let mut tmp = vec![false; nvr];
-            let status = inst.get_boolean(vrs, &mut tmp)?;
-            for (o, b) in out.iter_mut().zip(tmp) {
-                *o = sys::fmi2Boolean::from(b);
-            }
-            Ok(status)
+            inst.get_boolean(vrs, out)
         })
     }
 }
@@ -432,11 +428,8 @@ pub unsafe fn set_boolean<M: FmuModel>(
     unsafe {
         guard::<M>(c, Func::SetBoolean, |inst| {
             let vrs = input(vr, nvr, "vr")?;
-            let values: Vec<bool> = input(value, nvr, "value")?
-                .iter()
-                .map(|&b| b != 0)
-                .collect();
-            inst.set_boolean(vrs, &values)
+            let values = input(value, nvr, "value")?;
+            inst.set_boolean(vrs, values)
         })
     }
 }
@@ -624,8 +617,12 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
         guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
             let slot = out_ptr(state, "FMUstate")?;
             let raw = input(bytes, size, "serializedState")?;
-            let blob: Vec<u8> = raw.iter().map(|&b| b as u8).collect();
-            let snapshot: Snapshot<M> = decode(M::GUID, &blob).map_err(FmiError::error)?;
+            // Read in place (no copy sized by the host's `size`): the header
+            // is checked before anything else is read.
+            // SAFETY: `raw` is `size` readable fmi2Byte (= c_char) values;
+            // u8 has the same size and alignment.
+            let blob = std::slice::from_raw_parts(raw.as_ptr().cast::<u8>(), raw.len());
+            let snapshot: Snapshot<M> = decode(M::GUID, blob).map_err(FmiError::error)?;
             inst.check_snapshot(&snapshot)?;
             if slot.is_null() {
                 *slot = new_handle(snapshot);

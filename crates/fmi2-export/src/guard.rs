@@ -7,7 +7,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::fmi2 as sys;
 
-use crate::instance::{CallResult, INSTANCE_MAGIC, Instance};
+use crate::instance::{CallResult, Instance, instance_magic};
 use crate::logger::Status;
 use crate::model::FmuModel;
 use crate::state::{Func, ModelState};
@@ -28,7 +28,7 @@ pub(crate) unsafe fn instance_mut<'a, M: FmuModel>(
     // SAFETY: per the contract above, `c` came from `Box::into_raw` of an
     // `Instance<M>` in fmi2Instantiate.
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    (inst.magic == INSTANCE_MAGIC).then_some(inst)
+    (inst.magic == const { instance_magic(M::GUID) }).then_some(inst)
 }
 
 /// Text of a panic payload.

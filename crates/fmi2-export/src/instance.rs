@@ -15,7 +15,19 @@ use crate::state::ModelState;
 use crate::values::{Layout, Values, check_integer, check_real, check_settable};
 
 /// Marks a live instance; checked on every call to catch foreign pointers.
-pub(crate) const INSTANCE_MAGIC: u64 = 0x4155_5646_4d49_3230; // "AUVFMI20"
+/// The marker at the head of a live instance of the FMU with GUID `guid`:
+/// FNV-1a of the GUID mixed with "AUVFMI20", so that an instance of another
+/// FMU of the project (or a freed one, whose marker is cleared) is refused.
+pub(crate) const fn instance_magic(guid: &str) -> u64 {
+    let bytes = guid.as_bytes();
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    let mut i = 0;
+    while i < bytes.len() {
+        h = (h ^ bytes[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    h ^ 0x4155_5646_4d49_3230
+}
 
 /// Relative tolerance for comparing `currentCommunicationPoint` with the
 /// instance's time (absolute below 1 s).
@@ -64,7 +76,9 @@ impl Default for Experiment {
     }
 }
 
-/// One instance.
+/// One instance. `repr(C)` with the marker first, so that checking a
+/// pointer reads its first 8 bytes only, whatever FMU it came from.
+#[repr(C)]
 pub struct Instance<M: FmuModel> {
     pub(crate) magic: u64,
     pub(crate) state: ModelState,
@@ -88,6 +102,11 @@ pub struct Instance<M: FmuModel> {
 /// resolution of the step grid of [`model_step`]. Smaller steps (including
 /// subnormal ones) are refused with `fmi2Error`.
 pub const MIN_STEP_SIZE: f64 = 1e-9;
+
+/// The largest time a step may end at [s]: 2^53 ns (about 104 days), the
+/// last time at which the 1 ns step grid is exact in an f64. A longer step
+/// is discarded (the master may retry with a shorter one).
+pub const MAX_TIME: f64 = 9_007_199.254_740_992;
 
 /// The step size the model integrates: `h` rounded to whole nanoseconds for
 /// `1 ns <= h <= 1e6 s` (unchanged outside).
@@ -122,7 +141,7 @@ impl<M: FmuModel> Instance<M> {
                 .find(|func| func.name() == f)
         });
         Instance {
-            magic: INSTANCE_MAGIC,
+            magic: const { instance_magic(M::GUID) },
             state: ModelState::Instantiated,
             logger,
             layout: Layout::new(table),
@@ -311,13 +330,13 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2GetBoolean`.
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
+    /// `fmi2GetBoolean`: writes 1 or 0 (`fmi2Boolean` is a C int).
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         if self.check_known(BaseType::Boolean, vrs)? {
             self.refresh_initial_outputs()?;
         }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
-            *slot = self.values.boolean[vr as usize];
+            *slot = i32::from(self.values.boolean[vr as usize]);
         }
         Ok(Status::Ok)
     }
@@ -407,7 +426,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// `fmi2SetBoolean`.
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> CallResult {
+    /// Any nonzero `fmi2Boolean` is true.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
         let previous = if tunable {
             self.values.clone()
@@ -415,7 +435,7 @@ impl<M: FmuModel> Instance<M> {
             Values::empty()
         };
         for (&vr, &value) in vrs.iter().zip(values) {
-            self.values.boolean[vr as usize] = value;
+            self.values.boolean[vr as usize] = value != 0;
         }
         self.after_set(tunable, previous)
     }
@@ -467,7 +487,15 @@ impl<M: FmuModel> Instance<M> {
         let Some(model) = self.model.as_mut() else {
             return Err(FmiError::error("internal error: no model in StepComplete"));
         };
-        match model.do_step(&self.values, tc, model_step(h), &self.logger) {
+        let outcome = if t_end.abs() > MAX_TIME {
+            Err(StepFailure::Discard(format!(
+                "the step would end at t = {t_end:e} s, beyond {MAX_TIME:e} s (2^53 ns), where \
+                 the 1 ns time grid of this FMU is lost"
+            )))
+        } else {
+            model.do_step(&self.values, tc, model_step(h), &self.logger)
+        };
+        match outcome {
             Ok(()) => {
                 model.write_outputs(&mut self.values);
                 self.time = t_end;
@@ -500,8 +528,10 @@ impl<M: FmuModel> Instance<M> {
                 Ok((Status::Discard, Status::Ok))
             }
             other => Err(FmiError::error(format!(
-                "status kind {other} is not an fmi2Status kind (use fmi2DoStepStatus or \
-                 fmi2PendingStatus)"
+                "status kind {} is not an fmi2Status kind (use fmi2DoStepStatus or \
+                 fmi2PendingStatus)",
+                // fmi2StatusKind is a C enum (an int): show what the host passed.
+                other as i32
             ))),
         }
     }
@@ -512,7 +542,9 @@ impl<M: FmuModel> Instance<M> {
         match kind {
             sys::fmi2StatusKind_fmi2LastSuccessfulTime => Ok(self.last_successful_time),
             other => Err(FmiError::error(format!(
-                "status kind {other} has no Real value (only fmi2LastSuccessfulTime)"
+                "status kind {} has no Real value (only fmi2LastSuccessfulTime)",
+                // fmi2StatusKind is a C enum (an int): show what the host passed.
+                other as i32
             ))),
         }
     }
@@ -524,7 +556,9 @@ impl<M: FmuModel> Instance<M> {
         match kind {
             sys::fmi2StatusKind_fmi2Terminated => Ok(self.terminate_requested),
             other => Err(FmiError::error(format!(
-                "status kind {other} has no Boolean value (only fmi2Terminated)"
+                "status kind {} has no Boolean value (only fmi2Terminated)",
+                // fmi2StatusKind is a C enum (an int): show what the host passed.
+                other as i32
             ))),
         }
     }
@@ -532,7 +566,8 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2GetIntegerStatus`: FMI 2.0 defines no Integer status.
     pub fn get_integer_status(&mut self, kind: u32) -> CallResult {
         Err(FmiError::error(format!(
-            "status kind {kind} has no Integer value (FMI 2.0 defines none)"
+            "status kind {} has no Integer value (FMI 2.0 defines none)",
+            kind as i32
         )))
     }
 
@@ -543,7 +578,9 @@ impl<M: FmuModel> Instance<M> {
         match kind {
             sys::fmi2StatusKind_fmi2PendingStatus => Ok(Status::Discard),
             other => Err(FmiError::error(format!(
-                "status kind {other} has no String value (only fmi2PendingStatus)"
+                "status kind {} has no String value (only fmi2PendingStatus)",
+                // fmi2StatusKind is a C enum (an int): show what the host passed.
+                other as i32
             ))),
         }
     }

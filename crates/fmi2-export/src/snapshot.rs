@@ -143,7 +143,9 @@ pub fn decode<M: DeserializeOwned>(guid: &str, blob: &[u8]) -> Result<Snapshot<M
         .map_err(|e| format!("serialized FMU state does not decode: {e}"))
 }
 
-/// An in-memory FMU state handed to the host as `fmi2FMUstate`.
+/// An in-memory FMU state handed to the host as `fmi2FMUstate`; `repr(C)`
+/// with the marker first, so that checking a pointer reads its first 8 bytes.
+#[repr(C)]
 pub struct StateHandle<M> {
     /// [`handle_magic`] of the FMU that made it.
     pub magic: u64,

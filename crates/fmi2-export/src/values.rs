@@ -186,7 +186,7 @@ pub fn check_settable(var: &Variable, state: ModelState) -> Result<(), String> {
 pub fn check_real(var: &Variable, value: f64) -> Result<(), String> {
     if !value.is_finite() {
         return Err(format!(
-            "variable '{}': value {value} is not finite; not stored",
+            "variable '{}': value {value} is not finite",
             var.name
         ));
     }

@@ -11,7 +11,7 @@
 
 use std::ptr::{null, null_mut};
 
-use model_description::{BaseType, Causality, Variable, value_reference};
+use model_description::{BaseType, Causality, VarType, Variable, value_reference};
 
 use crate::api::{DISCARD, ERROR, Instance, OK, WARNING};
 use crate::conformance::Subject;
@@ -745,12 +745,23 @@ pub fn integer_parameter_out_of_range(s: Subject) {
     let ints = variables_of(s.variables, BaseType::Integer, &[Causality::Parameter]);
     let host = Host::new();
     for (vr, var) in ints {
-        let f = instance(&s, &host, "int");
-        assert_eq!(f.set_integer(&[vr], &[i32::MIN]), ERROR, "{}", var.name);
-        assert!(logged(
-            &host,
-            &["fmi2SetInteger", var.name, "-2147483648", "outside"]
-        ));
+        let VarType::Integer { min, max, .. } = var.ty else {
+            continue;
+        };
+        for (bound, beyond) in [(min, i32::MIN), (max, i32::MAX)] {
+            let f = instance(&s, &host, "int");
+            match bound {
+                Some(b) if b != beyond => {
+                    assert_eq!(f.set_integer(&[vr], &[beyond]), ERROR, "{}", var.name);
+                    assert!(logged(
+                        &host,
+                        &["fmi2SetInteger", var.name, &beyond.to_string(), "outside"]
+                    ));
+                }
+                // No bound on that side: every value is legal.
+                _ => assert_eq!(f.set_integer(&[vr], &[beyond]), OK, "{}", var.name),
+            }
+        }
     }
 }
 

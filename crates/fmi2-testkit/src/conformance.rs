@@ -240,7 +240,11 @@ pub fn bad_step_sizes_and_times(s: Subject) {
         DISCARD,
         "a step too long to compute is discarded"
     );
-    assert!(host.has(DISCARD, &["substeps"]), "{}", host.dump());
+    assert!(
+        host.has(DISCARD, &["fmi2DoStep", "discarded", "state kept"]),
+        "{}",
+        host.dump()
+    );
 }
 
 /// Calls in the wrong state, and sets the variable's causality/variability

@@ -160,6 +160,22 @@ pub const UNITS: &[Unit] = &[
         display: &[],
     },
     Unit {
+        name: "kg/m3",
+        base: si(1, -3, 0, 0),
+        display: &[],
+    },
+    Unit {
+        name: "rpm",
+        base: BaseUnit {
+            kg: 0,
+            m: 0,
+            s: -1,
+            rad: 1,
+            factor: core::f64::consts::PI / 30.0,
+        },
+        display: &[],
+    },
+    Unit {
         name: "kg.m/rad",
         base: si(1, 1, 0, -1),
         display: &[],

@@ -21,6 +21,14 @@ mod plant_variables;
 #[allow(dead_code, missing_docs)]
 mod controller_variables;
 
+#[path = "../../fmu-thruster/src/variables.rs"]
+#[allow(dead_code, missing_docs)]
+mod thruster_variables;
+
+#[path = "../../fmu-sensor/src/variables.rs"]
+#[allow(dead_code, missing_docs)]
+mod sensor_variables;
+
 /// An FMU crate of the workspace.
 struct FmuCrate {
     /// Cargo package name.
@@ -41,6 +49,16 @@ const FMUS: &[FmuCrate] = &[
         package: "fmu-controller",
         lib_target: "auv_controller",
         info: &controller_variables::INFO,
+    },
+    FmuCrate {
+        package: "fmu-thruster",
+        lib_target: "auv_thruster",
+        info: &thruster_variables::INFO,
+    },
+    FmuCrate {
+        package: "fmu-sensor",
+        lib_target: "auv_depth_sensor",
+        info: &sensor_variables::INFO,
     },
 ];
 

@@ -58,7 +58,7 @@ fn linked(dir: &Path, seen: &mut BTreeSet<PathBuf>) {
 #[test]
 fn every_crate_linked_into_an_fmu_denies_explicit_panics() {
     let mut crates = BTreeSet::new();
-    for fmu in ["fmu-plant", "fmu-controller"] {
+    for fmu in ["fmu-plant", "fmu-controller", "fmu-thruster", "fmu-sensor"] {
         linked(&root().join(fmu), &mut crates);
     }
     let names: Vec<String> = crates

@@ -1,0 +1,269 @@
+//! A propeller thruster driven by a demanded force.
+//!
+//! Propeller (open water, linear `K_T(J)`), with `n` in rev/s, `D` the
+//! diameter and `u_a = (1 - w_t) u` the advance speed:
+//!
+//! ```text
+//! J = u_a / (n D),   K_T = k_t0 - k_t1 J          (n > 0)
+//! T = rho D^4 K_T n^2 = a n^2 - b n,  a = rho D^4 k_t0,  b = rho D^3 k_t1 u_a
+//! T = -a n^2                                       (n < 0, bollard-like reverse)
+//! ```
+//!
+//! The rpm loop inverts the propeller law at the current advance speed:
+//! the demanded force, clamped to `[thrust_min, thrust_max]`, gives
+//! `n_cmd = (b + sqrt(b^2 + 4 a T)) / (2 a)` for `T >= 0` and
+//! `n_cmd = -sqrt(-T / a)` for `T < 0`, clamped to `[n_min, n_max]`. The
+//! motor follows with a first-order lag `tau n' = n_cmd - n`, integrated
+//! exactly over the step (`n_cmd` held), and the delivered thrust is the
+//! propeller law at the new `n`.
+
+/// Thruster settings (SI units, `n` in rev/s).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ThrusterParams {
+    /// Water density [kg/m³].
+    pub rho: f64,
+    /// Propeller diameter [m].
+    pub diameter: f64,
+    /// Open-water thrust coefficient at `J = 0`.
+    pub k_t0: f64,
+    /// Slope of `K_T` in the advance ratio `J`.
+    pub k_t1: f64,
+    /// Wake fraction `w_t` (`u_a = (1 - w_t) u`).
+    pub wake: f64,
+    /// Motor/rpm time constant [s]; 0 follows the command at once.
+    pub tau: f64,
+    /// Lowest and highest shaft speed [rev/s].
+    pub n_min: f64,
+    /// Highest shaft speed [rev/s].
+    pub n_max: f64,
+    /// Lowest thrust demand passed to the rpm loop [N].
+    pub thrust_min: f64,
+    /// Highest thrust demand passed to the rpm loop [N].
+    pub thrust_max: f64,
+}
+
+impl ThrusterParams {
+    /// A REMUS-class thruster: 0.14 m propeller, 1500 rpm forward and 750
+    /// rpm reverse, `K_T = 0.36 - 0.33 J` (a typical small three-bladed
+    /// propeller), wake fraction 0.1, motor lag 0.2 s, thrust demand
+    /// limited to the controller's `[-30, 60] N`.
+    pub const REMUS: ThrusterParams = ThrusterParams {
+        rho: 1025.0,
+        diameter: 0.14,
+        k_t0: 0.36,
+        k_t1: 0.33,
+        wake: 0.1,
+        tau: 0.2,
+        n_min: -750.0 / 60.0,
+        n_max: 1500.0 / 60.0,
+        thrust_min: -30.0,
+        thrust_max: 60.0,
+    };
+
+    /// Check the settings: positive geometry and `K_T(0)`, non-negative
+    /// slope, lag and wake fraction below 1, ordered limits.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = [
+            ("rho", self.rho),
+            ("D_prop", self.diameter),
+            ("K_T0", self.k_t0),
+            ("K_T1", self.k_t1),
+            ("wake_fraction", self.wake),
+            ("tau_motor", self.tau),
+            ("rpm_min", self.n_min),
+            ("rpm_max", self.n_max),
+            ("thrust_min", self.thrust_min),
+            ("thrust_max", self.thrust_max),
+        ];
+        if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("{name} = {v} is not finite"));
+        }
+        if self.rho <= 0.0 || self.diameter <= 0.0 || self.k_t0 <= 0.0 {
+            return Err(format!(
+                "need rho > 0, D_prop > 0, K_T0 > 0; got {}, {}, {}",
+                self.rho, self.diameter, self.k_t0
+            ));
+        }
+        if self.k_t1 < 0.0 || self.tau < 0.0 || !(0.0..1.0).contains(&self.wake) {
+            return Err(format!(
+                "need K_T1 >= 0, tau_motor >= 0, 0 <= wake_fraction < 1; got {}, {}, {}",
+                self.k_t1, self.tau, self.wake
+            ));
+        }
+        if self.n_min > 0.0 || self.n_max < 0.0 || self.thrust_min > 0.0 || self.thrust_max < 0.0 {
+            return Err(format!(
+                "need rpm_min <= 0 <= rpm_max and thrust_min <= 0 <= thrust_max; got [{}, {}] \
+                 rpm, [{}, {}] N",
+                self.n_min * 60.0,
+                self.n_max * 60.0,
+                self.thrust_min,
+                self.thrust_max
+            ));
+        }
+        Ok(())
+    }
+
+    fn a(&self) -> f64 {
+        self.rho * self.diameter.powi(4) * self.k_t0
+    }
+
+    fn b(&self, u: f64) -> f64 {
+        self.rho * self.diameter.powi(3) * self.k_t1 * (1.0 - self.wake) * u
+    }
+
+    /// Propeller thrust [N] at shaft speed `n` [rev/s] and vehicle speed `u` [m/s].
+    pub fn thrust(&self, n: f64, u: f64) -> f64 {
+        if n >= 0.0 {
+            self.a() * n * n - self.b(u) * n
+        } else {
+            -self.a() * n * n
+        }
+    }
+
+    /// The shaft speed [rev/s] that delivers `demand` [N] at speed `u`
+    /// (demand and result clamped to the limits).
+    pub fn rpm_command(&self, demand: f64, u: f64) -> f64 {
+        let t = demand.clamp(self.thrust_min, self.thrust_max);
+        let a = self.a();
+        let n = if t >= 0.0 {
+            let b = self.b(u);
+            // The larger root of a n^2 - b n - t = 0; written to avoid
+            // cancellation when b < 0.
+            let disc = (b * b + 4.0 * a * t).sqrt();
+            if b >= 0.0 {
+                (b + disc) / (2.0 * a)
+            } else if disc - b > 0.0 {
+                2.0 * t / (disc - b)
+            } else {
+                0.0
+            }
+        } else {
+            -(-t / a).sqrt()
+        };
+        n.clamp(self.n_min, self.n_max)
+    }
+}
+
+/// The thruster's state: shaft speed, and what it last delivered.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Thruster {
+    /// Shaft speed [rev/s].
+    pub n: f64,
+    /// Shaft-speed command of the last step [rev/s].
+    pub n_cmd: f64,
+    /// Delivered thrust [N].
+    pub thrust: f64,
+}
+
+impl Thruster {
+    /// At shaft speed `n` and vehicle speed `u`.
+    pub fn new(p: &ThrusterParams, n: f64, u: f64) -> Thruster {
+        Thruster {
+            n,
+            n_cmd: n,
+            thrust: p.thrust(n, u),
+        }
+    }
+
+    /// Advance over `h` [s] with `demand` [N] and vehicle speed `u` held.
+    pub fn step(&mut self, p: &ThrusterParams, demand: f64, u: f64, h: f64) {
+        self.n_cmd = p.rpm_command(demand, u);
+        self.n = if p.tau > 0.0 {
+            self.n_cmd + (self.n - self.n_cmd) * (-h / p.tau).exp()
+        } else {
+            self.n_cmd
+        };
+        self.thrust = p.thrust(self.n, u);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P: ThrusterParams = ThrusterParams::REMUS;
+
+    #[test]
+    fn remus_defaults_are_valid_and_reach_the_controller_limits() {
+        P.validate().expect("valid");
+        // Bollard thrust at 1500 rpm: rho D^4 K_T0 n^2 = 88.6 N > 60 N.
+        assert!((P.thrust(P.n_max, 0.0) - 1025.0 * 0.14f64.powi(4) * 0.36 * 625.0).abs() < 1e-9);
+        assert!(P.thrust(P.n_max, 0.0) > P.thrust_max);
+        // Reverse at 750 rpm: 22 N, less than the 30 N asked for: the rpm
+        // limit binds.
+        assert!(P.thrust(P.n_min, 0.0) > P.thrust_min);
+    }
+
+    /// The rpm command inverts the propeller law wherever the limits allow.
+    #[test]
+    fn rpm_command_inverts_the_thrust_law() {
+        for u in [0.0, 0.5, 1.0, 2.0, 2.5, -0.3] {
+            for t in [-20.0, -1.0, -1e-6, 0.0, 1e-6, 0.03, 1.0, 10.0, 40.0] {
+                let n = P.rpm_command(t, u);
+                if n > P.n_min && n < P.n_max {
+                    let back = P.thrust(n, u);
+                    assert!(
+                        (back - t).abs() <= 1e-9 * t.abs().max(1.0),
+                        "u {u} t {t}: {back}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The exact first-order lag: after one time constant 63.2 % of a step.
+    #[test]
+    fn motor_lag_is_first_order() {
+        let mut th = Thruster::new(&P, 0.0, 0.0);
+        let n_cmd = P.rpm_command(20.0, 0.0);
+        for _ in 0..20 {
+            th.step(&P, 20.0, 0.0, 0.01);
+        }
+        let expected = n_cmd * (1.0 - (-1.0f64).exp());
+        assert!(
+            (th.n - expected).abs() < 1e-12 * n_cmd,
+            "{} vs {expected}",
+            th.n
+        );
+        // Step-size independence of the exact discretisation.
+        let mut once = Thruster::new(&P, 0.0, 0.0);
+        once.step(&P, 20.0, 0.0, 0.2);
+        assert!((once.n - th.n).abs() < 1e-12 * n_cmd);
+    }
+
+    /// The delivered thrust settles at the demand (within limits) and at
+    /// the limit beyond.
+    #[test]
+    fn thrust_settles_at_the_clamped_demand() {
+        for (demand, u, want) in [(25.0, 2.0, 25.0), (100.0, 0.0, 60.0), (-5.0, 1.0, -5.0)] {
+            let mut th = Thruster::new(&P, 0.0, u);
+            for _ in 0..1000 {
+                th.step(&P, demand, u, 0.01);
+            }
+            assert!(
+                (th.thrust - want).abs() < 1e-9,
+                "{demand} at {u}: {}",
+                th.thrust
+            );
+        }
+        // Reverse beyond the rpm limit: the limit's thrust.
+        let mut th = Thruster::new(&P, 0.0, 0.0);
+        for _ in 0..1000 {
+            th.step(&P, -30.0, 0.0, 0.01);
+        }
+        assert!((th.thrust - P.thrust(P.n_min, 0.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let mut p = P;
+        p.diameter = 0.0;
+        assert!(p.validate().unwrap_err().contains("D_prop"));
+        let mut p = P;
+        p.n_min = 1.0;
+        assert!(p.validate().unwrap_err().contains("rpm_min"));
+        let mut p = P;
+        p.tau = f64::NAN;
+        assert!(p.validate().unwrap_err().contains("tau_motor"));
+    }
+}

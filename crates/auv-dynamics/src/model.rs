@@ -163,7 +163,14 @@ impl Vehicle {
         }
         let inertia_inv = inertia
             .try_inverse()
-            .ok_or_else(|| ParamError::Inertia("singular".into()))?;
+            .filter(|inv| inv.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| {
+                ParamError::Inertia(format!(
+                    "the inertia matrix (eq. 4) cannot be inverted in floating point (m = {}, \
+                     Iyy = {}, X_udot = {}, Z_wdot = {}, M_qdot = {}, Z_qdot = {}, M_wdot = {})",
+                    p.mass, p.iyy, p.x_udot, p.z_wdot, p.m_qdot, p.z_qdot, p.m_wdot
+                ))
+            })?;
         Ok(Vehicle {
             params,
             inertia,

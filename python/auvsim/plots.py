@@ -133,5 +133,34 @@ def funnels(data, title, path):
     _finish(fig, ax, title, path)
 
 
+def devices(data, title, path):
+    """Four-FMU runs (issue #6): shaft speed, thrust demanded vs delivered,
+    measured vs true depth and speed."""
+    t = data["time"]
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    ax[0].plot(t, data["thruster.rpm"], label="rpm")
+    ax[0].plot(t, data["thruster.rpm_cmd"], "--", label="rpm command", lw=0.8)
+    ax[0].set_ylabel("shaft speed [rpm]")
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[1].plot(t, data["thruster.F_demand"], label="demanded (controller F_P)")
+    ax[1].plot(t, data["thruster.thrust"], label="delivered (plant F_P)")
+    ax[1].set_ylabel("thrust [N]")
+    ax[1].legend(loc="upper right", fontsize=8)
+    ax[2].plot(t, data["plant.z"], label="true z")
+    ax[2].plot(t, data["sensor.z_meas"], lw=0.6, label="measured z")
+    ax[2].set_ylabel("depth [m] (down)")
+    ax[2].invert_yaxis()
+    ax[2].legend(loc="lower right", fontsize=8)
+    late = t >= 40.0
+    ax[3].plot(t[late], data["sensor.z_meas"][late] - data["plant.z"][late], lw=0.6,
+               label="measured - true z [m]")
+    ax[3].plot(t[late], data["sensor.u_meas"][late] - data["plant.u"][late], lw=0.6,
+               label="measured - true u [m/s]")
+    ax[3].set_ylabel("measurement error")
+    ax[3].legend(loc="upper right", fontsize=8)
+    ax[3].set_xlabel("t [s]")
+    _finish(fig, ax, title, path)
+
+
 PLOTS.update({"speed": speed, "depth": depth, "states": states, "controls": controls,
-              "funnels": funnels})
+              "funnels": funnels, "devices": devices})

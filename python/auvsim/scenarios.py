@@ -15,7 +15,12 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``paper-no-lookahead``, ``paper-reaching-law``: the paper's printed forms
   (look-ahead l = 0; reaching term divided by F Phi, with hydro x0.8);
 * ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
-  plant with other variable and parameter names.
+  plant with other variable and parameter names;
+* ``vehicle-ideal``, ``vehicle-thruster``, ``vehicle-sensor``,
+  ``vehicle-realistic``: four FMUs (controller -> AuvThruster -> plant ->
+  AuvDepthSensor -> controller) with ideal devices (equal to ``disturbed``),
+  the thruster's lag and limits, the sensor's noise, resolution, sampling and
+  latency, and both (issue #6, in progress).
 
 Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
@@ -44,6 +49,29 @@ LOOP = [
     "plant.theta -> controller.theta_meas",
     "plant.q -> controller.q_meas",
 ]
+
+
+#: The four-FMU vehicle (issue #6): the controller's force demand through
+#: the thruster, the plant's depth and speed through the sensor; the fin is
+#: connected directly (the plant's own optional limits apply), see
+#: docs/devices.md. Stepped in this order (Gauss-Seidel): each FMU sees the
+#: outputs its predecessor has just computed.
+VEHICLE_LOOP = [
+    "controller.F_P -> thruster.F_demand",
+    "plant.u -> thruster.u",
+    "thruster.thrust -> plant.F_P",
+    "controller.delta -> plant.delta",
+    "plant.z -> sensor.z_true",
+    "plant.u -> sensor.u_true",
+    "sensor.z_meas -> controller.z",
+    "sensor.u_meas -> controller.u",
+]
+VEHICLE_ORDER = ["controller", "thruster", "plant", "sensor"]
+THRUSTER_OUTPUTS = ["thrust", "rpm", "rpm_cmd"]
+SENSOR_OUTPUTS = ["z_meas", "u_meas"]
+
+#: Ideal devices: the four-FMU loop then equals the two-FMU loop bit for bit.
+IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
 
 
 @dataclass
@@ -141,6 +169,25 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
         record = {"plant": PLANT_STATES + ["Z_H", "M_P"],
                   "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref"]}
         return System(fmus, LOOP, ["controller", "plant"], start, signals, record)
+    return build
+
+
+def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=True):
+    """The four-FMU loop with the paper's references; ``devices`` holds the
+    thruster's and the sensor's start values."""
+    def build(dist: Path) -> System:
+        fmus = {"controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
+                "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
+        signals = {"controller": {"u_ref": lambda t: 2.0, "z_ref": lambda t: 20.0}}
+        if disturbed:
+            signals["plant"] = paper_disturbances()
+        start = {"controller": dict(controller_start or {}), "plant": dict(plant_start or {}),
+                 "thruster": dict(devices.get("thruster", {})),
+                 "sensor": dict(devices.get("sensor", {}))}
+        record = {"plant": PLANT_STATES + ["F_P", "Z_H", "M_P"],
+                  "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref", "u", "z"],
+                  "thruster": THRUSTER_OUTPUTS + ["F_demand"], "sensor": SENSOR_OUTPUTS}
+        return System(fmus, VEHICLE_LOOP, VEHICLE_ORDER, start, signals, record)
     return build
 
 
@@ -256,6 +303,19 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario("third-party-plant", "AuvController driving RemusVehicle, a PythonFMU plant "
                  "with other variable and parameter names, mapped by tables", 90.0,
                  _third_party, LOOP_PLOTS, closed_loop=True, aliases=THIRD_PARTY_ALIASES),
+        Scenario("vehicle-ideal", "Four FMUs, ideal thruster and sensor, disturbances: "
+                 "equals `disturbed` bit for bit", 90.0, _vehicle(IDEAL_DEVICES),
+                 LOOP_PLOTS + ["devices"], closed_loop=True),
+        Scenario("vehicle-thruster", "Four FMUs: thruster lag and limits, ideal sensor, "
+                 "disturbances", 90.0, _vehicle({"sensor": {"ideal": True}}),
+                 LOOP_PLOTS + ["devices"], closed_loop=True),
+        Scenario("vehicle-sensor", "Four FMUs: realistic sensor (noise, resolution, 10/5 Hz, "
+                 "latency), ideal thruster, disturbances, default controller", 90.0,
+                 _vehicle({"thruster": {"ideal": True}}), LOOP_PLOTS + ["devices"],
+                 closed_loop=True),
+        Scenario("vehicle-realistic", "Four FMUs: thruster lag and realistic sensor, "
+                 "disturbances, default controller", 90.0, _vehicle({}),
+                 LOOP_PLOTS + ["devices"], closed_loop=True),
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",

@@ -34,6 +34,6 @@ pub use controller::{
 };
 pub use funnel::{Funnel, FunnelShape, FunnelValue, Transformed, transform};
 pub use model::{HeavePitch, InternalModel, z_ddot, z_dot};
-pub use observer::{Observer, ObserverParams, OperatingPoint, reconstruction_gain};
+pub use observer::{Observer, ObserverParams, OperatingPoint, filter_riccati, reconstruction_gain};
 pub use reaching::{ReachingLaw, implicit_magnitude, reach};
 pub use reference::{ShapedReference, Shaper, ShaperParams};

@@ -134,22 +134,53 @@ pub fn reconstruction_gain(
     let ah = a * h;
     let ad = Matrix4::identity() + ah + ah * ah * 0.5;
     let qm = Matrix4::from_diagonal(&Vector4::from(q));
-    let mut p = qm;
-    for _iteration in 0..200_000 {
-        let pc = p * c.transpose();
-        let s = (c * pc)[(0, 0)] + r;
-        let next = ad * (p - pc * pc.transpose() / s) * ad.transpose() + qm;
-        let change = (next - p).abs().max();
-        p = next;
-        if change <= 1e-12 * p.abs().max().max(1e-300) {
-            let pc = p * c.transpose();
-            let s = (c * pc)[(0, 0)] + r;
-            let k = pc / s;
-            return if k.iter().all(|v| v.is_finite()) {
-                Ok(k)
-            } else {
-                Err("observer gain is not finite".into())
-            };
+    let p = filter_riccati(&ad, &c, &qm, r)?;
+    let pc = p * c.transpose();
+    let s = (c * pc)[(0, 0)] + r;
+    let k = pc / s;
+    if k.iter().all(|v| v.is_finite()) {
+        Ok(k)
+    } else {
+        Err("observer gain is not finite".into())
+    }
+}
+
+/// The stabilising solution `P` (prior covariance) of the filter Riccati
+/// equation `P = A (P - P C' (C P C' + r)^-1 C P) A' + Q`, by the
+/// structure-preserving doubling algorithm (Chu, Fan, Lin 2005) applied to
+/// the dual control equation (`A -> A'`, `B -> C'`): quadratic convergence,
+/// a few tens of iterations even for a slow filter (large `r`) on a plant
+/// with an unstable mode, where the plain fixed-point iteration needs
+/// hundreds of thousands.
+pub fn filter_riccati(
+    ad: &Matrix4<f64>,
+    c: &RowVector4<f64>,
+    q: &Matrix4<f64>,
+    r: f64,
+) -> Result<Matrix4<f64>, String> {
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(format!(
+            "observer measurement noise r = {r} must be finite and > 0"
+        ));
+    }
+    let mut a = ad.transpose();
+    let mut g = c.transpose() * c / r;
+    let mut h = *q;
+    for _iteration in 0..100 {
+        let w = (Matrix4::identity() + g * h)
+            .try_inverse()
+            .ok_or("observer Riccati doubling: I + G H is singular")?;
+        let a_next = a * w * a;
+        let g_next = g + a * w * g * a.transpose();
+        let h_next = h + a.transpose() * h * w * a;
+        let change = (h_next - h).abs().max();
+        (a, g, h) = (a_next, g_next, h_next);
+        if !h.iter().all(|v| v.is_finite()) {
+            break;
+        }
+        if change <= 1e-13 * h.abs().max().max(1e-300) {
+            // Symmetrise the last rounding.
+            return Ok((h + h.transpose()) * 0.5);
         }
     }
     Err("observer Riccati iteration did not converge (is the trim observable?)".into())

@@ -3,7 +3,7 @@
 
 use auv_control::{
     Funnel, FunnelShape, InternalModel, OperatingPoint, ReachingLaw, Shaper, ShaperParams,
-    implicit_magnitude, reach, reconstruction_gain, transform, z_ddot, z_dot,
+    filter_riccati, implicit_magnitude, reach, reconstruction_gain, transform, z_ddot, z_dot,
 };
 use auv_dynamics::{Inputs, State, Vehicle, VehicleParams};
 
@@ -331,4 +331,47 @@ fn shaper_output_is_feasible_and_its_derivatives_are_consistent() {
         (prev.z - 20.0).abs() < 1e-6 && prev.z - 20.0 <= 1e-9,
         "no overshoot"
     );
+}
+
+/// The doubling solution of the filter Riccati equation satisfies the
+/// equation and makes the sampled observer stable, from a fast (r = 1e-6)
+/// to a slow (r = 10) filter on a system with an unstable mode.
+#[test]
+fn filter_riccati_by_doubling_solves_the_equation() {
+    use nalgebra::{Matrix4, RowVector4, Vector4};
+    // An unstable mode (+0.83 1/s), an integrator and a random walk, as in
+    // the reconstruction at 2 m/s, sampled at 10 ms.
+    let a = Matrix4::new(
+        -1.2, 0.4, 0.0, 0.0, //
+        0.3, 0.83, 0.0, 1.0, //
+        0.0, 1.0, 0.0, 0.0, //
+        0.0, 0.0, 0.0, 0.0,
+    );
+    let h = 0.01;
+    let ad = Matrix4::identity() + a * h + a * a * (h * h / 2.0);
+    let c = RowVector4::new(0.999, 0.0, -2.0, 0.0);
+    let q = Matrix4::from_diagonal(&Vector4::new(1e-4, 1e-4, 1e-6, 1e-2));
+    let residual = |p: &Matrix4<f64>, r: f64| {
+        let pc = p * c.transpose();
+        let s = (c * pc)[(0, 0)] + r;
+        let rhs = ad * (p - pc * pc.transpose() / s) * ad.transpose() + q;
+        (rhs - p).abs().max() / p.abs().max()
+    };
+    for r in [1e-6, 1e-3, 1e-1, 10.0] {
+        let p = filter_riccati(&ad, &c, &q, r).expect("converges");
+        assert!(
+            residual(&p, r) < 1e-9,
+            "r = {r}: residual {}",
+            residual(&p, r)
+        );
+        let k = p * c.transpose() / ((c * p * c.transpose())[(0, 0)] + r);
+        let closed = (Matrix4::identity() - k * c) * ad;
+        let mut e = Vector4::new(1.0, 1.0, 1.0, 1.0);
+        for _ in 0..200_000 {
+            e = closed * e;
+        }
+        assert!(e.norm() < 1e-6, "r = {r}: observer error {}", e.norm());
+    }
+    // A solution that satisfies the equation and makes the observer stable
+    // is the unique stabilising one.
 }

@@ -60,7 +60,13 @@ def export(dist: Path, out: Path):
     container = write_container(system, out / "AuvClosedLoop.fmu", CONTAINER_INPUTS,
                                 CONTAINER_OUTPUTS, 0.01)
     vehicle = build_third_party(out / "thirdparty")
-    return [ssp, osp, container, vehicle]
+    from .scenarios import VEHICLE_SSP_PARAMETER_SETS
+    four = S["vehicle-realistic"].build(dist)
+    vehicle_ssp = write_ssp(four, out / "AuvVehicle.ssp", "AuvVehicle",
+                            VEHICLE_SSP_PARAMETER_SETS, 90.0)
+    vehicle_osp = write_osp(four, out / "osp-vehicle", VEHICLE_SSP_PARAMETER_SETS["realistic"],
+                            0.01, 90.0)
+    return [ssp, osp, container, vehicle, vehicle_ssp, vehicle_osp]
 
 
 def main(argv=None):
@@ -72,12 +78,13 @@ def main(argv=None):
     sub.add_parser("list", help="list the scenarios")
     e = sub.add_parser("export", help="write the closed loop as an SSP archive, an OSP-IS "
                                       "configuration and a container FMU (all from the same "
-                                      "system description), and build the third-party "
-                                      "PythonFMU plant")
+                                      "system description), the four-FMU vehicle as an SSP "
+                                      "archive and an OSP-IS configuration, and build the "
+                                      "third-party PythonFMU plant")
     e.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     e.add_argument("--out", type=Path, default=ROOT / "dist",
-                   help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu and "
-                        "thirdparty/RemusVehicle.fmu are written")
+                   help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu, AuvVehicle.ssp, "
+                        "osp-vehicle/ and thirdparty/RemusVehicle.fmu are written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")

@@ -343,6 +343,22 @@ SSP_PARAMETER_SETS = {
                   "plant": {"u0": 1.0, **scaled_plant(0.8, "hydro")}},
 }
 
+#: Parameter sets of the four-FMU archive (dist/AuvVehicle.ssp), Real values
+#: only (see SSP_PARAMETER_SETS): the default devices, and the sensor with
+#: every setting 0 (its outputs then equal its inputs bit for bit).
+#: Every component lists its bindings in set order and libcosim applies each
+#: component's first binding, so the default set names the sensor's
+#: defaults explicitly.
+_SENSOR_OFF = {f"{k}_{c}": 0.0 for c in "zu" for k in ("sigma", "resolution", "rate", "latency")}
+_SENSOR_DEFAULTS = {"sigma_z": 0.01, "resolution_z": 0.01, "rate_z": 10.0, "latency_z": 0.05,
+                    "sigma_u": 0.005, "resolution_u": 0.001, "rate_u": 5.0, "latency_u": 0.1}
+VEHICLE_SSP_PARAMETER_SETS = {
+    "realistic": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0},
+                  "sensor": _SENSOR_DEFAULTS},
+    "sensor-off": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0},
+                   "sensor": _SENSOR_OFF},
+}
+
 #: What the container FMU (dist/AuvClosedLoop.fmu) exposes.
 CONTAINER_INPUTS = {"u_ref": "controller.u_ref", "z_ref": "controller.z_ref",
                     "plant_u0": "plant.u0", "plant_z0": "plant.z0"}

@@ -1,0 +1,153 @@
+"""The four-FMU vehicle (issue #6) in every master: the project's fmpy
+runner, OSP libcosim and Ecos through their APIs, and the SSP archive and
+OSP-IS configuration written by `python -m auvsim export` (AuvVehicle.ssp,
+osp-vehicle/) in libcosim, Ecos and fmpy.ssp.
+
+libcosim and Ecos couple Jacobi-style; with the runner in the same coupling
+every FMU output agrees bit for bit, with the noisy sensor too (its noise is
+a function of seed and sample index only). Connected inputs are not
+compared: Ecos reports an input after the post-step transfer, i.e. the value
+for the next step."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from auvsim.masters import MASTERS, run_ecos, run_libcosim
+from auvsim.scenarios import SCENARIOS
+
+ROOT = Path(__file__).resolve().parent.parent
+N = 9000
+
+
+def outputs(system):
+    """Recorded columns that are FMU outputs."""
+    names = []
+    for inst, path in system.fmus.items():
+        causality = {v.name: v.causality for v in read_model_description(str(path)).modelVariables}
+        names += [f"{inst}.{v}" for v in system.record[inst] if causality[v] == "output"]
+    return names
+
+
+@pytest.fixture(scope="module")
+def dist(plant_fmu):
+    d = plant_fmu.parent
+    for name in ("AuvThruster", "AuvDepthSensor"):
+        if not (d / f"{name}.fmu").exists():
+            pytest.fail(f"{d / name}.fmu is missing: run `cargo xtask package`")
+    return d
+
+
+@pytest.mark.parametrize("scenario", ["vehicle-ideal", "vehicle-realistic"])
+@pytest.mark.parametrize("master", list(MASTERS))
+def test_master_agrees_with_fmpy_in_the_same_coupling(dist, scenario, master):
+    system = SCENARIOS[scenario].build(dist)
+    ref = system.run(90.0, 0.01, "jacobi")[1:]
+    other = MASTERS[master](system, 90.0, 0.01)
+    columns = outputs(system)
+    assert len(columns) >= 20 and len(ref) == len(other) == N
+    worst = max(float(np.max(np.abs(ref[c] - other[c]))) for c in columns)
+    print(scenario, master, "largest output difference", worst)
+    assert worst <= 1e-9
+
+
+@pytest.fixture(scope="module")
+def exported(dist, tmp_path_factory):
+    out = tmp_path_factory.mktemp("export-vehicle")
+    run = subprocess.run([sys.executable, "-m", "auvsim", "export", "--dist", str(dist),
+                          "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
+    assert run.returncode == 0, run.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def undisturbed(dist):
+    """The SSP's scenario through the masters' APIs (SSP 1.0 has no signal
+    sources: no disturbances)."""
+    realistic = SCENARIOS["vehicle-realistic"].build(dist)
+    realistic.signals.pop("plant")
+    off = SCENARIOS["vehicle-realistic"].build(dist)
+    off.signals.pop("plant")
+    from auvsim.scenarios import VEHICLE_SSP_PARAMETER_SETS
+    off.start_values["sensor"] = dict(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["sensor"])
+    return {"libcosim": run_libcosim(realistic, 90.0, 0.01),
+            "ecos-realistic": run_ecos(realistic, 90.0, 0.01),
+            "ecos-sensor-off": run_ecos(off, 90.0, 0.01)}
+
+
+def _libcosim_z(make):
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    ex = make()
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    plant = ex.slave_index_from_instance_name("plant")
+    vr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
+    z = np.empty(N)
+    for k in range(N):
+        assert ex.step()
+        z[k] = observer.last_real_values(plant, [vr["z"]])[0]
+    return z
+
+
+def test_vehicle_ssp_has_four_components(exported):
+    from fmpy.ssp.ssd import read_ssd
+    ssd = read_ssd(str(exported / "AuvVehicle.ssp"))  # validated against the SSP 1.0 XSD
+    assert {c.name for c in ssd.system.elements} == {"controller", "thruster", "plant", "sensor"}
+    assert len(ssd.system.connections) == 8
+
+
+def test_vehicle_ssp_runs_in_libcosim(exported, undisturbed):
+    from libcosimpy.CosimExecution import CosimExecution
+    z = _libcosim_z(lambda: CosimExecution.from_ssp_file(str(exported / "AuvVehicle.ssp"),
+                                                         step_size=10_000_000))
+    assert np.max(np.abs(z - undisturbed["libcosim"]["plant.z"])) <= 1e-9
+
+
+def test_vehicle_osp_is_runs_in_libcosim(exported, undisturbed):
+    from libcosimpy.CosimExecution import CosimExecution
+    osp = exported / "osp-vehicle"
+    assert (osp / "AuvThruster_OspModelDescription.xml").exists()
+    assert (osp / "AuvDepthSensor_OspModelDescription.xml").exists()
+    z = _libcosim_z(lambda: CosimExecution.from_osp_config_file(str(osp)))
+    assert np.max(np.abs(z - undisturbed["libcosim"]["plant.z"])) <= 1e-9
+
+
+@pytest.mark.parametrize("parameter_set", ["realistic", "sensor-off"])
+def test_vehicle_ssp_runs_in_ecos(exported, undisturbed, parameter_set):
+    from ecospy.EcosSimulation import EcosSimulation
+    z = np.empty(N)
+    with EcosSimulation(ssp_path=str(exported / "AuvVehicle.ssp"), step_size=0.01) as sim:
+        assert sim.init(parameter_set=parameter_set)
+        for k in range(N):
+            sim.step()
+            z[k] = sim.get_real("plant::z")
+        sigma = sim.get_real("sensor::sigma_z")
+        sim.terminate()
+    assert sigma == (0.0 if parameter_set == "sensor-off" else 0.01)
+    assert np.max(np.abs(z - undisturbed[f"ecos-{parameter_set}"]["plant.z"])) <= 1e-9
+
+
+def test_vehicle_ssp_runs_in_fmpy_ssp(exported):
+    """fmpy.ssp ignores the parameter bindings (the defaults are the
+    realistic set) and starts every connector at 0."""
+    from fmpy.ssp.simulation import simulate_ssp
+    r = simulate_ssp(str(exported / "AuvVehicle.ssp"), stop_time=90.0, step_size=0.01)
+    z = r["plant.z"]
+    assert np.isfinite(z).all()
+    assert np.max(np.abs(z[r["time"] >= 80.0] - 20.0)) <= 0.3
+
+
+def test_ssp_default_set_matches_the_sensor_defaults(dist):
+    from auvsim.scenarios import VEHICLE_SSP_PARAMETER_SETS
+    starts = {v.name: float(v.start) for v in
+              read_model_description(str(dist / "AuvDepthSensor.fmu")).modelVariables
+              if v.causality == "parameter" and v.type == "Real"}
+    for name, value in VEHICLE_SSP_PARAMETER_SETS["realistic"]["sensor"].items():
+        assert starts[name] == value, name

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from libcosim_run import plant_depth
 from fmpy.ssp.ssd import read_ssd
 
 from auvsim.masters import run_ecos, run_libcosim
@@ -48,19 +49,7 @@ def test_ssd_is_schema_valid_and_complete(exported):
 
 
 def _libcosim(make):
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    log_output_level(CosimLogLevel.ERROR)
-    ex = make()
-    observer = CosimObserver.create_last_value()
-    ex.add_observer(observer)
-    plant = ex.slave_index_from_instance_name("plant")
-    vr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
-    z = np.empty(N)
-    for k in range(N):
-        assert ex.step()
-        z[k] = observer.last_real_values(plant, [vr["z"]])[0]
-    return z
+    return plant_depth(make, N)
 
 
 def test_ssp_runs_in_libcosim(exported, reference):

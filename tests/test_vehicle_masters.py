@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from libcosim_run import plant_depth
 from fmpy import read_model_description
 
 from auvsim.masters import MASTERS, run_ecos, run_libcosim
@@ -81,19 +82,7 @@ def undisturbed(dist):
 
 
 def _libcosim_z(make):
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    log_output_level(CosimLogLevel.ERROR)
-    ex = make()
-    observer = CosimObserver.create_last_value()
-    ex.add_observer(observer)
-    plant = ex.slave_index_from_instance_name("plant")
-    vr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
-    z = np.empty(N)
-    for k in range(N):
-        assert ex.step()
-        z[k] = observer.last_real_values(plant, [vr["z"]])[0]
-    return z
+    return plant_depth(make, N)
 
 
 def test_vehicle_ssp_has_four_components(exported):

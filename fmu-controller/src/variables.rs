@@ -3,7 +3,7 @@
 //! the documentation tables.
 
 use auv_control::{ControllerParams, ReachingLaw, ShaperParams};
-use model_description::{Capabilities, DefaultExperiment, FmuInfo, Variable, concat};
+use model_description::{FmuInfo, Variable, concat};
 use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
 
 const D: ControllerParams = ControllerParams::DEFAULT;
@@ -109,26 +109,12 @@ const ALL: [Variable; 24 + COUNT + 38] = concat(
 pub const VARIABLES: &[Variable] = &ALL;
 
 /// FMU identity and capabilities.
-pub const INFO: FmuInfo = FmuInfo {
-    model_name: "AuvController",
-    model_identifier: "AuvController",
-    description: "Funnel-based non-singular terminal sliding-mode speed and depth control of a \
+pub const INFO: FmuInfo = FmuInfo::project(
+    "AuvController",
+    "Funnel-based non-singular terminal sliding-mode speed and depth control of a \
                   REMUS-class AUV with an extended super-twisting observer (sampled at the \
                   communication step)",
-    version: env!("CARGO_PKG_VERSION"),
-    author: "AUV FMU project",
-    license: "MIT OR Apache-2.0",
-    generation_tool: "fmu-controller build.rs (model-description crate)",
-    variables: VARIABLES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 90.0,
-        tolerance: 1e-6,
-        step_size: 0.01,
-    },
-    capabilities: Capabilities {
-        variable_step: true,
-        get_set_state: true,
-        serialize_state: true,
-    },
-};
+    env!("CARGO_PKG_VERSION"),
+    "fmu-controller build.rs (model-description crate)",
+    VARIABLES,
+);

@@ -3,7 +3,7 @@
 //! documentation tables. Units are SI; angles in rad (displayed in deg).
 
 use auv_dynamics::Integrator;
-use model_description::{Capabilities, DefaultExperiment, FmuInfo, Variable, concat};
+use model_description::{FmuInfo, Variable, concat};
 use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
 
 /// Default fin-angle limit: 25 deg.
@@ -118,25 +118,11 @@ const ALL: [Variable; 10 + COUNT + 11] = concat(
 pub const VARIABLES: &[Variable] = &ALL;
 
 /// FMU identity and capabilities.
-pub const INFO: FmuInfo = FmuInfo {
-    model_name: "AuvPlant",
-    model_identifier: "AuvPlant",
-    description: "REMUS-class AUV in the vertical plane: surge, heave, pitch and depth \
+pub const INFO: FmuInfo = FmuInfo::project(
+    "AuvPlant",
+    "REMUS-class AUV in the vertical plane: surge, heave, pitch and depth \
                   (eq. 1-9 of the funnel-NTSM paper, Table 1 parameters), RK4 with bounded substep",
-    version: env!("CARGO_PKG_VERSION"),
-    author: "AUV FMU project",
-    license: "MIT OR Apache-2.0",
-    generation_tool: "fmu-plant build.rs (model-description crate)",
-    variables: VARIABLES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 90.0,
-        tolerance: 1e-6,
-        step_size: 0.01,
-    },
-    capabilities: Capabilities {
-        variable_step: true,
-        get_set_state: true,
-        serialize_state: true,
-    },
-};
+    env!("CARGO_PKG_VERSION"),
+    "fmu-plant build.rs (model-description crate)",
+    VARIABLES,
+);

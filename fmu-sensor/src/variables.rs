@@ -3,7 +3,7 @@
 //! the documentation tables.
 
 use auv_devices::sensor::ChannelParams;
-use model_description::{Capabilities, DefaultExperiment, FmuInfo, Variable};
+use model_description::{FmuInfo, Variable};
 
 const Z: ChannelParams = ChannelParams::PRESSURE_DEPTH;
 const U: ChannelParams = ChannelParams::DVL_SPEED;
@@ -35,25 +35,11 @@ pub const VARIABLES: &[Variable] = &[
 ];
 
 /// FMU identity and capabilities.
-pub const INFO: FmuInfo = FmuInfo {
-    model_name: "AuvDepthSensor",
-    model_identifier: "AuvDepthSensor",
-    description: "Pressure depth sensor and DVL forward-speed measurement of a small AUV: seeded \
+pub const INFO: FmuInfo = FmuInfo::project(
+    "AuvDepthSensor",
+    "Pressure depth sensor and DVL forward-speed measurement of a small AUV: seeded \
                   white noise, bias, quantisation, sample-and-hold at a sample rate, latency",
-    version: env!("CARGO_PKG_VERSION"),
-    author: "AUV FMU project",
-    license: "MIT OR Apache-2.0",
-    generation_tool: "fmu-sensor build.rs (model-description crate)",
-    variables: VARIABLES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 90.0,
-        tolerance: 1e-6,
-        step_size: 0.01,
-    },
-    capabilities: Capabilities {
-        variable_step: true,
-        get_set_state: true,
-        serialize_state: true,
-    },
-};
+    env!("CARGO_PKG_VERSION"),
+    "fmu-sensor build.rs (model-description crate)",
+    VARIABLES,
+);

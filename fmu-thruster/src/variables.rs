@@ -4,7 +4,7 @@
 //! rev/s).
 
 use auv_devices::thruster::ThrusterParams;
-use model_description::{Capabilities, DefaultExperiment, FmuInfo, Variable};
+use model_description::{FmuInfo, Variable};
 
 const D: ThrusterParams = ThrusterParams::REMUS;
 
@@ -35,25 +35,11 @@ pub const VARIABLES: &[Variable] = &[
 ];
 
 /// FMU identity and capabilities.
-pub const INFO: FmuInfo = FmuInfo {
-    model_name: "AuvThruster",
-    model_identifier: "AuvThruster",
-    description: "REMUS-class propeller thruster: rpm loop from a demanded force, first-order \
+pub const INFO: FmuInfo = FmuInfo::project(
+    "AuvThruster",
+    "REMUS-class propeller thruster: rpm loop from a demanded force, first-order \
                   motor lag, rpm and thrust limits, open-water K_T(J) propeller law",
-    version: env!("CARGO_PKG_VERSION"),
-    author: "AUV FMU project",
-    license: "MIT OR Apache-2.0",
-    generation_tool: "fmu-thruster build.rs (model-description crate)",
-    variables: VARIABLES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 90.0,
-        tolerance: 1e-6,
-        step_size: 0.01,
-    },
-    capabilities: Capabilities {
-        variable_step: true,
-        get_set_state: true,
-        serialize_state: true,
-    },
-};
+    env!("CARGO_PKG_VERSION"),
+    "fmu-thruster build.rs (model-description crate)",
+    VARIABLES,
+);

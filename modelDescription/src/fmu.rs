@@ -90,3 +90,39 @@ pub struct FmuInfo {
     /// Capability flags.
     pub capabilities: Capabilities,
 }
+
+impl FmuInfo {
+    /// An FMU of this project: `modelName` = `modelIdentifier`, the
+    /// project's author and licence, the paper's default experiment (0-90 s,
+    /// tolerance 1e-6, 10 ms steps), variable communication steps and FMU
+    /// state (get/set and serialisation) supported.
+    pub const fn project(
+        model_identifier: &'static str,
+        description: &'static str,
+        version: &'static str,
+        generation_tool: &'static str,
+        variables: &'static [Variable],
+    ) -> FmuInfo {
+        FmuInfo {
+            model_name: model_identifier,
+            model_identifier,
+            description,
+            version,
+            author: "AUV FMU project",
+            license: "MIT OR Apache-2.0",
+            generation_tool,
+            variables,
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 90.0,
+                tolerance: 1e-6,
+                step_size: 0.01,
+            },
+            capabilities: Capabilities {
+                variable_step: true,
+                get_set_state: true,
+                serialize_state: true,
+            },
+        }
+    }
+}

@@ -371,40 +371,55 @@ static double parse_double(const char *s, const char *what)
     return v;
 }
 
-/* Comma-separated list; returns the count, *out malloc'ed. */
-static size_t parse_vrs(const char *s, fmi2ValueReference **out, const char *what)
+/* Split a comma-separated list: returns the count; *tokens (and the
+ * *copy the tokens point into) are malloc'ed. */
+static size_t split_list(const char *s, char ***tokens, char **copy)
 {
     size_t cap = 1;
     for (const char *p = s; *p; p++)
         cap += *p == ',';
-    fmi2ValueReference *vrs = calloc(cap, sizeof *vrs);
-    char *copy = strdup(s);
-    if (vrs == NULL || copy == NULL)
+    char **toks = calloc(cap, sizeof *toks);
+    *copy = strdup(s);
+    if (toks == NULL || *copy == NULL)
         die("out of memory");
     size_t n = 0;
-    for (char *tok = strtok(copy, ","); tok; tok = strtok(NULL, ","))
-        vrs[n++] = (fmi2ValueReference)parse_long(tok, 0, what);
-    free(copy);
+    for (char *tok = strtok(*copy, ","); tok; tok = strtok(NULL, ","))
+        toks[n++] = tok;
+    *tokens = toks;
+    return n;
+}
+
+/* Comma-separated value references; returns the count, *out malloc'ed. */
+static size_t parse_vrs(const char *s, fmi2ValueReference **out, const char *what)
+{
+    char **toks, *copy;
+    size_t n = split_list(s, &toks, &copy);
     if (n == 0) {
         fprintf(stderr, "fmi_host: %s is empty\n", what);
         exit(2);
     }
+    fmi2ValueReference *vrs = calloc(n, sizeof *vrs);
+    if (vrs == NULL)
+        die("out of memory");
+    for (size_t k = 0; k < n; k++)
+        vrs[k] = (fmi2ValueReference)parse_long(toks[k], 0, what);
+    free(toks);
+    free(copy);
     *out = vrs;
     return n;
 }
 
+/* Comma-separated doubles; returns the count, *out malloc'ed. */
 static size_t parse_doubles(const char *s, double **out, const char *what)
 {
-    size_t cap = 1;
-    for (const char *p = s; *p; p++)
-        cap += *p == ',';
-    double *v = calloc(cap, sizeof *v);
-    char *copy = strdup(s);
-    if (v == NULL || copy == NULL)
+    char **toks, *copy;
+    size_t n = split_list(s, &toks, &copy);
+    double *v = calloc(n ? n : 1, sizeof *v);
+    if (v == NULL)
         die("out of memory");
-    size_t n = 0;
-    for (char *tok = strtok(copy, ","); tok; tok = strtok(NULL, ","))
-        v[n++] = parse_double(tok, what);
+    for (size_t k = 0; k < n; k++)
+        v[k] = parse_double(toks[k], what);
+    free(toks);
     free(copy);
     *out = v;
     return n;

@@ -17,10 +17,11 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
   plant with other variable and parameter names;
 * ``vehicle-ideal``, ``vehicle-thruster``, ``vehicle-sensor``,
-  ``vehicle-realistic``: four FMUs (controller -> AuvThruster -> plant ->
+  ``vehicle-realistic``, ``vehicle-realistic-tuned``: four FMUs (controller -> AuvThruster -> plant ->
   AuvDepthSensor -> controller) with ideal devices (equal to ``disturbed``),
   the thruster's lag and limits, the sensor's noise, resolution, sampling and
-  latency, and both (issue #6, in progress).
+  latency, both, and both with the controller tuned for measured depth
+  (issue #6, in progress).
 
 Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
@@ -72,6 +73,17 @@ SENSOR_OUTPUTS = ["z_meas", "u_meas"]
 
 #: Ideal devices: the four-FMU loop then equals the two-FMU loop bit for bit.
 IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
+
+#: Controller settings for the measured depth and speed of the default
+#: sensor and the thruster's lag (docs/devices.md): a slower, model-trusting
+#: reconstruction (obs_r_zdot), wider funnels that contain the noise, a
+#: slower reaching law, a gentler speed observer. Found by a seeded random
+#: search over these eleven parameters (3 noise seeds per draw) and rounded.
+MEASURED_TUNING = {
+    "obs_r_zdot": 2.0, "obs_q_q": 0.003, "obs_q_b": 0.00026, "L_u": 0.02,
+    "gamma_inf_z": 0.38, "gamma0_z": 0.76, "alpha_z": 0.25, "lookahead": 1.43, "ki_z": 0.012,
+    "gamma_inf_u": 0.135, "a0_u": 0.75, "kappa": 0.036,
+}
 
 
 @dataclass
@@ -316,6 +328,9 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario("vehicle-realistic", "Four FMUs: thruster lag and realistic sensor, "
                  "disturbances, default controller", 90.0, _vehicle({}),
                  LOOP_PLOTS + ["devices"], closed_loop=True),
+        Scenario("vehicle-realistic-tuned", "Four FMUs: thruster lag and realistic sensor, "
+                 "disturbances, controller tuned for measured depth", 90.0,
+                 _vehicle({}, MEASURED_TUNING), LOOP_PLOTS + ["devices"], closed_loop=True),
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",

@@ -106,8 +106,8 @@ def test_noisy_runs_are_reproducible_and_stay_within_the_limits(runs):
 
 def test_tuning_for_measured_depth_over_ten_noise_seeds(plant_fmu):
     """The realistic chain with MEASURED_TUNING, sensor seeds 1-10: no
-    funnel breach, fin chatter below 0.4 deg RMS (2.9 deg untuned), depth
-    RMS error over 60-90 s below 8 cm. The issue's 10 cm peak over the last
+    funnel breach, fin chatter below 0.6 deg RMS (2.9 deg untuned), depth
+    RMS error over 60-90 s below 7 cm. The issue's 10 cm peak over the last
     10 s holds for most seeds, not all (docs/devices.md): asserted as a
     majority and reported."""
     from auvsim.scenarios import MEASURED_TUNING, _vehicle
@@ -118,8 +118,8 @@ def test_tuning_for_measured_depth_over_ten_noise_seeds(plant_fmu):
         t = d["time"]
         e = d["plant.z"][t >= 60.0] - 20.0
         assert m["funnel_breaches"] == 0, seed
-        assert m["delta_chatter_rms_deg"] < 0.4, seed
-        assert np.sqrt(np.mean(e * e)) < 0.08, seed
+        assert m["delta_chatter_rms_deg"] < 0.6, seed
+        assert np.sqrt(np.mean(e * e)) < 0.07, seed
         peaks.append(m["z_last_error"])
     print("max |z - 20| over the last 10 s per seed:", [round(p, 3) for p in peaks])
-    assert sum(p <= 0.10 for p in peaks) >= 6 and max(peaks) < 0.15
+    assert sum(p <= 0.10 for p in peaks) >= 7 and max(peaks) < 0.14

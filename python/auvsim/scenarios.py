@@ -77,12 +77,13 @@ IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
 #: Controller settings for the measured depth and speed of the default
 #: sensor and the thruster's lag (docs/devices.md): a slower, model-trusting
 #: reconstruction (obs_r_zdot), wider funnels that contain the noise, a
-#: slower reaching law, a gentler speed observer. Found by a seeded random
-#: search over these eleven parameters (3 noise seeds per draw) and rounded.
+#: slower reaching law, a gentler speed observer. Found by two seeded random
+#: searches over these twelve parameters (the worst of 3, then of 5, noise
+#: seeds per draw) and rounded.
 MEASURED_TUNING = {
-    "obs_r_zdot": 2.0, "obs_q_q": 0.003, "obs_q_b": 0.00026, "L_u": 0.02,
-    "gamma_inf_z": 0.38, "gamma0_z": 0.76, "alpha_z": 0.25, "lookahead": 1.43, "ki_z": 0.012,
-    "gamma_inf_u": 0.135, "a0_u": 0.75, "kappa": 0.036,
+    "obs_r_zdot": 1.0, "obs_q_q": 0.0036, "obs_q_b": 0.0002, "L_u": 0.021,
+    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.0106,
+    "gamma_inf_u": 0.089, "a0_u": 0.9, "kappa": 0.0264,
 }
 
 

@@ -11,8 +11,10 @@
 //!
 //! The rpm loop inverts the propeller law at the current advance speed:
 //! the demanded force, clamped to `[thrust_min, thrust_max]`, gives
-//! `n_cmd = (b + sqrt(b^2 + 4 a T)) / (2 a)` for `T >= 0` and
-//! `n_cmd = -sqrt(-T / a)` for `T < 0`, clamped to `[n_min, n_max]`. The
+//! `n_cmd = (b + sqrt(b^2 + 4 a T)) / (2 a)` for `T >= -b^2/(4a)` (moving
+//! ahead, a small negative demand turns the shaft slower than the windmill
+//! speed `b/a`) and `n_cmd = -sqrt(-T / a)` beyond, clamped to
+//! `[n_min, n_max]`: continuous and increasing through zero demand. The
 //! motor follows with a first-order lag `tau n' = n_cmd - n`, integrated
 //! exactly over the step (`n_cmd` held), and the delivered thrust is the
 //! propeller law at the new `n`.
@@ -124,12 +126,17 @@ impl ThrusterParams {
     /// (demand and result clamped to the limits).
     pub fn rpm_command(&self, demand: f64, u: f64) -> f64 {
         let t = demand.clamp(self.thrust_min, self.thrust_max);
-        let a = self.a();
-        let n = if t >= 0.0 {
-            let b = self.b(u);
-            // The larger root of a n^2 - b n - t = 0; written to avoid
-            // cancellation when b < 0.
-            let disc = (b * b + 4.0 * a * t).sqrt();
+        let (a, b) = (self.a(), self.b(u));
+        let disc2 = b * b + 4.0 * a * t;
+        let n = if t >= 0.0 || (b > 0.0 && disc2 >= 0.0) {
+            // The larger root of a n^2 - b n - t = 0. Moving ahead (b > 0),
+            // a small negative demand is met by turning slower than the
+            // windmill speed b/a (down to b/2a, thrust -b^2/4a): the inverse
+            // is then continuous and increasing through zero demand; jumping
+            // to the reverse branch there would drop the shaft from ~700 rpm
+            // to 0 and back, a limit cycle. Written to avoid cancellation
+            // when b < 0.
+            let disc = disc2.max(0.0).sqrt();
             if b >= 0.0 {
                 (b + disc) / (2.0 * a)
             } else if disc - b > 0.0 {
@@ -138,6 +145,7 @@ impl ThrusterParams {
                 0.0
             }
         } else {
+            // More braking than turning slowly gives: reverse.
             -(-t / a).sqrt()
         };
         n.clamp(self.n_min, self.n_max)
@@ -252,6 +260,19 @@ mod tests {
             th.step(&P, -30.0, 0.0, 0.01);
         }
         assert!((th.thrust - P.thrust(P.n_min, 0.0)).abs() < 1e-9);
+    }
+
+    /// Through zero demand at speed the command is continuous (no jump to
+    /// the reverse branch) and increasing.
+    #[test]
+    fn rpm_command_is_continuous_and_increasing_through_zero() {
+        let u = 2.0;
+        let demands: Vec<f64> = (-400..=400).map(|k| f64::from(k) * 0.01).collect();
+        let n: Vec<f64> = demands.iter().map(|&t| P.rpm_command(t, u)).collect();
+        for w in n.windows(2) {
+            assert!(w[1] >= w[0], "increasing");
+            assert!(w[1] - w[0] < 0.2, "no jump: {} -> {} rev/s", w[0], w[1]);
+        }
     }
 
     #[test]

@@ -7,7 +7,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 echo "== cargo fmt --check"; cargo fmt --all -- --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "== cargo test"; cargo test --workspace --quiet
+# Package first: some Rust tests (auv-bench) load the packaged FMUs.
 echo "== cargo xtask package"; cargo xtask package
+echo "== cargo test"; cargo test --workspace --quiet
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"
 echo "== memcheck (10,000 cycles per FMU under valgrind)"; scripts/memcheck.sh

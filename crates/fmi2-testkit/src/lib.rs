@@ -13,10 +13,12 @@ mod api;
 pub mod battery;
 pub mod conformance;
 pub mod fuzz;
+mod loaded;
 pub mod state_machine;
 pub mod table;
 pub use api::{Api, DISCARD, ERROR, Instance, OK, State, WARNING};
 pub use conformance::Subject;
+pub use loaded::LoadedFmu;
 
 pub use fmi_sys::fmi2 as sys;
 

@@ -1,0 +1,176 @@
+//! Native against C ABI, measured in the same run (issue #7): one plant
+//! right-hand side, one 10 ms plant step, one controller step, and the
+//! closed loop of 100 s at 100 Hz; natively on the libraries and through
+//! the packaged FMUs loaded with dlopen (as a compiled master does, every
+//! value through fmi2SetReal/fmi2GetReal). Ends with a table of the ratios
+//! next to the targets. Run: `cargo xtask package && cargo bench -p auv-bench`.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use auv_bench::{FmuLoop, H, Loaded, REFS, native_closed_loop};
+use auv_control::{Controller, ControllerParams, Measurements};
+use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
+use criterion::Criterion;
+use fmi2_testkit::OK;
+
+fn median_ns(id: &str) -> f64 {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../target/criterion")
+        .join(id)
+        .join("new/estimates.json");
+    let text = std::fs::read_to_string(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    v["median"]["point_estimate"].as_f64().unwrap_or(f64::NAN)
+}
+
+fn main() {
+    let mut c = Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+        .configure_from_args();
+    let work = std::env::temp_dir().join(format!("auv-bench-{}", std::process::id()));
+    let loaded = Loaded::open(&work).unwrap_or_else(|e| panic!("{e} (run `cargo xtask package`)"));
+
+    // ---- native ------------------------------------------------------------
+    let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
+    let integrator = Integrator::default();
+    let state = State {
+        u: 2.0,
+        z: 20.0,
+        ..State::default()
+    };
+    let inputs = Inputs {
+        f_p: 0.03,
+        delta: -0.1,
+        ..Inputs::default()
+    };
+    c.bench_function("native plant rhs", |b| {
+        b.iter(|| vehicle.derivatives(black_box(&state), black_box(&inputs)))
+    });
+    c.bench_function("native plant step 10 ms", |b| {
+        b.iter(|| integrator.step(&vehicle, black_box(&state), black_box(&inputs), H))
+    });
+    let m = Measurements {
+        u: 2.0,
+        z: 20.0,
+        theta: 0.0,
+        q: 0.0,
+    };
+    let mut controller =
+        Controller::new(ControllerParams::DEFAULT, &m, &REFS).unwrap_or_else(|e| panic!("{e}"));
+    let mut t = 0.0;
+    c.bench_function("native controller step", |b| {
+        b.iter(|| {
+            let o = controller.step(t, H, black_box(&m), &REFS);
+            t += H;
+            o
+        })
+    });
+    let mut g = c.benchmark_group("closed loop 100 s");
+    g.sample_size(10);
+    g.bench_function("native", |b| b.iter(|| native_closed_loop(10_000)));
+
+    // ---- through the C ABI of the packaged FMUs -----------------------------
+    g.bench_function("C ABI", |b| {
+        b.iter(|| {
+            let mut fmu = FmuLoop::new(&loaded);
+            for _ in 0..10_000 {
+                fmu.step();
+            }
+            fmu.z()
+        })
+    });
+    g.finish();
+    let fmu = FmuLoop::new(&loaded);
+    let (p, cc) = (&fmu.plant, &fmu.controller);
+    let (p_fp, p_delta) = (
+        loaded.plant.vr("F_P").unwrap_or_default(),
+        loaded.plant.vr("delta").unwrap_or_default(),
+    );
+    assert_eq!(p.set_real(&[p_fp, p_delta], &[0.03, -0.1]), OK);
+    let mut tp = 0.0;
+    c.bench_function("C ABI plant fmi2DoStep 10 ms", |b| {
+        b.iter(|| {
+            let s = p.do_step(black_box(tp), H);
+            tp += H;
+            s
+        })
+    });
+    let (c_u, c_z) = (
+        loaded.controller.vr("u").unwrap_or_default(),
+        loaded.controller.vr("z").unwrap_or_default(),
+    );
+    assert_eq!(cc.set_real(&[c_u, c_z], &[2.0, 20.0]), OK);
+    let mut tc = 0.0;
+    c.bench_function("C ABI controller fmi2DoStep", |b| {
+        b.iter(|| {
+            let s = cc.do_step(black_box(tc), H);
+            tc += H;
+            s
+        })
+    });
+    drop(fmu);
+    c.final_summary();
+
+    let ns = |id: &str| median_ns(id);
+    let rows = [
+        (
+            "plant right-hand side",
+            ns("native plant rhs"),
+            f64::NAN,
+            "",
+        ),
+        (
+            "plant step 10 ms",
+            ns("native plant step 10 ms"),
+            ns("C ABI plant fmi2DoStep 10 ms"),
+            "doStep <= 2 us; overhead <= 10 %",
+        ),
+        (
+            "controller step",
+            ns("native controller step"),
+            ns("C ABI controller fmi2DoStep"),
+            "overhead <= 10 %",
+        ),
+        (
+            "closed loop 100 s at 100 Hz",
+            ns("closed loop 100 s/native"),
+            ns("closed loop 100 s/C ABI"),
+            "overhead <= 10 %",
+        ),
+    ];
+    println!("\n| workload | native | C ABI | C ABI / native | target |");
+    println!("|---|---|---|---|---|");
+    let fmt = |x: f64| {
+        if x.is_nan() {
+            "-".to_owned()
+        } else if x >= 1e6 {
+            format!("{:.2} ms", x / 1e6)
+        } else if x >= 1e3 {
+            format!("{:.3} us", x / 1e3)
+        } else {
+            format!("{x:.1} ns")
+        }
+    };
+    for (name, native, abi, target) in rows {
+        let ratio = if abi.is_nan() {
+            "-".to_owned()
+        } else {
+            format!("{:.3}", abi / native)
+        };
+        println!(
+            "| {name} | {} | {} | {ratio} | {target} |",
+            fmt(native),
+            fmt(abi)
+        );
+    }
+    let loop_ns = ns("closed loop 100 s/C ABI");
+    println!(
+        "\nclosed loop through the C ABI: real-time factor {:.0} (100 s simulated in {})",
+        100e9 / loop_ns,
+        fmt(loop_ns)
+    );
+    drop(loaded);
+    let _ = std::fs::remove_dir_all(work);
+}

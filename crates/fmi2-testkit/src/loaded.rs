@@ -1,0 +1,122 @@
+//! An FMU's shared library loaded at run time (`dlopen` through
+//! libloading), as a compiled host does: the [`Api`] of a packaged `.fmu`.
+
+use std::path::{Path, PathBuf};
+
+use crate::Api;
+
+/// A loaded FMU binary and its function table; the library stays loaded as
+/// long as this value lives.
+pub struct LoadedFmu {
+    /// The function table (pointers into the library).
+    pub api: Api,
+    /// `modelDescription.xml` of the archive.
+    pub model_description: String,
+    /// The GUID from `modelDescription.xml`.
+    pub guid: String,
+    _dir: PathBuf,
+    _lib: libloading::Library,
+}
+
+fn attribute<'a>(xml: &'a str, element: &str, name: &str) -> Option<&'a str> {
+    let start = xml.find(&format!("<{element}"))?;
+    let rest = &xml[start..];
+    let end = rest.find('>')?;
+    let tag = &rest[..end];
+    let key = format!(" {name}=\"");
+    let at = tag.find(&key)? + key.len();
+    tag[at..].split('"').next()
+}
+
+impl LoadedFmu {
+    /// Extract `fmu` (a `.fmu` archive) into `work` and load
+    /// `binaries/linux64/<modelIdentifier>.so`.
+    pub fn open(fmu: &Path, work: &Path) -> Result<LoadedFmu, String> {
+        let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let mut archive =
+            zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let stem = fmu.file_stem().and_then(|s| s.to_str()).unwrap_or("fmu");
+        let dir = work.join(stem);
+        archive
+            .extract(&dir)
+            .map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", fmu.display()))?;
+        let id = attribute(&xml, "CoSimulation", "modelIdentifier")
+            .ok_or("no CoSimulation modelIdentifier")?
+            .to_owned();
+        let guid = attribute(&xml, "fmiModelDescription", "guid")
+            .ok_or("no guid")?
+            .to_owned();
+        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
+        // SAFETY: loading an FMU binary runs no initialisers of concern
+        // (Rust cdylib); its functions are resolved by name below.
+        let lib = unsafe { libloading::Library::new(&so) }
+            .map_err(|e| format!("{}: {e}", so.display()))?;
+        macro_rules! sym {
+            ($name:literal) => {
+                // SAFETY: the symbol has the FMI 2.0 signature of the field
+                // it is stored in (checked by name); the library outlives
+                // the pointer (both live in the returned value).
+                Some(unsafe {
+                    *lib.get(concat!($name, "\0").as_bytes())
+                        .map_err(|e| format!("{}: {}: {e}", so.display(), $name))?
+                })
+            };
+        }
+        let api = Api {
+            get_types_platform: sym!("fmi2GetTypesPlatform"),
+            get_version: sym!("fmi2GetVersion"),
+            set_debug_logging: sym!("fmi2SetDebugLogging"),
+            instantiate: sym!("fmi2Instantiate"),
+            free_instance: sym!("fmi2FreeInstance"),
+            setup_experiment: sym!("fmi2SetupExperiment"),
+            enter_initialization_mode: sym!("fmi2EnterInitializationMode"),
+            exit_initialization_mode: sym!("fmi2ExitInitializationMode"),
+            terminate: sym!("fmi2Terminate"),
+            reset: sym!("fmi2Reset"),
+            get_real: sym!("fmi2GetReal"),
+            get_integer: sym!("fmi2GetInteger"),
+            get_boolean: sym!("fmi2GetBoolean"),
+            get_string: sym!("fmi2GetString"),
+            set_real: sym!("fmi2SetReal"),
+            set_integer: sym!("fmi2SetInteger"),
+            set_boolean: sym!("fmi2SetBoolean"),
+            set_string: sym!("fmi2SetString"),
+            get_fmu_state: sym!("fmi2GetFMUstate"),
+            set_fmu_state: sym!("fmi2SetFMUstate"),
+            free_fmu_state: sym!("fmi2FreeFMUstate"),
+            serialized_fmu_state_size: sym!("fmi2SerializedFMUstateSize"),
+            serialize_fmu_state: sym!("fmi2SerializeFMUstate"),
+            deserialize_fmu_state: sym!("fmi2DeSerializeFMUstate"),
+            get_directional_derivative: sym!("fmi2GetDirectionalDerivative"),
+            set_real_input_derivatives: sym!("fmi2SetRealInputDerivatives"),
+            get_real_output_derivatives: sym!("fmi2GetRealOutputDerivatives"),
+            do_step: sym!("fmi2DoStep"),
+            cancel_step: sym!("fmi2CancelStep"),
+            get_status: sym!("fmi2GetStatus"),
+            get_real_status: sym!("fmi2GetRealStatus"),
+            get_integer_status: sym!("fmi2GetIntegerStatus"),
+            get_boolean_status: sym!("fmi2GetBooleanStatus"),
+            get_string_status: sym!("fmi2GetStringStatus"),
+        };
+        Ok(LoadedFmu {
+            api,
+            model_description: xml,
+            guid,
+            _dir: dir,
+            _lib: lib,
+        })
+    }
+
+    /// Value reference of the variable called `name`.
+    pub fn vr(&self, name: &str) -> Option<u32> {
+        let key = format!("name=\"{name}\"");
+        let at = self.model_description.find(&key)?;
+        let rest = &self.model_description[at..];
+        let tag_end = rest.find('>')?;
+        let tag = &rest[..tag_end];
+        let v = tag.split("valueReference=\"").nth(1)?;
+        v.split('"').next()?.parse().ok()
+    }
+}

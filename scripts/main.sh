@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # The main job: build and package the FMUs (dist/*.fmu), write the closed
-# loop as an SSP archive and an OSP-IS configuration (dist/AuvClosedLoop.ssp,
-# dist/osp/), then run every scenario through the fmpy-based master and write
-# CSV and PNG plots to out/. Extra arguments are passed to
-# `python -m auvsim run` (e.g. scenario names).
+# loop and the four-FMU vehicle as SSP archives and OSP-IS configurations
+# (dist/AuvClosedLoop.ssp, dist/osp/, dist/AuvVehicle.ssp, dist/osp-vehicle/,
+# the container FMU, the third-party plant), run every scenario through the
+# fmpy-based master and write CSV and PNG plots to out/, then run the
+# 1000-draw Monte-Carlo campaign on a local Dask cluster (out/campaign/).
+# Extra arguments are passed to `python -m auvsim run` (e.g. scenario names).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 cargo xtask package
+cargo build --release --quiet -p auv-bench --bin auv-campaign
 PYTHONPATH=python .venv/bin/python -m auvsim export
 PYTHONPATH=python .venv/bin/python -m auvsim run "$@"
+PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress

@@ -9,6 +9,7 @@ echo "== cargo fmt --check"; cargo fmt --all -- --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets --quiet -- -D warnings
 # Package first: some Rust tests (auv-bench) load the packaged FMUs.
 echo "== cargo xtask package"; cargo xtask package
+echo "== cargo build auv-campaign"; cargo build --release --quiet -p auv-bench --bin auv-campaign
 echo "== cargo test"; cargo test --workspace --quiet
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"
 echo "== memcheck (10,000 cycles per FMU under valgrind)"; scripts/memcheck.sh

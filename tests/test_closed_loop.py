@@ -111,9 +111,13 @@ def test_paper_output_without_lookahead_diverges(runs):
     assert m["funnel_breaches"] > 0
 
 
-def test_paper_reaching_law_leaves_the_funnel_where_the_robust_one_does_not(runs):
+def test_paper_reaching_law_leaves_the_funnel_where_the_robust_one_does_not(runs, plant_fmu):
+    """Both against the same tight depth funnel (0.07/0.03/0.1)."""
+    from auvsim.metrics import closed_loop_metrics
+    from auvsim.scenarios import TIGHT_DEPTH_FUNNEL, _closed_loop, scaled_plant
     _, paper = runs("paper-reaching-law")
-    _, robust = runs("hydro-0.8")
+    robust = closed_loop_metrics(_closed_loop(scaled_plant(0.8, "hydro"), TIGHT_DEPTH_FUNNEL,
+                                              disturbed=True)(plant_fmu.parent).run(90.0, 0.01))
     assert paper["funnel_breaches"] > 0 and robust["funnel_breaches"] == 0
     assert paper["z_last_error"] > robust["z_last_error"]
 

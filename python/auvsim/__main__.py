@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -89,7 +91,36 @@ def main(argv=None):
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     r.add_argument("--out", type=Path, default=ROOT / "out", help="output folder")
+    c = sub.add_parser("campaign", help="Monte-Carlo robustness campaign on Dask: N seeded "
+                                        "draws of plant parameters (+/-20 %%) and disturbances, "
+                                        "CSV, summary, histograms, scatter plot, worst cases")
+    c.add_argument("--runs", type=int, default=1000, help="number of draws (default 1000)")
+    c.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
+    c.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
+    c.add_argument("--scheduler", help="address of an existing Dask scheduler "
+                                       "(default: a local cluster)")
+    c.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    c.add_argument("--chunk", type=int, default=25, help="draws per Dask task (default 25)")
+    c.add_argument("--replay", type=int, metavar="INDEX",
+                   help="rerun draw INDEX of the campaign with --seed and print its metrics")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
+    c.add_argument("--out", type=Path, default=ROOT / "out" / "campaign", help="output folder")
     args = ap.parse_args(argv)
+    if args.cmd == "campaign":
+        from . import campaign
+        if args.replay is not None:
+            print(json.dumps(campaign.replay(args.seed, args.replay, args.replay + 1, args.dist,
+                                             args.duration), indent=1))
+            return 0
+        draws, results, wall = campaign.run_campaign(
+            args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
+            args.chunk, progress=not args.no_progress)
+        s = campaign.write_report(draws, results, args.out, args.duration, wall,
+                                  args.scheduler or args.workers or os.cpu_count())
+        print((args.out / "summary.md").read_text())
+        print(f"written to {args.out}")
+        return 0 if s["failed"] == 0 else 1
     if args.cmd == "export":
         for path in export(args.dist, args.out):
             print(path)

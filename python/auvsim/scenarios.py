@@ -82,7 +82,7 @@ IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
 #: seeds per draw) and rounded.
 MEASURED_TUNING = {
     "obs_r_zdot": 1.0, "obs_q_q": 0.0036, "obs_q_b": 0.0002, "L_u": 0.021,
-    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.0106,
+    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "a0_z": 0.1, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.0106,
     "gamma_inf_u": 0.089, "a0_u": 0.9, "kappa": 0.0264,
 }
 
@@ -283,6 +283,11 @@ def _fin_step(t: float) -> float:
     return d0 + (math.radians(1.0) if t >= 1.0 else 0.0)
 
 
+#: The depth funnel of the first design (the default until the Monte-Carlo
+#: campaign widened it): the paper's reaching law is compared with the
+#: robust one against it (docs/controller.md section 5).
+TIGHT_DEPTH_FUNNEL = {"gamma0_z": 0.07, "gamma_inf_z": 0.03, "a0_z": 0.1}
+
 LOOP_PLOTS = ["speed", "depth", "states", "controls", "funnels"]
 
 SCENARIOS: dict[str, Scenario] = {
@@ -310,8 +315,10 @@ SCENARIOS: dict[str, Scenario] = {
                  "non-minimum phase, diverges", 6.0,
                  _closed_loop(controller_start={"lookahead": 0.0}), LOOP_PLOTS, closed_loop=True),
         Scenario("paper-reaching-law", "Paper's reaching law (divided by F Phi), disturbances, "
-                 "hydrodynamics x0.8: the depth error reaches its funnel boundary", 90.0,
-                 _closed_loop(scaled_plant(0.8, "hydro"), {"reaching_law": 0}, disturbed=True),
+                 "hydrodynamics x0.8, tight depth funnel: the depth error reaches its funnel "
+                 "boundary", 90.0,
+                 _closed_loop(scaled_plant(0.8, "hydro"), {"reaching_law": 0, **TIGHT_DEPTH_FUNNEL},
+                              disturbed=True),
                  LOOP_PLOTS, closed_loop=True),
         Scenario("third-party-plant", "AuvController driving RemusVehicle, a PythonFMU plant "
                  "with other variable and parameter names, mapped by tables", 90.0,

@@ -78,9 +78,14 @@ pub struct Loaded {
 impl Loaded {
     /// Load `dist/AuvPlant.fmu` and `dist/AuvController.fmu`, extracted to `work`.
     pub fn open(work: &Path) -> Result<Loaded, String> {
+        Self::open_from(&dist(), work)
+    }
+
+    /// Load `AuvPlant.fmu` and `AuvController.fmu` from `dist`.
+    pub fn open_from(dist: &Path, work: &Path) -> Result<Loaded, String> {
         Ok(Loaded {
-            plant: LoadedFmu::open(&dist().join("AuvPlant.fmu"), work)?,
-            controller: LoadedFmu::open(&dist().join("AuvController.fmu"), work)?,
+            plant: LoadedFmu::open(&dist.join("AuvPlant.fmu"), work)?,
+            controller: LoadedFmu::open(&dist.join("AuvController.fmu"), work)?,
         })
     }
 }

@@ -117,10 +117,13 @@ impl ControllerParams {
             k: 1.0,
             rho: 0.6,
             alpha: 0.3,
+            // Widened after the Monte-Carlo campaign (docs/performance.md):
+            // with 0.07/0.03/0.1 some 12 % of +/-20 % parameter draws grazed
+            // the funnel at the end of the dive.
             funnel: FunnelShape {
-                gamma0: 0.07,
-                gamma_inf: 0.03,
-                a0: 0.1,
+                gamma0: 0.1,
+                gamma_inf: 0.05,
+                a0: 0.05,
             },
             lookahead: 1.5,
             integral_gain: 0.05,

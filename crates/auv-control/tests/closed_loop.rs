@@ -140,6 +140,18 @@ fn max_over(run: &Run, from: f64, to: f64, value: impl Fn(&State) -> f64) -> f64
         .fold(0.0, f64::max)
 }
 
+/// The depth funnel of the first design (0.07/0.03/0.1), tighter than the
+/// default: the paper's forms are shown to fail against the funnel they were
+/// compared with (docs/controller.md).
+fn tight_depth_funnel(mut p: ControllerParams) -> ControllerParams {
+    p.depth.funnel = auv_control::funnel::FunnelShape {
+        gamma0: 0.07,
+        gamma_inf: 0.03,
+        a0: 0.1,
+    };
+    p
+}
+
 fn settle(run: &Run, value: impl Fn(&State) -> f64, target: f64, tol: f64) -> f64 {
     let last_bad = run.x.iter().rposition(|s| (value(s) - target).abs() > tol);
     match last_bad {
@@ -262,7 +274,7 @@ fn paper_output_without_lookahead_diverges() {
 /// equal, lets the depth error leave its funnel under +/-20 % model error.
 #[test]
 fn paper_reaching_law_breaches_the_funnel_under_model_error() {
-    let mut p = ControllerParams::DEFAULT;
+    let mut p = tight_depth_funnel(ControllerParams::DEFAULT);
     p.law = ReachingLaw::Paper;
     let cases = [
         hydro(0.8),
@@ -289,7 +301,7 @@ fn paper_reaching_law_breaches_the_funnel_under_model_error() {
 /// the implied demand e' ~ -a0 e exceeds what the vehicle can dive.
 #[test]
 fn unshaped_step_saturates_and_pitches_steeply() {
-    let mut p = ControllerParams::DEFAULT;
+    let mut p = tight_depth_funnel(ControllerParams::DEFAULT);
     p.shaper = None;
     let run = simulate(VehicleParams::REMUS, false, p, 90.0);
     let worst_pitch = run.x.iter().map(|s| s.theta.abs()).fold(0.0, f64::max);

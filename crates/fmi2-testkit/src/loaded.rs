@@ -109,9 +109,10 @@ impl LoadedFmu {
         })
     }
 
-    /// Value reference of the variable called `name`.
+    /// Value reference of the variable called `name` (this project's
+    /// generated XML writes `name` first in `<ScalarVariable>`).
     pub fn vr(&self, name: &str) -> Option<u32> {
-        let key = format!("name=\"{name}\"");
+        let key = format!("<ScalarVariable name=\"{name}\"");
         let at = self.model_description.find(&key)?;
         let rest = &self.model_description[at..];
         let tag_end = rest.find('>')?;

@@ -1,0 +1,219 @@
+//! One Monte-Carlo worker: closed-loop runs of the packaged AuvPlant and
+//! AuvController FMUs (loaded with dlopen, Gauss-Seidel, 10 ms), one per
+//! line of JSON on stdin, one line of JSON metrics per run on stdout.
+//! Driven by `python -m auvsim campaign` (python/auvsim/campaign.py), which
+//! draws the runs and distributes them on Dask.
+//!
+//! Input line:  {"index": 7, "duration": 60.0, "plant": {"Z_wdot": -30.1, ...},
+//!               "controller": {"gamma0_z": 0.1, ...} (optional, Real parameters),
+//!               "z_h": [amplitude, phase], "m_p": [amplitude, phase]}
+//!   with Z_H = a sin(t + phase), M_P = a cos(1.5 t + phase).
+//! Output line: {"index": 7, "z_settle": ..., "overshoot": ..., "final_error": ...,
+//!               "last_error": ..., "delta_peak_deg": ..., "delta_chatter_deg": ...,
+//!               "F_P_chatter": ..., "breaches": ..., "closest_z": ..., "closest_u": ...,
+//!               "first_breach_t": null | t, "failed": null | "message"}
+//!
+//! Usage: auv-campaign [DIST]   (DIST: folder with the .fmu files, default dist/)
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+use auv_bench::{H, Loaded};
+use fmi2_testkit::{Host, Instance, LoadedFmu, OK, sys};
+use serde_json::{Value, json};
+
+struct Run {
+    index: u64,
+    duration: f64,
+    plant: Vec<(String, f64)>,
+    controller: Vec<(String, f64)>,
+    z_h: (f64, f64),
+    m_p: (f64, f64),
+}
+
+fn pair(v: &Value) -> (f64, f64) {
+    (v[0].as_f64().unwrap_or(0.0), v[1].as_f64().unwrap_or(0.0))
+}
+
+fn parse(line: &str) -> Result<Run, String> {
+    let v: Value = serde_json::from_str(line).map_err(|e| format!("bad input line: {e}"))?;
+    let reals = |key: &str| -> Vec<(String, f64)> {
+        v[key]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, x)| (k.clone(), x.as_f64().unwrap_or(f64::NAN)))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let (plant, controller) = (reals("plant"), reals("controller"));
+    Ok(Run {
+        index: v["index"].as_u64().ok_or("no index")?,
+        duration: v["duration"].as_f64().unwrap_or(60.0),
+        plant,
+        controller,
+        z_h: pair(&v["z_h"]),
+        m_p: pair(&v["m_p"]),
+    })
+}
+
+fn vr(f: &LoadedFmu, name: &str) -> Result<u32, String> {
+    f.vr(name).ok_or_else(|| format!("no variable {name}"))
+}
+
+fn instance<'a>(f: &'a LoadedFmu, name: &str) -> Result<Instance<'a>, String> {
+    let callbacks = Host::silent_callbacks();
+    Instance::instantiate_with(
+        &f.api,
+        Some(name),
+        sys::fmi2Type_fmi2CoSimulation,
+        Some(&f.guid),
+        None,
+        Some(&callbacks),
+        false,
+    )
+    .ok_or_else(|| format!("{name}: fmi2Instantiate failed"))
+}
+
+fn simulate(loaded: &Loaded, run: &Run) -> Result<Value, String> {
+    let (pf, cf) = (&loaded.plant, &loaded.controller);
+    let plant = instance(pf, "campaign-plant")?;
+    let controller = instance(cf, "campaign-controller")?;
+    let st = |s: u32, what: &str| {
+        if s == OK {
+            Ok(())
+        } else {
+            Err(format!("{what}: status {s}"))
+        }
+    };
+    for (name, value) in &run.plant {
+        st(plant.set_real(&[vr(pf, name)?], &[*value]), name)?;
+    }
+    for (name, value) in &run.controller {
+        st(controller.set_real(&[vr(cf, name)?], &[*value]), name)?;
+    }
+    for f in [&plant, &controller] {
+        st(f.setup(0.0, None), "fmi2SetupExperiment")?;
+        st(f.enter_init(), "fmi2EnterInitializationMode")?;
+    }
+    let [p_fp, p_delta, p_zh, p_mp, p_u, p_z] =
+        ["F_P", "delta", "Z_H", "M_P", "u", "z"].map(|n| vr(pf, n));
+    let (p_fp, p_delta, p_zh, p_mp, p_u, p_z) = (p_fp?, p_delta?, p_zh?, p_mp?, p_u?, p_z?);
+    let [c_u, c_z, c_fp, c_delta, c_e_z, c_f_z, c_e_u, c_f_u] = [
+        "u", "z", "F_P", "delta", "e_z", "funnel_z", "e_u", "funnel_u",
+    ]
+    .map(|n| vr(cf, n));
+    let (c_u, c_z, c_fp, c_delta) = (c_u?, c_z?, c_fp?, c_delta?);
+    let (c_e_z, c_f_z, c_e_u, c_f_u) = (c_e_z?, c_f_z?, c_e_u?, c_f_u?);
+    let c_breaches = vr(cf, "funnel_breaches")?;
+    let (s, y) = plant.get_real(&[p_u, p_z]);
+    st(s, "plant initial outputs")?;
+    st(controller.set_real(&[c_u, c_z], &y), "controller inputs")?;
+    st(plant.exit_init(), "plant fmi2ExitInitializationMode")?;
+    st(
+        controller.exit_init(),
+        "controller fmi2ExitInitializationMode",
+    )?;
+
+    let n = (run.duration / H).round() as usize;
+    let (mut z_settle, mut overshoot, mut delta_peak) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut closest_z, mut closest_u) = (0.0f64, 0.0f64);
+    let (mut d_sq, mut f_sq, mut n_chat) = (0.0, 0.0, 0usize);
+    let (mut last_delta, mut last_fp) = (f64::NAN, f64::NAN);
+    let mut last_error = 0.0f64;
+    let mut first_breach = f64::NAN;
+    let mut z = 0.0;
+    for k in 0..n {
+        let t = k as f64 * H;
+        let (_, y) = plant.get_real(&[p_u, p_z]);
+        st(controller.set_real(&[c_u, c_z], &y), "controller inputs")?;
+        st(controller.do_step(t, H), "controller fmi2DoStep")?;
+        let (_, o) = controller.get_real(&[c_fp, c_delta, c_e_z, c_f_z, c_e_u, c_f_u]);
+        let zh = run.z_h.0 * (t + run.z_h.1).sin();
+        let mp = run.m_p.0 * (1.5 * t + run.m_p.1).cos();
+        st(
+            plant.set_real(&[p_fp, p_delta, p_zh, p_mp], &[o[0], o[1], zh, mp]),
+            "plant inputs",
+        )?;
+        st(plant.do_step(t, H), "plant fmi2DoStep")?;
+        z = plant.get_real(&[p_z]).1[0];
+        let t_end = t + H;
+        if (z - 20.0).abs() > 0.4 {
+            z_settle = t_end;
+        }
+        overshoot = overshoot.max(z - 20.0);
+        delta_peak = delta_peak.max(o[1].abs());
+        closest_z = closest_z.max(o[2].abs() / o[3]);
+        closest_u = closest_u.max(o[4].abs() / o[5]);
+        if t >= 10.0 && last_delta.is_finite() {
+            d_sq += (o[1] - last_delta).powi(2);
+            f_sq += (o[0] - last_fp).powi(2);
+            n_chat += 1;
+        }
+        (last_delta, last_fp) = (o[1], o[0]);
+        if first_breach.is_nan() && controller.get_integer(&[c_breaches]).1[0] > 0 {
+            first_breach = t;
+        }
+        if t_end > run.duration - 10.0 {
+            last_error = last_error.max((z - 20.0).abs());
+        }
+    }
+    let (_, breaches) = controller.get_integer(&[c_breaches]);
+    let chat = |sq: f64| {
+        if n_chat > 0 {
+            (sq / n_chat as f64).sqrt()
+        } else {
+            0.0
+        }
+    };
+    Ok(json!({
+        "index": run.index,
+        "z_settle": z_settle,
+        "overshoot": overshoot,
+        "final_error": (z - 20.0).abs(),
+        "last_error": last_error,
+        "delta_peak_deg": delta_peak.to_degrees(),
+        "delta_chatter_deg": chat(d_sq).to_degrees(),
+        "F_P_chatter": chat(f_sq),
+        "breaches": breaches.first().copied().unwrap_or(-1),
+        "closest_z": closest_z,
+        "closest_u": closest_u,
+        "first_breach_t": if first_breach.is_nan() { Value::Null } else { json!(first_breach) },
+        "failed": Value::Null,
+    }))
+}
+
+fn main() {
+    let dist = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(auv_bench::dist);
+    let work = std::env::temp_dir().join(format!("auv-campaign-{}", std::process::id()));
+    let code = match run_all(&dist, &work) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("auv-campaign: {e}");
+            1
+        }
+    };
+    let _ = std::fs::remove_dir_all(&work);
+    std::process::exit(code);
+}
+
+fn run_all(dist: &std::path::Path, work: &std::path::Path) -> Result<(), String> {
+    let loaded = Loaded::open_from(dist, work)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for line in std::io::stdin().lock().lines() {
+        let line = line.map_err(|e| e.to_string())?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let run = parse(&line)?;
+        let result =
+            simulate(&loaded, &run).unwrap_or_else(|e| json!({"index": run.index, "failed": e}));
+        writeln!(out, "{result}").map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}

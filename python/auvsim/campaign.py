@@ -1,0 +1,203 @@
+"""Monte-Carlo robustness campaign on Dask (issue #7).
+
+Draws N plant parameter sets and disturbances from one seed, runs the closed
+loop of the packaged AuvPlant and AuvController for each, and reports
+fractions, distributions, plots and the worst cases with what replays them.
+
+* Draws: run ``i`` uses ``numpy.random.default_rng(SeedSequence(seed).spawn(N)[i])``,
+  so a run depends only on (seed, i), never on how runs are split over
+  workers. Every Table 1 parameter is scaled independently by U(0.8, 1.2),
+  except the buoyancy: ``B = W (B0/W0)(1 + e)``, e ~ U(-0.01, 0.01), because
+  scaling W and B independently by +/-20 % would make the net buoyancy
+  +/-120 N against 7 N nominal, more than the fins can hold at 2 m/s (a
+  +/-1 % buoyancy error is what a trimmed vehicle has). Disturbances
+  Z_H = a1 sin(t + p1), M_P = a2 cos(1.5 t + p2) with a1 ~ U(0, 0.6) N,
+  a2 ~ U(0, 0.4) N.m (up to twice the paper's), phases ~ U(0, 2 pi).
+* Runs: Dask tasks, each a chunk of draws, executed by ``auv-campaign`` (the
+  Rust host in crates/auv-bench, which loads the packaged FMUs with dlopen
+  and couples them Gauss-Seidel at 10 ms). A local cluster (one worker
+  process per core) unless a scheduler address is given.
+* Report (``--out``): runs.csv (every draw and its metrics), summary.md,
+  histograms and a scatter plot (PNG), worst.csv (the worst runs with seed
+  and index; ``--replay INDEX`` reruns one and writes its metrics).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import reference as ref
+
+ROOT = Path(__file__).resolve().parents[2]
+BINARY = ROOT / "target" / "release" / "auv-campaign"
+
+#: Metrics per run, in CSV order.
+METRICS = ["z_settle", "overshoot", "final_error", "last_error", "delta_peak_deg",
+           "delta_chatter_deg", "F_P_chatter", "breaches", "closest_z", "closest_u"]
+
+
+def draw(n: int, seed: int, duration: float = 60.0) -> list[dict]:
+    """The ``n`` runs of a campaign, each a pure function of (seed, index)."""
+    names = [k for k in ref.TABLE1 if k != "B"]
+    runs = []
+    for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
+        rng = np.random.default_rng(child)
+        factors = rng.uniform(0.8, 1.2, len(names))
+        plant = {k: ref.TABLE1[k] * f for k, f in zip(names, factors)}
+        plant["B"] = plant["W"] * ref.TABLE1["B"] / ref.TABLE1["W"] * (1 + rng.uniform(-0.01, 0.01))
+        runs.append({
+            "index": i, "seed": seed, "duration": duration,
+            "plant": {k: float(v) for k, v in plant.items()},
+            "z_h": [float(rng.uniform(0.0, 0.6)), float(rng.uniform(0.0, 2 * math.pi))],
+            "m_p": [float(rng.uniform(0.0, 0.4)), float(rng.uniform(0.0, 2 * math.pi))],
+        })
+    return runs
+
+
+def run_chunk(runs: list[dict], dist: str, binary: str) -> list[dict]:
+    """Run a chunk of draws in one ``auv-campaign`` process (a Dask task)."""
+    lines = "".join(json.dumps(r) + "\n" for r in runs)
+    p = subprocess.run([binary, dist], input=lines, capture_output=True, text=True, check=False)
+    if p.returncode != 0:
+        raise RuntimeError(f"auv-campaign failed ({p.returncode}): {p.stderr.strip()}")
+    return [json.loads(line) for line in p.stdout.splitlines() if line.strip()]
+
+
+def check_binary(binary: Path = BINARY) -> Path:
+    if not binary.exists():
+        raise FileNotFoundError(
+            f"{binary} is missing: build it with `cargo build --release -p auv-bench --bin "
+            "auv-campaign` (scripts/main.sh and scripts/test.sh do)")
+    return binary
+
+
+def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
+                 scheduler: str | None = None, workers: int | None = None,
+                 chunk: int = 25, progress: bool = True) -> tuple[list[dict], list[dict], float]:
+    """Run a campaign on Dask; returns (draws, results sorted by index, wall s)."""
+    from dask.distributed import Client, LocalCluster
+    binary = str(check_binary())
+    runs = draw(n, seed, duration)
+    chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
+    t0 = time.perf_counter()
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futures = client.map(run_chunk, chunks, dist=str(dist), binary=binary, pure=False)
+        if progress:
+            from dask.distributed import progress as bar
+            bar(futures)
+            print()
+        results = [r for part in client.gather(futures) for r in part]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - t0
+    results.sort(key=lambda r: r["index"])
+    return runs, results, wall
+
+
+def settled(r: dict, duration: float) -> bool:
+    """In the 2 % band (0.4 m) of 20 m for the last 10 s and after, with no breach."""
+    return r.get("failed") is None and r["z_settle"] <= duration - 10.0
+
+
+def summary(results: list[dict], duration: float) -> dict:
+    ok = [r for r in results if r.get("failed") is None]
+    arr = {m: np.array([r[m] for r in ok], dtype=float) for m in METRICS}
+    n = len(results)
+    s = {
+        "runs": n,
+        "failed": n - len(ok),
+        "settled_fraction": sum(settled(r, duration) for r in results) / n if n else math.nan,
+        "breach_fraction": float(np.mean(arr["breaches"] > 0)) if ok else math.nan,
+        "settled_no_breach_fraction":
+            sum(settled(r, duration) and r.get("breaches", 1) == 0 for r in results) / n,
+    }
+    for m in ("z_settle", "overshoot", "last_error", "delta_peak_deg", "delta_chatter_deg",
+              "F_P_chatter", "closest_z"):
+        if ok:
+            s[f"{m}_median"] = float(np.median(arr[m]))
+            s[f"{m}_p99"] = float(np.percentile(arr[m], 99))
+            s[f"{m}_max"] = float(np.max(arr[m]))
+    return s
+
+
+def write_report(runs: list[dict], results: list[dict], out: Path, duration: float,
+                 wall: float, workers: int | str) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out.mkdir(parents=True, exist_ok=True)
+    names = sorted(runs[0]["plant"]) if runs else []
+    header = ["index", "seed", "z_h_amp", "z_h_phase", "m_p_amp", "m_p_phase", *names,
+              "failed", *METRICS]
+    lines = [",".join(header)]
+    for draw_, r in zip(runs, results):
+        row = [draw_["index"], draw_["seed"], *draw_["z_h"], *draw_["m_p"],
+               *[draw_["plant"][k] for k in names], json.dumps(r.get("failed") or ""),
+               *[r.get(m, "") for m in METRICS]]
+        lines.append(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
+    (out / "runs.csv").write_text("\n".join(lines) + "\n")
+    s = summary(results, duration)
+    s.update({"wall_s": wall, "workers": workers, "duration_s": duration})
+    ok = [r for r in results if r.get("failed") is None]
+    worst = sorted(ok, key=lambda r: -r["last_error"])[:10]
+    (out / "worst.csv").write_text("index,seed,last_error,z_settle,breaches,delta_peak_deg\n" + "".join(
+        f"{r['index']},{runs[r['index']]['seed']},{r['last_error']!r},{r['z_settle']!r},"
+        f"{r['breaches']},{r['delta_peak_deg']!r}\n" for r in worst))
+    md = ["# Monte-Carlo campaign", "",
+          f"{s['runs']} runs of {duration:g} s, seed {runs[0]['seed'] if runs else '-'}, "
+          f"{workers} workers, {wall:.1f} s wall.", "",
+          "| quantity | value |", "|---|---|"]
+    md += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |" for k, v in s.items()]
+    md += ["", "Worst runs (largest |z - 20| over the last 10 s); replay with "
+           "`python -m auvsim campaign --seed SEED --replay INDEX`:", "",
+           "| index | seed | last 10 s [m] | settle [s] | breaches |", "|---|---|---|---|---|"]
+    md += [f"| {r['index']} | {runs[r['index']]['seed']} | {r['last_error']:.4f} | "
+           f"{r['z_settle']:.1f} | {r['breaches']} |" for r in worst]
+    (out / "summary.md").write_text("\n".join(md) + "\n")
+    if ok:
+        fig, ax = plt.subplots(2, 2, figsize=(10, 7))
+        for a, (m, label) in zip(ax.flat, [("z_settle", "2 % settling time [s]"),
+                                           ("overshoot", "depth overshoot [m]"),
+                                           ("delta_peak_deg", "peak fin angle [deg]"),
+                                           ("delta_chatter_deg", "fin chatter RMS [deg]")]):
+            a.hist([r[m] for r in ok], bins=40)
+            a.set_xlabel(label)
+            a.set_ylabel("runs")
+            a.grid(True, alpha=0.3)
+        fig.suptitle(f"{len(ok)} runs")
+        fig.tight_layout()
+        fig.savefig(out / "histograms.png", dpi=110)
+        plt.close(fig)
+        fig, a = plt.subplots(figsize=(7, 5))
+        b = np.array([r["breaches"] for r in ok])
+        sc = a.scatter([r["z_settle"] for r in ok], [r["delta_peak_deg"] for r in ok],
+                       c=[r["last_error"] for r in ok], s=10 + 30 * (b > 0), cmap="viridis")
+        fig.colorbar(sc, label="max |z - 20| over the last 10 s [m]")
+        a.set_xlabel("2 % settling time [s]")
+        a.set_ylabel("peak fin angle [deg]")
+        a.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "scatter.png", dpi=110)
+        plt.close(fig)
+    return s
+
+
+def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0) -> dict:
+    """Rerun draw ``index`` of a campaign of ``n`` draws with ``seed``."""
+    runs = draw(n, seed, duration)
+    return run_chunk([runs[index]], str(dist), str(check_binary()))[0]

@@ -1,0 +1,130 @@
+#!/usr/bin/env python3
+"""Speed through the masters (issue #7), measured in one run and printed as
+a table of ratios:
+
+* the closed loop of 100 s at 100 Hz (AuvController + AuvPlant, nominal)
+  in the project's fmpy runner, OSP libcosim and Ecos, against the same loop
+  in the Rust host that loads the packaged FMUs with dlopen
+  (target/release/auv-campaign): wall time, time per communication step,
+  real-time factor;
+* one 10 ms doStep of AuvPlant against the same plant written as a
+  PythonFMU FMU (dist/thirdparty/RemusVehicle.fmu, classical RK4 at 1 ms),
+  both through fmpy's FMU2Slave (target: AuvPlant >= 25x faster).
+
+Needs `cargo xtask package`, `cargo build --release -p auv-bench --bin
+auv-campaign` and `python -m auvsim export` (scripts/main.sh does all).
+Usage: PYTHONPATH=python .venv/bin/python scripts/bench.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "python"))
+
+from auvsim.campaign import check_binary  # noqa: E402
+from auvsim.masters import run_ecos, run_libcosim  # noqa: E402
+from auvsim.scenarios import SCENARIOS  # noqa: E402
+
+DIST = ROOT / "dist"
+STEPS = 10_000
+H = 0.01
+
+
+def best(f, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def rust_loop(repeat):
+    """100 s nominal closed loop, 20 runs in one auv-campaign process (the
+    library load is paid once, as in a campaign)."""
+    binary = str(check_binary())
+    line = json.dumps({"index": 0, "duration": 100.0, "plant": {}, "z_h": [0, 0],
+                       "m_p": [0, 0]}) + "\n"
+    n = 20
+
+    def go():
+        p = subprocess.run([binary, str(DIST)], input=line * n, capture_output=True, text=True,
+                           check=True)
+        assert p.stdout.count("\n") == n
+    return best(go, repeat) / n
+
+
+def fmu_do_step(path: Path, inputs: dict, repeat: int, n: int = 2000):
+    """Seconds per 10 ms doStep of one FMU through fmpy's FMU2Slave."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(path))
+    unzip = extract(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    try:
+        def go():
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                            modelIdentifier=md.coSimulation.modelIdentifier,
+                            instanceName="bench")
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmu.setReal([vr[k] for k in inputs], list(inputs.values()))
+            t0 = time.perf_counter()
+            for k in range(n):
+                fmu.doStep(k * H, H)
+            dt = time.perf_counter() - t0
+            fmu.terminate()
+            fmu.freeInstance()
+            return dt
+        return min(go() for _ in range(repeat)) / n
+    finally:
+        shutil.rmtree(unzip, ignore_errors=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=3, help="take the best of N runs (default 3)")
+    args = ap.parse_args()
+    system = SCENARIOS["nominal"].build(DIST)
+    rows = [("Rust host (dlopen, C ABI)", rust_loop(args.repeat))]
+    rows.append(("fmpy runner (Gauss-Seidel)", best(lambda: system.run(100.0, H), args.repeat)))
+    rows.append(("OSP libcosim (libcosimpy)", best(lambda: run_libcosim(system, 100.0, H),
+                                                   args.repeat)))
+    rows.append(("Ecos (ecospy)", best(lambda: run_ecos(system, 100.0, H), args.repeat)))
+    base = rows[0][1]
+    print("\nclosed loop, 100 s at 100 Hz (10,000 steps of two FMUs), best of", args.repeat)
+    print("| master | wall | per step | real-time factor | / Rust host |")
+    print("|---|---|---|---|---|")
+    for name, wall in rows:
+        print(f"| {name} | {wall * 1e3:.1f} ms | {wall / STEPS * 1e6:.2f} µs | "
+              f"{100.0 / wall:.0f} | {wall / base:.1f} |")
+    ecos = dict(rows)["Ecos (ecospy)"]
+    print(f"\nEcos target: 100 s loop <= 30 ms: measured {ecos * 1e3:.1f} ms")
+
+    plant = fmu_do_step(DIST / "AuvPlant.fmu", {"F_P": 0.03, "delta": -0.1}, args.repeat)
+    third = DIST / "thirdparty" / "RemusVehicle.fmu"
+    if not third.exists():
+        sys.exit(f"{third} is missing: run `python -m auvsim export`")
+    python_plant = fmu_do_step(third, {"propeller_force": 0.03, "elevator_angle": -0.1},
+                               args.repeat, n=400)
+    print("\none 10 ms doStep through fmpy's FMU2Slave")
+    print("| plant | per doStep | ratio |")
+    print("|---|---|---|")
+    print(f"| AuvPlant (Rust, RK4 2 x 5 ms) | {plant * 1e6:.2f} µs | 1 |")
+    print(f"| RemusVehicle (PythonFMU, RK4 10 x 1 ms) | {python_plant * 1e6:.1f} µs | "
+          f"{python_plant / plant:.0f} |")
+    print(f"\ntarget: AuvPlant >= 25x faster per doStep: measured {python_plant / plant:.0f}x")
+
+
+if __name__ == "__main__":
+    main()

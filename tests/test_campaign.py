@@ -1,0 +1,63 @@
+"""The Monte-Carlo campaign end to end (issue #7): 20 seeded draws through
+Dask on a local cluster with one and with two workers give identical
+results; the report files are written; replaying a draw reproduces it. The
+runs execute the packaged FMUs through target/release/auv-campaign."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from auvsim import campaign
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def binary():
+    try:
+        return campaign.check_binary()
+    except FileNotFoundError as e:
+        pytest.fail(str(e))
+
+
+def test_draws_depend_only_on_seed_and_index():
+    a, b = campaign.draw(20, 5), campaign.draw(40, 5)
+    assert a == b[:20]
+    assert campaign.draw(20, 6) != a
+    for r in a:
+        for name, value in r["plant"].items():
+            nominal = campaign.ref.TABLE1[name]
+            if name == "B":
+                continue
+            assert min(0.8 * nominal, 1.2 * nominal) <= value <= max(0.8 * nominal, 1.2 * nominal)
+        net = r["plant"]["B"] - r["plant"]["W"]
+        assert abs(net / r["plant"]["W"] - 7 / 299) < 0.011
+
+
+def test_campaign_on_dask_is_identical_for_one_and_two_workers(binary, plant_fmu, tmp_path):
+    dist = plant_fmu.parent
+    _, one, _ = campaign.run_campaign(20, 3, dist, duration=40.0, workers=1, chunk=3,
+                                      progress=False)
+    runs, two, wall = campaign.run_campaign(20, 3, dist, duration=40.0, workers=2, chunk=3,
+                                            progress=False)
+    assert [r["index"] for r in two] == list(range(20))
+    assert one == two
+    s = campaign.write_report(runs, two, tmp_path, 40.0, wall, 2)
+    for name in ("runs.csv", "summary.md", "worst.csv", "histograms.png", "scatter.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert s["failed"] == 0 and s["settled_fraction"] == 1.0
+    assert len((tmp_path / "runs.csv").read_text().splitlines()) == 21
+
+
+def test_replay_reproduces_a_draw(binary, plant_fmu):
+    runs = campaign.draw(20, 3, 40.0)
+    direct = campaign.run_chunk(runs[7:8], str(plant_fmu.parent), str(binary))[0]
+    out = subprocess.run([sys.executable, "-m", "auvsim", "campaign", "--seed", "3",
+                          "--replay", "7", "--duration", "40", "--dist", str(plant_fmu.parent)],
+                         capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == direct

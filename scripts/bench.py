@@ -3,7 +3,8 @@
 a table of ratios:
 
 * the closed loop of 100 s at 100 Hz (AuvController + AuvPlant, nominal)
-  in the project's fmpy runner, OSP libcosim and Ecos, against the same loop
+  in the project's fmpy runner, OSP libcosim and Ecos (with the runners'
+  per-step exchange, and Ecos stepping alone), against the same loop
   in the Rust host that loads the packaged FMUs with dlopen
   (target/release/auv-campaign): wall time, time per communication step,
   real-time factor;
@@ -62,6 +63,38 @@ def rust_loop(repeat):
     return best(go, repeat) / n
 
 
+def ecos_free_running(system, repeat):
+    """Ecos stepping 100 s by itself (``step_for``), references as start
+    values (they are constant), nothing read from Python per step; returns
+    (seconds, final depth)."""
+    from ecospy.EcosSimulation import EcosSimulation
+    from ecospy.EcosSimulationStructure import EcosSimulationStructure
+    from auvsim.masters import _connections
+    params = {f"{n}::{v}": float(f(0.0)) for n, sig in system.signals.items()
+              for v, f in sig.items()}
+    result = {}
+
+    def go():
+        with EcosSimulationStructure() as ss:
+            for name, path in system.fmus.items():
+                ss.add_model(name, str(path))
+            for a, av, b, bv in _connections(system):
+                ss.make_real_connection(f"{a}::{av}", f"{b}::{bv}")
+            ss.add_parameter_set("scenario", params)
+            with EcosSimulation(structure=ss, step_size=H) as sim:
+                assert sim.init(parameter_set="scenario")
+                t0 = time.perf_counter()
+                sim.step_for(100.0)
+                result["t"] = time.perf_counter() - t0
+                result["z"] = sim.get_real("plant::z")
+                sim.terminate()
+    times = []
+    for _ in range(repeat):
+        go()
+        times.append(result["t"])
+    return min(times), result["z"]
+
+
 def fmu_do_step(path: Path, inputs: dict, repeat: int, n: int = 2000):
     """Seconds per 10 ms doStep of one FMU through fmpy's FMU2Slave."""
     from fmpy import extract, read_model_description
@@ -108,8 +141,12 @@ def main():
     for name, wall in rows:
         print(f"| {name} | {wall * 1e3:.1f} ms | {wall / STEPS * 1e6:.2f} µs | "
               f"{100.0 / wall:.0f} | {wall / base:.1f} |")
-    ecos = dict(rows)["Ecos (ecospy)"]
-    print(f"\nEcos target: 100 s loop <= 30 ms: measured {ecos * 1e3:.1f} ms")
+    free, z = ecos_free_running(system, args.repeat)
+    print(f"| Ecos, stepping alone (step_for, no per-step Python) | {free * 1e3:.1f} ms | "
+          f"{free / STEPS * 1e6:.2f} µs | {100.0 / free:.0f} | {free / base:.1f} |")
+    print(f"\nEcos target: 100 s loop <= 30 ms: measured {free * 1e3:.1f} ms stepping alone "
+          f"(final z = {z:.4f} m), {dict(rows)['Ecos (ecospy)'] * 1e3:.1f} ms with the runner's "
+          "per-step reads")
 
     plant = fmu_do_step(DIST / "AuvPlant.fmu", {"F_P": 0.03, "delta": -0.1}, args.repeat)
     third = DIST / "thirdparty" / "RemusVehicle.fmu"

@@ -5,7 +5,8 @@
 #
 #   scripts/memcheck.sh [CYCLES]        # default 10000 (or $MEMCHECK_CYCLES)
 #
-#   1. `cycles` under valgrind memcheck, CYCLES times per FMU: Instantiate,
+#   1. `cycles` under valgrind memcheck, CYCLES times for each of the four
+#      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor): Instantiate,
 #      SetupExperiment, Enter/ExitInitializationMode, 10 DoStep, GetReal of
 #      every Real output, FMU state get/serialise/de-serialise/set/free, a
 #      refused DoStep (wrong currentCommunicationPoint -> fmi2Error), Reset,
@@ -31,7 +32,7 @@
 #      still covers it.
 #
 # The FMUs are taken from dist/; `cargo xtask package` runs first only if
-# dist/AuvPlant.fmu or dist/AuvController.fmu is missing (nothing is
+# one of the four dist/*.fmu is missing (nothing is
 # rebuilt otherwise). Needs gcc and valgrind (Debian: apt-get install
 # valgrind). Prints a summary (cycles, wall time, errors, leaked bytes) and
 # exits nonzero on any error, leak, mismatch or unexpected FMI status; on a
@@ -52,7 +53,8 @@ for tool in gcc valgrind; do
 done
 if [ -x .venv/bin/python ]; then python=.venv/bin/python; else python=python3; fi
 
-if [ ! -f dist/AuvPlant.fmu ] || [ ! -f dist/AuvController.fmu ]; then
+if [ ! -f dist/AuvPlant.fmu ] || [ ! -f dist/AuvController.fmu ] || [ ! -f dist/AuvThruster.fmu ] \
+    || [ ! -f dist/AuvDepthSensor.fmu ]; then
     echo "== dist/*.fmu missing: cargo xtask package"
     cargo xtask package
 fi
@@ -83,11 +85,14 @@ print(f"{prefix}_so='{dest}/binaries/linux64/{mid}.so'")
 print(f"{prefix}_guid='{md.get('guid')}'")
 print(f"{prefix}_outs='{','.join(outs)}'")
 print(f"{prefix}_in='{ins[0]}'")
-print(f"{prefix}_loop='{','.join(vr[n] for n in ('F_P', 'delta', 'u', 'z'))}'")
+if all(n in vr for n in ('F_P', 'delta', 'u', 'z')):
+    print(f"{prefix}_loop='{','.join(vr[n] for n in ('F_P', 'delta', 'u', 'z'))}'")
 PY
 }
 eval "$(describe dist/AuvPlant.fmu plant)"
 eval "$(describe dist/AuvController.fmu controller)"
+eval "$(describe dist/AuvThruster.fmu thruster)"
+eval "$(describe dist/AuvDepthSensor.fmu sensor)"
 # The project's closed loop: plant (F_P, delta, u, z) <- controller order
 # (u, z, F_P, delta); see python/auvsim/scenarios.py LOOP.
 IFS=, read -r c_fp c_delta c_u c_z <<<"$controller_loop"
@@ -155,6 +160,10 @@ run "cycles AuvPlant" "$cycles" memcheck \
     cycles "$plant_so" "$plant_guid" "$cycles" "$plant_outs" "$plant_in=1.5"
 run "cycles AuvController" "$cycles" memcheck \
     cycles "$controller_so" "$controller_guid" "$cycles" "$controller_outs" "$controller_in=1.5"
+run "cycles AuvThruster" "$cycles" memcheck \
+    cycles "$thruster_so" "$thruster_guid" "$cycles" "$thruster_outs" "$thruster_in=12.0"
+run "cycles AuvDepthSensor" "$cycles" memcheck \
+    cycles "$sensor_so" "$sensor_guid" "$cycles" "$sensor_outs" "$sensor_in=12.0"
 run "pair (RTLD_LOCAL)" 3000 memcheck \
     --local pair "$plant_so" "$plant_guid" "$controller_so" "$controller_guid" 3000 \
     "$plant_loop" "$controller_pair"
@@ -166,6 +175,10 @@ run "threads AuvPlant" 8x2000 none \
 run "threads AuvController" 8x2000 none \
     threads "$controller_so" "$controller_guid" 8 2000 "$controller_outs" "$controller_in" \
     "$thread_values"
+run "threads AuvThruster" 8x2000 none \
+    threads "$thruster_so" "$thruster_guid" 8 2000 "$thruster_outs" "$thruster_in" "$thread_values"
+run "threads AuvDepthSensor" 8x2000 none \
+    threads "$sensor_so" "$sensor_guid" 8 2000 "$sensor_outs" "$sensor_in" "$thread_values"
 run "helgrind threads AuvPlant" "8x$helgrind_steps" helgrind \
     threads "$plant_so" "$plant_guid" 8 "$helgrind_steps" "$plant_outs" "$plant_in" "$thread_values"
 echo "== helgrind threads AuvController: skipped (compiler_builtins fma dispatch false positive, see the header)"

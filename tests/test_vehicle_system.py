@@ -1,10 +1,10 @@
-"""The four-FMU vehicle (issue #6, in progress): AuvController -> AuvThruster
+"""The four-FMU vehicle (issue #6): AuvController -> AuvThruster
 -> AuvPlant -> AuvDepthSensor -> AuvController through the project's fmpy
 master (python/auvsim/scenarios.py, VEHICLE_LOOP). With ideal devices it
 must equal the two-FMU loop bit for bit; with the thruster's lag the loop
 still settles; the sensor's measurements have the configured statistics and
-are reproducible. The realistic-sensor runs are reported (their metrics are
-the open part of the issue: docs/devices.md)."""
+are reproducible; with the controller tuned for measured depth the
+realistic chain settles within 10 cm (docs/devices.md)."""
 
 from pathlib import Path
 
@@ -106,10 +106,11 @@ def test_noisy_runs_are_reproducible_and_stay_within_the_limits(runs):
 
 def test_tuning_for_measured_depth_over_ten_noise_seeds(plant_fmu):
     """The realistic chain with MEASURED_TUNING, sensor seeds 1-10: no
-    funnel breach, fin chatter below 0.6 deg RMS (2.9 deg untuned), depth
-    RMS error over 60-90 s below 7 cm. The issue's 10 cm peak over the last
-    10 s holds for most seeds, not all (docs/devices.md): asserted as a
-    majority and reported."""
+    funnel breach, fin chatter below 0.6 deg RMS (2.8 deg untuned), depth
+    RMS error over 60-90 s below 6 cm, and the depth within 10 cm of 20 m
+    over the last 10 s (the issue's target) for the scenario's seed and for
+    at least 9 of the 10 seeds (all 10 measured; 39 of 40 over seeds 1-40,
+    docs/devices.md)."""
     from auvsim.scenarios import MEASURED_TUNING, _vehicle
     peaks = []
     for seed in range(1, 11):
@@ -119,7 +120,8 @@ def test_tuning_for_measured_depth_over_ten_noise_seeds(plant_fmu):
         e = d["plant.z"][t >= 60.0] - 20.0
         assert m["funnel_breaches"] == 0, seed
         assert m["delta_chatter_rms_deg"] < 0.6, seed
-        assert np.sqrt(np.mean(e * e)) < 0.07, seed
+        assert np.sqrt(np.mean(e * e)) < 0.06, seed
         peaks.append(m["z_last_error"])
     print("max |z - 20| over the last 10 s per seed:", [round(p, 3) for p in peaks])
-    assert sum(p <= 0.10 for p in peaks) >= 6 and max(peaks) < 0.14
+    assert peaks[0] <= 0.10, "the scenario's own seed (1)"
+    assert sum(p <= 0.10 for p in peaks) >= 9 and max(peaks) < 0.11

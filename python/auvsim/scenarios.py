@@ -21,7 +21,7 @@ Gauss-Seidel with the controller first, 10 ms communication step:
   AuvDepthSensor -> controller) with ideal devices (equal to ``disturbed``),
   the thruster's lag and limits, the sensor's noise, resolution, sampling and
   latency, both, and both with the controller tuned for measured depth
-  (issue #6, in progress).
+  (issue #6).
 
 Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
@@ -77,12 +77,15 @@ IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
 #: Controller settings for the measured depth and speed of the default
 #: sensor and the thruster's lag (docs/devices.md): a slower, model-trusting
 #: reconstruction (obs_r_zdot), wider funnels that contain the noise, a
-#: slower reaching law, a gentler speed observer. Found by two seeded random
-#: searches over these twelve parameters (the worst of 3, then of 5, noise
-#: seeds per draw) and rounded.
+#: slower reaching law, a gentler speed observer, no feed-forward of the
+#: depth observer's (noisy) drift estimate. Found by two seeded random
+#: searches over twelve parameters (the worst of 3, then of 5, noise seeds
+#: per draw), rounded, then drift feed-forward off and a stronger integral,
+#: checked over 40 noise seeds.
 MEASURED_TUNING = {
     "obs_r_zdot": 1.0, "obs_q_q": 0.0036, "obs_q_b": 0.0002, "L_u": 0.021,
-    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "a0_z": 0.1, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.0106,
+    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "a0_z": 0.1, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.02,
+    "compensate_drift": False,
     "gamma_inf_u": 0.089, "a0_u": 0.9, "kappa": 0.0264,
 }
 

@@ -10,7 +10,8 @@ a table of ratios:
   real-time factor;
 * one 10 ms doStep of AuvPlant against the same plant written as a
   PythonFMU FMU (dist/thirdparty/RemusVehicle.fmu, classical RK4 at 1 ms),
-  both through fmpy's FMU2Slave (target: AuvPlant >= 25x faster).
+  both through fmpy's FMU2Slave (target: AuvPlant >= 25x faster), and
+  against the plant in plain NumPy (RK4) and SciPy (solve_ivp) without FMI.
 
 Needs `cargo xtask package`, `cargo build --release -p auv-bench --bin
 auv-campaign` and `python -m auvsim export` (scripts/main.sh does all).
@@ -124,6 +125,37 @@ def fmu_do_step(path: Path, inputs: dict, repeat: int, n: int = 2000):
         shutil.rmtree(unzip, ignore_errors=True)
 
 
+def numpy_plant_step(repeat, n=500):
+    """Seconds per 10 ms plant step written the way a user would in plain
+    NumPy (the independent reference model of python/auvsim/reference.py,
+    classical RK4, two 5 ms substeps as AuvPlant) and with SciPy's solve_ivp
+    (DOP853, rtol 1e-8)."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+    from auvsim import reference as ref
+    p = ref.params()
+    x0 = np.array([2.0, -0.0634, 0.0, -0.0317, 20.0, 0.0])
+    args = (0.03, -0.1, 0.0, 0.0, p)
+
+    def rk4():
+        x = x0.copy()
+        for _ in range(n):
+            for _ in range(2):
+                hs = H / 2
+                k1 = ref.derivatives(x, *args)
+                k2 = ref.derivatives(x + hs / 2 * k1, *args)
+                k3 = ref.derivatives(x + hs / 2 * k2, *args)
+                k4 = ref.derivatives(x + hs * k3, *args)
+                x = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def ivp():
+        x = x0.copy()
+        for _ in range(n):
+            x = solve_ivp(lambda t, y: ref.derivatives(y, *args), (0.0, H), x, method="DOP853",
+                          rtol=1e-8, atol=1e-10).y[:, -1]
+    return best(rk4, repeat) / n, best(ivp, repeat) / n
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3, help="take the best of N runs (default 3)")
@@ -160,6 +192,11 @@ def main():
     print(f"| AuvPlant (Rust, RK4 2 x 5 ms) | {plant * 1e6:.2f} µs | 1 |")
     print(f"| RemusVehicle (PythonFMU, RK4 10 x 1 ms) | {python_plant * 1e6:.1f} µs | "
           f"{python_plant / plant:.0f} |")
+    rk4, ivp = numpy_plant_step(args.repeat)
+    print(f"| the same plant in plain NumPy (RK4 2 x 5 ms, no FMI) | {rk4 * 1e6:.1f} µs | "
+          f"{rk4 / plant:.0f} |")
+    print(f"| the same plant with SciPy solve_ivp (DOP853, rtol 1e-8, no FMI) | {ivp * 1e6:.0f} µs | "
+          f"{ivp / plant:.0f} |")
     print(f"\ntarget: AuvPlant >= 25x faster per doStep: measured {python_plant / plant:.0f}x")
 
 

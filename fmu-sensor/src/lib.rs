@@ -162,10 +162,12 @@ impl FmuModel for SensorFmu {
         if self.ideal {
             (self.z_out, self.u_out) = (z, u);
         } else {
-            let (mut cz, mut cu) = (self.z.clone(), self.u.clone());
-            cz.step(t_end, z).map_err(StepFailure::Discard)?;
-            cu.step(t_end, u).map_err(StepFailure::Discard)?;
-            (self.z, self.u) = (cz, cu);
+            // Both checks before either channel changes: a refused step keeps
+            // the sensor as it was.
+            self.z.check_step(t_end).map_err(StepFailure::Discard)?;
+            self.u.check_step(t_end).map_err(StepFailure::Discard)?;
+            self.z.step(t_end, z).map_err(StepFailure::Discard)?;
+            self.u.step(t_end, u).map_err(StepFailure::Discard)?;
             (self.z_out, self.u_out) = (self.z.output(), self.u.output());
         }
         self.clock = t_end;

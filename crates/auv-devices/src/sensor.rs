@@ -162,8 +162,9 @@ impl Channel {
         }
     }
 
-    /// The step ending at `t_end` delivered the true value `x_end`.
-    pub fn step(&mut self, t_end: f64, x_end: f64) -> Result<(), String> {
+    /// Whether a step ending at `t_end` can be taken; checked before
+    /// anything changes, so that a refused step leaves the channel as it was.
+    pub fn check_step(&self, t_end: f64) -> Result<(), String> {
         if self.history.len() >= MAX_HISTORY {
             return Err(format!(
                 "latency {} s needs more than {MAX_HISTORY} buffered values at this step size",
@@ -177,6 +178,14 @@ impl Channel {
                 self.p.rate
             ));
         }
+        Ok(())
+    }
+
+    /// The step ending at `t_end` delivered the true value `x_end`
+    /// ([`Channel::check_step`] first; nothing changes when it refuses).
+    pub fn step(&mut self, t_end: f64, x_end: f64) -> Result<(), String> {
+        self.check_step(t_end)?;
+        let index = (t_end - self.t0) * self.p.rate;
         self.history.push_back((t_end, x_end));
         let last = if self.p.rate > 0.0 {
             let k = (index + 1e-9).floor();

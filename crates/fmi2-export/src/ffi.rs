@@ -466,7 +466,7 @@ unsafe fn handle<'a, M: FmuModel>(
     }
     // SAFETY: per the contract, a live handle from Box::into_raw.
     let h = unsafe { &mut *(state as *mut StateHandle<M>) };
-    if h.magic != handle_magic(M::GUID) {
+    if h.magic != const { handle_magic(M::GUID) } {
         return Err(FmiError::error(
             "FMUstate was not created by this FMU (or was already freed)",
         ));
@@ -476,7 +476,7 @@ unsafe fn handle<'a, M: FmuModel>(
 
 fn new_handle<M: FmuModel>(snapshot: Snapshot<M>) -> sys::fmi2FMUstate {
     Box::into_raw(Box::new(StateHandle {
-        magic: handle_magic(M::GUID),
+        magic: const { handle_magic(M::GUID) },
         snapshot,
     })) as sys::fmi2FMUstate
 }

@@ -14,19 +14,12 @@ use crate::snapshot::Snapshot;
 use crate::state::ModelState;
 use crate::values::{Layout, Values, check_integer, check_real, check_settable};
 
-/// Marks a live instance; checked on every call to catch foreign pointers.
-/// The marker at the head of a live instance of the FMU with GUID `guid`:
-/// FNV-1a of the GUID mixed with "AUVFMI20", so that an instance of another
-/// FMU of the project (or a freed one, whose marker is cleared) is refused.
+/// The marker at the head of a live instance of the FMU with GUID `guid`,
+/// checked on every call: the state-handle marker (FNV-1a of the GUID) mixed
+/// with "AUVFMI20", so that an instance of another FMU of the project, a
+/// state handle, or a freed instance (whose marker is cleared) is refused.
 pub(crate) const fn instance_magic(guid: &str) -> u64 {
-    let bytes = guid.as_bytes();
-    let mut h = 0xcbf2_9ce4_8422_2325_u64;
-    let mut i = 0;
-    while i < bytes.len() {
-        h = (h ^ bytes[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        i += 1;
-    }
-    h ^ 0x4155_5646_4d49_3230
+    crate::snapshot::handle_magic(guid) ^ 0x4155_5646_4d49_3230
 }
 
 /// Relative tolerance for comparing `currentCommunicationPoint` with the

@@ -154,9 +154,15 @@ pub struct StateHandle<M> {
 }
 
 /// A per-FMU marker for state handles (FNV-1a of the GUID), so that a state
-/// of another FMU type is refused.
-pub fn handle_magic(guid: &str) -> u64 {
-    guid.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+/// of another FMU type is refused. `const` so that callers can evaluate it
+/// at compile time for their FMU's GUID.
+pub const fn handle_magic(guid: &str) -> u64 {
+    let bytes = guid.as_bytes();
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    let mut i = 0;
+    while i < bytes.len() {
+        h = (h ^ bytes[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    h
 }

@@ -105,12 +105,19 @@ impl ThrusterParams {
         Ok(())
     }
 
+    // Powers by multiplication, not `powi`: LLVM folds `powi` of a constant
+    // with another rounding than the runtime's `__powidf2`, so the same
+    // parameters would give results 1 ulp apart in a test (constants) and
+    // in the FMU (values from the store). Multiplication rounds the same way
+    // folded or not.
     fn a(&self) -> f64 {
-        self.rho * self.diameter.powi(4) * self.k_t0
+        let d2 = self.diameter * self.diameter;
+        self.rho * (d2 * d2) * self.k_t0
     }
 
     fn b(&self, u: f64) -> f64 {
-        self.rho * self.diameter.powi(3) * self.k_t1 * (1.0 - self.wake) * u
+        let d = self.diameter;
+        self.rho * (d * d * d) * self.k_t1 * (1.0 - self.wake) * u
     }
 
     /// Propeller thrust [N] at shaft speed `n` [rev/s] and vehicle speed `u` [m/s].

@@ -303,6 +303,17 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        // Fast path, the common case (every value reference known, outputs
+        // current): copy. Anything else takes the checks below, which give
+        // the same values or the message.
+        if (self.outputs_current || self.state != ModelState::InitializationMode)
+            && vrs.iter().all(|&vr| (vr as usize) < self.values.real.len())
+        {
+            for (slot, &vr) in out.iter_mut().zip(vrs) {
+                *slot = self.values.real[vr as usize];
+            }
+            return Ok(Status::Ok);
+        }
         if self.check_known(BaseType::Real, vrs)? {
             self.refresh_initial_outputs()?;
         }
@@ -392,6 +403,16 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetReal`: atomic; a non-finite or out-of-range value rejects the
     /// whole batch.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        // Fast path for inputs (what a master sets every step): the checks
+        // of `check_set_batch` reduced to range comparisons, no side effect
+        // beyond storing. Anything else goes through the full checks.
+        if self.layout.plain_real_inputs(vrs, values) {
+            for (&vr, &value) in vrs.iter().zip(values) {
+                self.values.real[vr as usize] = value;
+            }
+            self.outputs_current = false;
+            return Ok(Status::Ok);
+        }
         let tunable = self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
         let previous = if tunable {
             self.values.clone()

@@ -85,6 +85,9 @@ pub struct Layout {
     real: Vec<usize>,
     integer: Vec<usize>,
     boolean: Vec<usize>,
+    /// Per Real value reference: `[min, max]` if it is an input (settable
+    /// in every state that allows fmi2SetReal, no side effect), else None.
+    real_input_range: Vec<Option<(f64, f64)>>,
 }
 
 impl Layout {
@@ -95,15 +98,45 @@ impl Layout {
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
+            real_input_range: Vec::new(),
         };
         for (i, v) in table.iter().enumerate() {
-            match v.ty.base() {
-                BaseType::Real => l.real.push(i),
-                BaseType::Integer => l.integer.push(i),
-                BaseType::Boolean => l.boolean.push(i),
+            match v.ty {
+                VarType::Real { min, max, .. } => {
+                    l.real.push(i);
+                    let input =
+                        v.causality == Causality::Input && v.variability != Variability::Constant;
+                    l.real_input_range.push(input.then(|| {
+                        (
+                            min.unwrap_or(f64::NEG_INFINITY),
+                            max.unwrap_or(f64::INFINITY),
+                        )
+                    }));
+                }
+                VarType::Integer { .. } => l.integer.push(i),
+                VarType::Boolean { .. } => l.boolean.push(i),
             }
         }
         l
+    }
+
+    /// Whether the batch can be stored as it is, without a message: every
+    /// value reference a Real input, listed once, every value finite and
+    /// within `[min, max]`. Exactly the batches [`check_settable`] and
+    /// [`check_real`] accept for inputs; anything else (an error, a
+    /// parameter) goes through the full checks. The common case of a master
+    /// setting inputs every step, at the cost of a few comparisons per value.
+    #[inline]
+    pub fn plain_real_inputs(&self, vrs: &[u32], values: &[f64]) -> bool {
+        let in_range = |(&vr, &value): (&u32, &f64)| {
+            matches!(
+                self.real_input_range.get(vr as usize),
+                Some(&Some((lo, hi))) if value.is_finite() && value >= lo && value <= hi
+            )
+        };
+        vrs.len() == values.len()
+            && vrs.iter().zip(values).all(in_range)
+            && (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
     }
 
     /// The variable of base type `ty` with value reference `vr`.
@@ -224,4 +257,106 @@ pub fn check_integer(var: &Variable, value: i32) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    static TABLE: &[Variable] = &[
+        Variable::real_input("a", 0.0, "bounded input").range(-1.0, 2.0),
+        Variable::real_input("b", 0.0, "unbounded input"),
+        Variable::real_output("y", "output"),
+        Variable::real_parameter("p", 1.0, "fixed parameter"),
+        Variable::real_parameter("k", 1.0, "tunable parameter").tunable(),
+        Variable::discrete_real_input("d", 0.0, "discrete input").min(0.0),
+    ];
+
+    const STATES: [ModelState; 4] = [
+        ModelState::Instantiated,
+        ModelState::InitializationMode,
+        ModelState::StepComplete,
+        ModelState::StepFailed,
+    ];
+
+    /// What the full checks of `Instance::set_real` say: every value
+    /// reference known and listed once, settable, its value accepted, and
+    /// no tunable parameter touched (that path re-checks the model).
+    fn full_checks_accept_plainly(l: &Layout, vrs: &[u32], values: &[f64]) -> bool {
+        STATES.iter().all(|&state| {
+            vrs.iter()
+                .zip(values)
+                .enumerate()
+                .all(|(k, (&vr, &value))| {
+                    l.lookup(BaseType::Real, vr).is_ok_and(|var| {
+                        check_settable(var, state).is_ok()
+                            && check_real(var, value).is_ok()
+                            && var.causality != Causality::Parameter
+                            && !vrs[..k].contains(&vr)
+                    })
+                })
+        })
+    }
+
+    #[test]
+    fn plain_inputs_are_exactly_what_the_full_checks_accept_for_inputs() {
+        let l = Layout::new(TABLE);
+        let vr = |name: &str| {
+            let i = TABLE
+                .iter()
+                .position(|v| v.name == name)
+                .unwrap_or(usize::MAX);
+            l.real
+                .iter()
+                .position(|&row| row == i)
+                .map_or(u32::MAX, |x| x as u32)
+        };
+        let (a, b, y, p, k, d) = (vr("a"), vr("b"), vr("y"), vr("p"), vr("k"), vr("d"));
+        let specials = [
+            0.0,
+            -1.0,
+            2.0,
+            -1.0 - 1e-16 * 4.0,
+            2.0 + 4e-16,
+            -0.0,
+            1e308,
+            -1e308,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let refs = [a, b, y, p, k, d, 99];
+        let mut cases = 0;
+        for &r1 in &refs {
+            for &v1 in &specials {
+                let one = (vec![r1], vec![v1]);
+                for &r2 in &refs {
+                    for &v2 in &[0.5, f64::NAN, 3.0] {
+                        let two = (vec![r1, r2], vec![v1, v2]);
+                        for (vrs, values) in [&one, &two] {
+                            assert_eq!(
+                                l.plain_real_inputs(vrs, values),
+                                full_checks_accept_plainly(&l, vrs, values),
+                                "{vrs:?} {values:?}"
+                            );
+                            cases += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(cases > 1000);
+        // The cases that must take the fast path, and those that must not.
+        assert!(l.plain_real_inputs(&[a, b, d], &[2.0, -5e9, 0.0]));
+        assert!(l.plain_real_inputs(&[], &[]));
+        assert!(!l.plain_real_inputs(&[a, a], &[0.0, 0.0]), "duplicate");
+        assert!(!l.plain_real_inputs(&[b], &[f64::NAN]), "NaN");
+        assert!(!l.plain_real_inputs(&[a], &[2.5]), "above max");
+        assert!(!l.plain_real_inputs(&[d], &[-1.0]), "below min");
+        assert!(!l.plain_real_inputs(&[p], &[1.0]), "parameter");
+        assert!(!l.plain_real_inputs(&[y], &[1.0]), "output");
+        assert!(!l.plain_real_inputs(&[99], &[1.0]), "unknown");
+        assert!(!l.plain_real_inputs(&[a, b], &[0.0]), "lengths");
+    }
 }

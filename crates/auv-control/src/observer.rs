@@ -98,7 +98,11 @@ pub struct OperatingPoint {
 /// Steady-state Kalman gain of the reconstruction, linearised at `op`
 /// (`q = b = 0`) and sampled at `h`, for process noise `q` on
 /// `(w, q, theta, b)` and measurement noise `r` on the `z'` innovation.
-/// Solves the discrete Riccati equation by fixed-point iteration.
+/// The Jacobian is by central differences; the transition matrix is the
+/// second-order Taylor series `I + A h + (A h)^2 / 2` (the gain is a design
+/// choice, not a simulation: the truncation is (|A| h)^3 / 6, about 5e-6 at
+/// h = 10 ms with the plant's fastest mode of 3.1 1/s);
+/// the discrete Riccati equation is solved by [`filter_riccati`] (doubling).
 pub fn reconstruction_gain(
     model: &InternalModel,
     op: OperatingPoint,

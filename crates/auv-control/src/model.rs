@@ -67,14 +67,38 @@ impl InternalModel {
     /// [m/s²]. It depends on `delta` (`X_qδ`, `X_wδ`, `X_δδ` terms), so the
     /// fin angle is computed first.
     pub fn f_u(&self, u: f64, w: f64, q: f64, theta: f64, delta: f64) -> f64 {
-        self.g_u() * self.vehicle.forces(&state(u, w, q, theta), &fin(delta))[0]
+        self.f_u_at(u, w, q, theta, delta, theta.sin_cos())
+    }
+
+    /// [`InternalModel::f_u`] with `trig = (sin theta, cos theta)` given.
+    #[inline]
+    pub fn f_u_at(&self, u: f64, w: f64, q: f64, theta: f64, delta: f64, trig: (f64, f64)) -> f64 {
+        self.g_u()
+            * self
+                .vehicle
+                .forces_at(&state(u, w, q, theta), &fin(delta), trig)[0]
     }
 
     /// `(f_w, f_q, g_w, g_q)`: the heave/pitch rows of `M^-1 (f_x + g_x)`.
     pub fn heave_pitch(&self, u: f64, w: f64, q: f64, theta: f64) -> HeavePitch {
+        self.heave_pitch_at(u, w, q, theta, theta.sin_cos())
+    }
+
+    /// [`InternalModel::heave_pitch`] with `trig = (sin theta, cos theta)`
+    /// given (the observer evaluates it, `f_u` and `z''` at one attitude ten
+    /// times per step: one `sin_cos` instead of four).
+    #[inline]
+    pub fn heave_pitch_at(
+        &self,
+        u: f64,
+        w: f64,
+        q: f64,
+        theta: f64,
+        trig: (f64, f64),
+    ) -> HeavePitch {
         let s = state(u, w, q, theta);
-        let f0 = self.vehicle.forces(&s, &fin(0.0));
-        let f1 = self.vehicle.forces(&s, &fin(1.0));
+        let f0 = self.vehicle.forces_at(&s, &fin(0.0), trig);
+        let f1 = self.vehicle.forces_at(&s, &fin(1.0), trig);
         let inv = self.vehicle.inertia_inv();
         let a0 = inv * f0;
         let a1 = inv * (f1 - f0);
@@ -96,6 +120,11 @@ pub fn z_dot(u: f64, w: f64, theta: f64) -> f64 {
 /// Eq. (55) prints `f̄_3` without the `-u' sin(theta)` term, which is not
 /// small while the vehicle accelerates at a pitch angle.
 pub fn z_ddot(u: f64, u_dot: f64, w: f64, w_dot: f64, q: f64, theta: f64) -> f64 {
-    let (s, c) = theta.sin_cos();
+    z_ddot_at(u, u_dot, w, w_dot, q, theta.sin_cos())
+}
+
+/// [`z_ddot`] with `(sin theta, cos theta)` given.
+#[inline]
+pub fn z_ddot_at(u: f64, u_dot: f64, w: f64, w_dot: f64, q: f64, (s, c): (f64, f64)) -> f64 {
     -u_dot * s - u * q * c + w_dot * c - w * q * s
 }

@@ -29,7 +29,7 @@
 
 use nalgebra::{Matrix4, RowVector4, Vector4};
 
-use crate::model::{InternalModel, z_ddot, z_dot};
+use crate::model::{HeavePitch, InternalModel, z_ddot_at, z_dot};
 
 /// Observer settings.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -73,7 +73,11 @@ fn reconstruction_rate(
     x: &Vector4<f64>,
     delta: f64,
 ) -> Vector4<f64> {
-    let hp = model.heave_pitch(u, x[0], x[1], x[2]);
+    reconstruction_rate_at(&model.heave_pitch(u, x[0], x[1], x[2]), x, delta)
+}
+
+/// [`reconstruction_rate`] with the heave/pitch terms at `x` already computed.
+fn reconstruction_rate_at(hp: &HeavePitch, x: &Vector4<f64>, delta: f64) -> Vector4<f64> {
     Vector4::new(
         hp.f_w + hp.g_w * delta,
         hp.f_q + hp.g_q * delta + x[3],
@@ -291,11 +295,13 @@ impl Observer {
         let g_u = model.g_u();
         for _ in 0..n as u64 {
             let (w, q, theta) = (self.x[0], self.x[1], self.x[2]);
-            let hp = model.heave_pitch(u, w, q, theta);
+            let trig = theta.sin_cos();
+            let hp = model.heave_pitch_at(u, w, q, theta, trig);
             let w_dot = hp.f_w + hp.g_w * delta;
-            let u_dot = model.f_u(u, w, q, theta, delta) + g_u * f_p;
-            let a = z_ddot(u, u_dot, w, w_dot, q, theta);
-            let rate = reconstruction_rate(model, u, &self.x, delta) + correction;
+            let u_dot = model.f_u_at(u, w, q, theta, delta, trig) + g_u * f_p;
+            let a = z_ddot_at(u, u_dot, w, w_dot, q, trig);
+            // The same heave/pitch terms as w_dot (both at self.x): computed once.
+            let rate = reconstruction_rate_at(&hp, &self.x, delta) + correction;
             self.x += rate * hs;
             let [z1, z2, z3] = self.z;
             self.z = [

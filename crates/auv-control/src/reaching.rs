@@ -88,6 +88,69 @@ pub fn implicit_magnitude(b: f64, a: f64, rho: f64) -> f64 {
 /// `S' = -c |S|^rho sgn S`, capped so that at most a fraction `kappa` of `S`
 /// is removed per step.
 pub fn reach(s: f64, c: f64, rho: f64, h: f64, kappa: f64) -> f64 {
-    let magnitude = implicit_magnitude(s.abs(), h * c, rho).max((1.0 - kappa) * s.abs());
+    let (b, a) = (s.abs(), h * c);
+    let floor = (1.0 - kappa) * b;
+    // `x + a x^rho` increases with x, so the implicit root lies below the
+    // cap's floor exactly when the left side at the floor is already >= b:
+    // then the floor is the answer and the Newton iteration can be skipped
+    // (the common case near the sliding surface, where |S|^rho dominates).
+    let capped = floor > 0.0 && a > 0.0 && floor + a * floor.powf(rho) >= b;
+    let magnitude = if capped {
+        floor
+    } else {
+        implicit_magnitude(b, a, rho).max(floor)
+    };
     (magnitude.copysign(s) - s) / h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `reach` as first written: the Newton root, then the cap.
+    fn reach_by_newton(s: f64, c: f64, rho: f64, h: f64, kappa: f64) -> f64 {
+        let magnitude = implicit_magnitude(s.abs(), h * c, rho).max((1.0 - kappa) * s.abs());
+        (magnitude.copysign(s) - s) / h
+    }
+
+    #[test]
+    fn the_shortcut_past_newton_gives_the_same_rate() {
+        // A deterministic spread of S over 16 decades, gains, exponents,
+        // steps and caps (including kappa = 0 and 1, rho = 1).
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut same_bits, mut capped) = (0, 0);
+        for _ in 0..200_000 {
+            let s = (uniform() - 0.5) * 10f64.powf(8.0 * (2.0 * uniform() - 1.0));
+            let c = 10f64.powf(4.0 * uniform() - 2.0);
+            let rho = [0.3, 0.5, 0.6, 0.9, 1.0][(uniform() * 5.0) as usize % 5];
+            let h = [1e-3, 0.01, 0.1][(uniform() * 3.0) as usize % 3];
+            let kappa = [0.0, 0.05, 0.1, 0.5, 1.0][(uniform() * 5.0) as usize % 5];
+            let (fast, slow) = (
+                reach(s, c, rho, h, kappa),
+                reach_by_newton(s, c, rho, h, kappa),
+            );
+            if fast.to_bits() == slow.to_bits() {
+                same_bits += 1;
+            } else {
+                // Only where the root and the floor coincide to rounding.
+                assert!(
+                    (fast - slow).abs() <= 1e-12 * s.abs() / h,
+                    "s {s} c {c} rho {rho} h {h} kappa {kappa}: {fast} vs {slow}"
+                );
+            }
+            let floor = (1.0 - kappa) * s.abs();
+            capped += usize::from((fast - (floor.copysign(s) - s) / h).abs() == 0.0);
+        }
+        assert!(same_bits >= 199_900, "{same_bits} of 200000 bit-identical");
+        assert!(
+            capped > 10_000 && capped < 190_000,
+            "both branches exercised: {capped}"
+        );
+    }
 }

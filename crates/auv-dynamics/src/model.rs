@@ -198,10 +198,17 @@ impl Vehicle {
     /// acceleration terms, which are on the left in `M`.
     #[inline]
     pub fn forces(&self, s: &State, i: &Inputs) -> Vector3<f64> {
+        self.forces_at(s, i, s.theta.sin_cos())
+    }
+
+    /// [`Vehicle::forces`] with `(sin theta, cos theta)` already computed, for
+    /// callers that evaluate several forces at one attitude (the same
+    /// arithmetic, so the same bits).
+    #[inline]
+    pub fn forces_at(&self, s: &State, i: &Inputs, (sin_t, cos_t): (f64, f64)) -> Vector3<f64> {
         let p = &self.params;
-        let State { u, w, q, theta, .. } = *s;
+        let State { u, w, q, .. } = *s;
         let d = i.delta;
-        let (sin_t, cos_t) = theta.sin_cos();
         let w_minus_b = p.weight - p.buoyancy;
         let x = p.x_qq * q * q
             + p.x_wq * w * q

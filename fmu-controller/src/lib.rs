@@ -122,6 +122,15 @@ pub struct ControllerFmu {
     controller: Controller,
     clock: f64,
     out: Output,
+    /// The last step size `Controller::check_step` accepted (the parameters
+    /// are fixed after initialisation, so the check depends on `h` alone);
+    /// NaN before the first step and after a restore.
+    #[serde(skip, default = "not_checked")]
+    checked_step: f64,
+}
+
+fn not_checked() -> f64 {
+    f64::NAN
 }
 
 fn params(v: &Values) -> Result<ControllerParams, ModelError> {
@@ -272,6 +281,7 @@ impl FmuModel for ControllerFmu {
             controller,
             clock: start_time,
             out,
+            checked_step: not_checked(),
         })
     }
 
@@ -308,9 +318,12 @@ impl FmuModel for ControllerFmu {
     }
 
     fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
-        self.controller
-            .check_step(h)
-            .map_err(StepFailure::Discard)?;
+        if h.to_bits() != self.checked_step.to_bits() {
+            self.controller
+                .check_step(h)
+                .map_err(StepFailure::Discard)?;
+            self.checked_step = h;
+        }
         let m = self.controller.fill_missing(
             &measurements(v),
             v.boolean(vr::u_valid),

@@ -31,6 +31,7 @@ pub fn version() -> *const c_char {
 ///
 /// # Safety
 /// If non-null, `ptr` must point to `n` readable elements.
+#[inline]
 unsafe fn input<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], FmiError> {
     if n == 0 {
         return Ok(&[]);
@@ -44,6 +45,7 @@ unsafe fn input<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], F
 ///
 /// # Safety
 /// If non-null, `ptr` must point to `n` writable elements.
+#[inline]
 unsafe fn output<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], FmiError> {
     if n == 0 {
         return Ok(&mut []);
@@ -53,21 +55,28 @@ unsafe fn output<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T]
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
 }
 
+#[inline]
 fn check_array<T>(ptr: *const T, n: usize, what: &str) -> Result<(), FmiError> {
-    if ptr.is_null() {
-        return Err(FmiError::error(format!(
-            "{what} is NULL but its length is {n}"
-        )));
-    }
-    if n.checked_mul(size_of::<T>())
-        .is_none_or(|b| b > isize::MAX as usize)
-    {
-        return Err(FmiError::error(format!("{what}: length {n} is too large")));
-    }
-    if !ptr.is_aligned() {
-        return Err(FmiError::error(format!("{what} is not aligned")));
+    let too_large = n
+        .checked_mul(size_of::<T>())
+        .is_none_or(|b| b > isize::MAX as usize);
+    if ptr.is_null() || too_large || !ptr.is_aligned() {
+        return Err(bad_array(ptr.is_null(), too_large, n, what));
     }
     Ok(())
+}
+
+/// The message for an array [`check_array`] refuses (out of the hot path).
+#[cold]
+#[inline(never)]
+fn bad_array(null: bool, too_large: bool, n: usize, what: &str) -> FmiError {
+    FmiError::error(if null {
+        format!("{what} is NULL but its length is {n}")
+    } else if too_large {
+        format!("{what}: length {n} is too large")
+    } else {
+        format!("{what} is not aligned")
+    })
 }
 
 /// A scalar output pointer.

@@ -86,6 +86,9 @@ pub struct Instance<M: FmuModel> {
     outputs_current: bool,
     terminate_requested: bool,
     resource_dir: Option<PathBuf>,
+    /// The last communication step size (its bits) and its [`model_step`]:
+    /// masters mostly repeat one step size, and the rounding is a libm call.
+    step_grid: (u64, f64),
     /// Test-only: the entry point that panics (instance name `panic@<fmi2Function>`).
     #[cfg(feature = "fault-injection")]
     pub(crate) inject_panic_in: Option<crate::state::Func>,
@@ -147,6 +150,8 @@ impl<M: FmuModel> Instance<M> {
             outputs_current: false,
             terminate_requested: false,
             resource_dir,
+            // NaN is refused before the cache is read, so this never matches.
+            step_grid: (f64::NAN.to_bits(), f64::NAN),
             #[cfg(feature = "fault-injection")]
             inject_panic_in,
         }
@@ -413,6 +418,12 @@ impl<M: FmuModel> Instance<M> {
             self.outputs_current = false;
             return Ok(Status::Ok);
         }
+        self.set_real_checked(vrs, values)
+    }
+
+    /// `fmi2SetReal` with every check and message (parameters, errors).
+    #[inline(never)]
+    fn set_real_checked(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
         let previous = if tunable {
             self.values.clone()
@@ -507,7 +518,10 @@ impl<M: FmuModel> Instance<M> {
                  the 1 ns time grid of this FMU is lost"
             )))
         } else {
-            model.do_step(&self.values, tc, model_step(h), &self.logger)
+            if self.step_grid.0 != h.to_bits() {
+                self.step_grid = (h.to_bits(), model_step(h));
+            }
+            model.do_step(&self.values, tc, self.step_grid.1, &self.logger)
         };
         match outcome {
             Ok(()) => {

@@ -41,6 +41,7 @@ impl ModelState {
         ModelState::Fatal,
     ];
 
+    #[inline]
     const fn bit(self) -> u16 {
         1 << (self as u16)
     }
@@ -215,6 +216,7 @@ impl Func {
     }
 
     /// The set of states in which the function may be called (§4.2.4).
+    #[inline]
     const fn allowed_mask(self) -> u16 {
         match self {
             Func::SetDebugLogging => mask(&[
@@ -271,6 +273,7 @@ impl Func {
     }
 
     /// Whether the function may be called in `state`.
+    #[inline]
     pub const fn allowed_in(self, state: ModelState) -> bool {
         self.allowed_mask() & state.bit() != 0
     }

@@ -8,11 +8,13 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use auv_bench::{FmuLoop, H, Loaded, REFS, native_closed_loop};
-use auv_control::{Controller, ControllerParams, Measurements};
+use auv_bench::{
+    FmuLoop, H, Loaded, initialised, native_closed_loop, native_controller,
+    native_controller_replay, recorded_measurements,
+};
 use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
-use criterion::Criterion;
-use fmi2_testkit::OK;
+use criterion::{BatchSize, Criterion};
+use fmi2_testkit::{Host, OK};
 
 fn median_ns(id: &str) -> f64 {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -48,25 +50,43 @@ fn main() {
     c.bench_function("native plant rhs", |b| {
         b.iter(|| vehicle.derivatives(black_box(&state), black_box(&inputs)))
     });
+    // Advancing, as fmi2DoStep does (sin and cos cost depends on theta).
+    let mut stepped = state;
     c.bench_function("native plant step 10 ms", |b| {
-        b.iter(|| integrator.step(&vehicle, black_box(&state), black_box(&inputs), H))
-    });
-    let m = Measurements {
-        u: 2.0,
-        z: 20.0,
-        theta: 0.0,
-        q: 0.0,
-    };
-    let mut controller =
-        Controller::new(ControllerParams::DEFAULT, &m, &REFS).unwrap_or_else(|e| panic!("{e}"));
-    let mut t = 0.0;
-    c.bench_function("native controller step", |b| {
         b.iter(|| {
-            let o = controller.step(t, H, black_box(&m), &REFS);
-            t += H;
-            o
+            stepped = integrator
+                .step(&vehicle, black_box(&stepped), black_box(&inputs), H)
+                .unwrap_or(state);
         })
     });
+    // The controller alone, on the measurements it gets in the closed loop
+    // (recorded from the native loop; 10,000 steps per iteration, from its
+    // initial state each time).
+    let record = recorded_measurements(10_000);
+    let controller = native_controller();
+    {
+        let mut g = c.benchmark_group("controller 10,000 steps");
+        g.sample_size(20);
+        g.bench_function("native", |b| {
+            b.iter_batched(
+                || controller.clone(),
+                |mut c| native_controller_replay(&mut c, &record),
+                BatchSize::LargeInput,
+            )
+        });
+        let fmu = FmuLoop::new(&loaded);
+        let (status, mut initial) = fmu.controller.get_state();
+        assert_eq!(status, OK);
+        g.bench_function("C ABI", |b| {
+            b.iter_batched(
+                || assert_eq!(fmu.controller.set_state(initial), OK),
+                |()| fmu.controller_replay(&record),
+                BatchSize::LargeInput,
+            )
+        });
+        assert_eq!(fmu.controller.free_state(&mut initial), OK);
+        g.finish();
+    }
     let mut g = c.benchmark_group("closed loop 100 s");
     g.sample_size(10);
     g.bench_function("native", |b| b.iter(|| native_closed_loop(10_000)));
@@ -82,13 +102,17 @@ fn main() {
         })
     });
     g.finish();
-    let fmu = FmuLoop::new(&loaded);
-    let (p, cc) = (&fmu.plant, &fmu.controller);
-    let (p_fp, p_delta) = (
-        loaded.plant.vr("F_P").unwrap_or_default(),
-        loaded.plant.vr("delta").unwrap_or_default(),
+    // The single steps start from the native benchmarks' states: the
+    // plant at u = 2 m/s, z = 20 m with F_P = 0.03 N, delta = -0.1 rad; the
+    // controller initialised with u = 2 m/s, z = 20 m (the work of the
+    // observer and of sin/pow depends on the state).
+    let callbacks = Host::silent_callbacks();
+    let p = initialised(
+        &loaded.plant,
+        "bench-plant-step",
+        &callbacks,
+        &[("u0", 2.0), ("z0", 20.0), ("F_P", 0.03), ("delta", -0.1)],
     );
-    assert_eq!(p.set_real(&[p_fp, p_delta], &[0.03, -0.1]), OK);
     let mut tp = 0.0;
     c.bench_function("C ABI plant fmi2DoStep 10 ms", |b| {
         b.iter(|| {
@@ -97,20 +121,7 @@ fn main() {
             s
         })
     });
-    let (c_u, c_z) = (
-        loaded.controller.vr("u").unwrap_or_default(),
-        loaded.controller.vr("z").unwrap_or_default(),
-    );
-    assert_eq!(cc.set_real(&[c_u, c_z], &[2.0, 20.0]), OK);
-    let mut tc = 0.0;
-    c.bench_function("C ABI controller fmi2DoStep", |b| {
-        b.iter(|| {
-            let s = cc.do_step(black_box(tc), H);
-            tc += H;
-            s
-        })
-    });
-    drop(fmu);
+    drop(p);
     c.final_summary();
 
     let ns = |id: &str| median_ns(id);
@@ -128,9 +139,9 @@ fn main() {
             "doStep <= 2 us; overhead <= 10 %",
         ),
         (
-            "controller step",
-            ns("native controller step"),
-            ns("C ABI controller fmi2DoStep"),
+            "controller step (closed-loop measurements; C ABI: set u, z, doStep, get F_P, delta)",
+            ns("controller 10,000 steps/native") / 1e4,
+            ns("controller 10,000 steps/C ABI") / 1e4,
             "overhead <= 10 %",
         ),
         (

@@ -26,25 +26,34 @@ pub const REFS: References = References {
     z_ddot: 0.0,
 };
 
+/// The measurements the controller gets in the native closed loop.
+fn measured(s: &State) -> Measurements {
+    Measurements {
+        u: s.u,
+        z: s.z,
+        theta: s.theta,
+        q: s.q,
+    }
+}
+
 /// The native closed loop: library plant and controller, `steps` steps
-/// from u0 = 1 m/s at the surface; returns the final depth.
-pub fn native_closed_loop(steps: usize) -> f64 {
+/// from u0 = 1 m/s at the surface; returns the final depth, and the
+/// controller's measurements at each step when `record` is given.
+fn closed_loop(steps: usize, mut record: Option<&mut Vec<Measurements>>) -> f64 {
     let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
     let integrator = Integrator::default();
     let mut s = State {
         u: 1.0,
         ..State::default()
     };
-    let meas = |s: &State| Measurements {
-        u: s.u,
-        z: s.z,
-        theta: s.theta,
-        q: s.q,
-    };
-    let mut c = Controller::new(ControllerParams::DEFAULT, &meas(&s), &REFS)
+    let mut c = Controller::new(ControllerParams::DEFAULT, &measured(&s), &REFS)
         .unwrap_or_else(|e| panic!("{e}"));
     for k in 0..steps {
-        let o = c.step(k as f64 * H, H, &meas(&s), &REFS);
+        let m = measured(&s);
+        if let Some(r) = record.as_mut() {
+            r.push(m);
+        }
+        let o = c.step(k as f64 * H, H, &m, &REFS);
         let inputs = Inputs {
             f_p: o.f_p,
             delta: o.delta,
@@ -57,6 +66,41 @@ pub fn native_closed_loop(steps: usize) -> f64 {
     s.z
 }
 
+/// The native closed loop of `steps` steps; returns the final depth.
+pub fn native_closed_loop(steps: usize) -> f64 {
+    closed_loop(steps, None)
+}
+
+/// The measurements (u, z) the controller gets over the first `steps`
+/// steps of the native closed loop: replayed to time the controller alone
+/// on the trajectory it is made for (with constant measurements its
+/// observer winds up and the cost of `sin`/`pow` drifts with the state).
+pub fn recorded_measurements(steps: usize) -> Vec<Measurements> {
+    let mut record = Vec::with_capacity(steps);
+    closed_loop(steps, Some(&mut record));
+    record
+}
+
+/// A controller as the native closed loop starts it.
+pub fn native_controller() -> Controller {
+    let s = State {
+        u: 1.0,
+        ..State::default()
+    };
+    Controller::new(ControllerParams::DEFAULT, &measured(&s), &REFS)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Step `c` through the recorded measurements; returns the sum of the fin
+/// commands (so that nothing is optimised away, and to compare).
+pub fn native_controller_replay(c: &mut Controller, record: &[Measurements]) -> f64 {
+    record
+        .iter()
+        .enumerate()
+        .map(|(k, m)| c.step(k as f64 * H, H, m, &REFS).delta)
+        .sum()
+}
+
 /// Both packaged FMUs loaded with dlopen, instantiated and initialised.
 pub struct FmuLoop<'a> {
     /// The plant instance.
@@ -65,6 +109,38 @@ pub struct FmuLoop<'a> {
     pub controller: Instance<'a>,
     vr: [u32; 8],
     t: f64,
+    plant_fns: Exchange,
+    controller_fns: Exchange,
+}
+
+/// The entry points a master calls every step, resolved once (as a
+/// compiled master does), not looked up per call.
+#[derive(Clone, Copy)]
+struct Exchange {
+    get_real: unsafe extern "C" fn(
+        sys::fmi2Component,
+        *const sys::fmi2ValueReference,
+        usize,
+        *mut f64,
+    ) -> sys::fmi2Status,
+    set_real: unsafe extern "C" fn(
+        sys::fmi2Component,
+        *const sys::fmi2ValueReference,
+        usize,
+        *const f64,
+    ) -> sys::fmi2Status,
+    do_step:
+        unsafe extern "C" fn(sys::fmi2Component, f64, f64, sys::fmi2Boolean) -> sys::fmi2Status,
+}
+
+impl Exchange {
+    fn of(api: &fmi2_testkit::Api) -> Exchange {
+        Exchange {
+            get_real: api.get_real.expect("fmi2GetReal exported"),
+            set_real: api.set_real.expect("fmi2SetReal exported"),
+            do_step: api.do_step.expect("fmi2DoStep exported"),
+        }
+    }
 }
 
 /// The two loaded libraries (they must outlive the instances).
@@ -95,6 +171,19 @@ fn instance<'a>(
     name: &str,
     callbacks: &sys::fmi2CallbackFunctions,
 ) -> Instance<'a> {
+    initialised(fmu, name, callbacks, &[])
+}
+
+/// An instance of `fmu`, initialised at t = 0 with the Real variables
+/// `start` (name, value) set in Initialization Mode, so that a benchmark
+/// through the C ABI starts from the same state as its native counterpart
+/// (the work per step of the observer and of `sin`/`pow` depends on it).
+pub fn initialised<'a>(
+    fmu: &'a LoadedFmu,
+    name: &str,
+    callbacks: &sys::fmi2CallbackFunctions,
+    start: &[(&str, f64)],
+) -> Instance<'a> {
     let f = Instance::instantiate_with(
         &fmu.api,
         Some(name),
@@ -105,7 +194,15 @@ fn instance<'a>(
         false,
     )
     .unwrap_or_else(|| panic!("{name}: fmi2Instantiate failed"));
-    f.initialize();
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.enter_init(), OK);
+    for (variable, value) in start {
+        let vr = fmu
+            .vr(variable)
+            .unwrap_or_else(|| panic!("{name}: no variable {variable}"));
+        assert_eq!(f.set_real(&[vr], &[*value]), OK, "{name}: set {variable}");
+    }
+    assert_eq!(f.exit_init(), OK);
     f
 }
 
@@ -129,6 +226,8 @@ impl<'a> FmuLoop<'a> {
                 vr(c, "z"),
             ],
             t: 0.0,
+            plant_fns: Exchange::of(&p.api),
+            controller_fns: Exchange::of(&c.api),
         }
     }
 
@@ -137,23 +236,48 @@ impl<'a> FmuLoop<'a> {
     /// (stack arrays, no allocation).
     pub fn step(&mut self) {
         let [p_fp, p_delta, p_u, p_z, c_fp, c_delta, c_u, c_z] = self.vr;
-        let (pa, ca) = (self.plant.api, self.controller.api);
+        let (pa, ca) = (self.plant_fns, self.controller_fns);
         let (p, c) = (self.plant.c, self.controller.c);
         let mut y = [0.0; 2];
         let mut cmd = [0.0; 2];
         // SAFETY: live instances, arrays of the lengths passed.
         let ok = unsafe {
             [
-                pa.get_real.expect("exported")(p, [p_u, p_z].as_ptr(), 2, y.as_mut_ptr()),
-                ca.set_real.expect("exported")(c, [c_u, c_z].as_ptr(), 2, y.as_ptr()),
-                ca.do_step.expect("exported")(c, self.t, H, 1),
-                ca.get_real.expect("exported")(c, [c_fp, c_delta].as_ptr(), 2, cmd.as_mut_ptr()),
-                pa.set_real.expect("exported")(p, [p_fp, p_delta].as_ptr(), 2, cmd.as_ptr()),
-                pa.do_step.expect("exported")(p, self.t, H, 1),
+                (pa.get_real)(p, [p_u, p_z].as_ptr(), 2, y.as_mut_ptr()),
+                (ca.set_real)(c, [c_u, c_z].as_ptr(), 2, y.as_ptr()),
+                (ca.do_step)(c, self.t, H, 1),
+                (ca.get_real)(c, [c_fp, c_delta].as_ptr(), 2, cmd.as_mut_ptr()),
+                (pa.set_real)(p, [p_fp, p_delta].as_ptr(), 2, cmd.as_ptr()),
+                (pa.do_step)(p, self.t, H, 1),
             ]
         };
         assert_eq!(ok, [OK; 6]);
         self.t += H;
+    }
+
+    /// Step the controller alone through the recorded measurements from
+    /// t = 0, as a master does: fmi2SetReal(u, z), fmi2DoStep,
+    /// fmi2GetReal(F_P, delta). The instance must be at t = 0 (freshly
+    /// initialised, or restored to such a state). Returns the sum of the fin
+    /// commands.
+    pub fn controller_replay(&self, record: &[Measurements]) -> f64 {
+        let [_, _, _, _, c_fp, c_delta, c_u, c_z] = self.vr;
+        let (api, c) = (self.controller_fns, self.controller.c);
+        let mut cmd = [0.0; 2];
+        let mut sum = 0.0;
+        for (k, m) in record.iter().enumerate() {
+            // SAFETY: a live instance, arrays of the lengths passed.
+            let ok = unsafe {
+                [
+                    (api.set_real)(c, [c_u, c_z].as_ptr(), 2, [m.u, m.z].as_ptr()),
+                    (api.do_step)(c, k as f64 * H, H, 1),
+                    (api.get_real)(c, [c_fp, c_delta].as_ptr(), 2, cmd.as_mut_ptr()),
+                ]
+            };
+            assert_eq!(ok, [OK; 3]);
+            sum += cmd[1];
+        }
+        sum
     }
 
     /// The plant's depth.

@@ -1,0 +1,102 @@
+//! One workload of the benchmarks in a loop, for callgrind: instruction
+//! counts are stable on a shared machine where times are not. Used by
+//! `scripts/profile.sh`, which runs each workload at two step counts and
+//! prints the instructions per step (the difference, so that loading and
+//! instantiation cancel).
+//!
+//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop> STEPS`
+
+use std::hint::black_box;
+
+use auv_bench::{
+    FmuLoop, H, Loaded, initialised, native_closed_loop, native_controller,
+    native_controller_replay, recorded_measurements,
+};
+use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
+use fmi2_testkit::{Host, OK};
+
+/// The controller workloads replay the first STEPS of this many recorded
+/// closed-loop steps (recorded in full whatever STEPS, so that the
+/// recording cancels in the difference).
+const RECORDED: usize = 10_000;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let (Some(what), Some(steps)) = (
+        args.get(1),
+        args.get(2).and_then(|s| s.parse::<usize>().ok()),
+    ) else {
+        eprintln!(
+            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop> STEPS"
+        );
+        std::process::exit(2);
+    };
+    let work = std::env::temp_dir().join(format!("auv-profile-{}", std::process::id()));
+    let result = match what.as_str() {
+        "native-plant" => {
+            let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
+            let integrator = Integrator::default();
+            let mut s = State {
+                u: 2.0,
+                z: 20.0,
+                ..State::default()
+            };
+            let inputs = Inputs {
+                f_p: 0.03,
+                delta: -0.1,
+                ..Inputs::default()
+            };
+            for _ in 0..steps {
+                s = integrator
+                    .step(&vehicle, black_box(&s), black_box(&inputs), H)
+                    .unwrap_or_else(|e| panic!("{e}"));
+            }
+            s.z
+        }
+        "native-controller" => {
+            let record = recorded_measurements(RECORDED);
+            native_controller_replay(&mut native_controller(), &record[..steps.min(RECORDED)])
+        }
+        "native-loop" => native_closed_loop(steps),
+        "abi-plant" | "abi-controller" | "abi-loop" => {
+            // `AUV_DIST`: another folder of packaged FMUs (e.g. built with line
+            // tables for `callgrind_annotate`), default the workspace's dist/.
+            let dist = std::env::var_os("AUV_DIST").map_or_else(auv_bench::dist, Into::into);
+            let loaded = Loaded::open_from(&dist, &work).unwrap_or_else(|e| panic!("{e}"));
+            let callbacks = Host::silent_callbacks();
+            let acc = match what.as_str() {
+                "abi-loop" => {
+                    let mut fmu = FmuLoop::new(&loaded);
+                    for _ in 0..steps {
+                        fmu.step();
+                    }
+                    fmu.z()
+                }
+                "abi-plant" => {
+                    let p = initialised(
+                        &loaded.plant,
+                        "profile-plant",
+                        &callbacks,
+                        &[("u0", 2.0), ("z0", 20.0), ("F_P", 0.03), ("delta", -0.1)],
+                    );
+                    for k in 0..steps {
+                        assert_eq!(p.do_step(k as f64 * H, H), OK);
+                    }
+                    p.get_real(&[loaded.plant.vr("z").unwrap_or_default()]).1[0]
+                }
+                _ => {
+                    let record = recorded_measurements(RECORDED);
+                    FmuLoop::new(&loaded).controller_replay(&record[..steps.min(RECORDED)])
+                }
+            };
+            drop(loaded);
+            acc
+        }
+        other => {
+            eprintln!("unknown workload {other}");
+            std::process::exit(2);
+        }
+    };
+    let _ = std::fs::remove_dir_all(work);
+    println!("{result}");
+}

@@ -7,7 +7,9 @@ a table of ratios:
   per-step exchange, and Ecos stepping alone), against the same loop
   in the Rust host that loads the packaged FMUs with dlopen
   (target/release/auv-campaign): wall time, time per communication step,
-  real-time factor;
+  real-time factor; and the same loop written in plain Python/NumPy without
+  FMI (python/auvsim/numpy_loop.py: crates/auv-control ported line by
+  line, the plant of python/auvsim/reference.py with RK4 2 x 5 ms);
 * one 10 ms doStep of AuvPlant against the same plant written as a
   PythonFMU FMU (dist/thirdparty/RemusVehicle.fmu, classical RK4 at 1 ms),
   both through fmpy's FMU2Slave (target: AuvPlant >= 25x faster), and
@@ -96,6 +98,18 @@ def ecos_free_running(system, repeat):
     return min(times), result["z"]
 
 
+def numpy_closed_loop(repeat):
+    """100 s nominal closed loop in plain Python/NumPy, no FMI
+    (auvsim.numpy_loop.simulate, Gauss-Seidel as the fmpy runner, every
+    signal recorded); returns (seconds, final depth)."""
+    from auvsim.numpy_loop import simulate
+    result = {}
+
+    def go():
+        result["z"] = float(simulate(100.0, H)["z"][-1])
+    return best(go, repeat), result["z"]
+
+
 def fmu_do_step(path: Path, inputs: dict, repeat: int, n: int = 2000):
     """Seconds per 10 ms doStep of one FMU through fmpy's FMU2Slave."""
     from fmpy import extract, read_model_description
@@ -166,6 +180,8 @@ def main():
     rows.append(("OSP libcosim (libcosimpy)", best(lambda: run_libcosim(system, 100.0, H),
                                                    args.repeat)))
     rows.append(("Ecos (ecospy)", best(lambda: run_ecos(system, 100.0, H), args.repeat)))
+    numpy_wall, numpy_z = numpy_closed_loop(args.repeat)
+    rows.append(("plain NumPy, no FMI (auvsim.numpy_loop)", numpy_wall))
     base = rows[0][1]
     print("\nclosed loop, 100 s at 100 Hz (10,000 steps of two FMUs), best of", args.repeat)
     print("| master | wall | per step | real-time factor | / Rust host |")
@@ -179,6 +195,10 @@ def main():
     print(f"\nEcos target: 100 s loop <= 30 ms: measured {free * 1e3:.1f} ms stepping alone "
           f"(final z = {z:.4f} m), {dict(rows)['Ecos (ecospy)'] * 1e3:.1f} ms with the runner's "
           "per-step reads")
+    fmpy_wall = dict(rows)["fmpy runner (Gauss-Seidel)"]
+    print(f"plain NumPy closed loop: {numpy_wall * 1e3:.0f} ms for 100 s (final z = "
+          f"{numpy_z:.4f} m), {numpy_wall / base:.0f}x the Rust host, "
+          f"{numpy_wall / fmpy_wall:.1f}x the fmpy runner")
 
     plant = fmu_do_step(DIST / "AuvPlant.fmu", {"F_P": 0.03, "delta": -0.1}, args.repeat)
     third = DIST / "thirdparty" / "RemusVehicle.fmu"

@@ -483,7 +483,14 @@ def implicit_magnitude(b, a, rho):
 def reach(s, c, rho, h, kappa):
     """Desired S' over a step h [s]: implicit Euler of S' = -c |S|^rho sgn S,
     removing at most a fraction kappa of S."""
-    magnitude = _fmax(implicit_magnitude(abs(s), h * c, rho), (1.0 - kappa) * abs(s))
+    b, a = abs(s), h * c
+    floor = (1.0 - kappa) * b
+    # x + a x^rho increases with x: the root is below the cap's floor exactly
+    # when the left side at the floor is >= b; then skip Newton (as reaching.rs).
+    if floor > 0.0 and a > 0.0 and floor + a * floor ** rho >= b:
+        magnitude = floor
+    else:
+        magnitude = _fmax(implicit_magnitude(b, a, rho), floor)
     return (math.copysign(magnitude, s) - s) / h
 
 

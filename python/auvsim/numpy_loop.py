@@ -197,6 +197,14 @@ class InternalModel:
              - self.bg_z * s - self.bg_x * c + m_p)
         return x, z, m
 
+    def fin_forces(self, u, w, q):
+        """forces(delta = 1) - forces(delta = 0) from the fin terms alone
+        (Vehicle::fin_forces) [N, N, N m]."""
+        p = self.p
+        return (p["X_qdelta"] * u * q + p["X_wdelta"] * u * w + p["X_deltadelta"] * u * u,
+                p["Z_uudelta"] * u * u,
+                p["M_uudelta"] * u * u)
+
     def _mul_inv(self, f):
         (a, b, c), (d, e, g), (h, i, j) = self.inv
         return (a * f[0] + b * f[1] + c * f[2],
@@ -214,9 +222,8 @@ class InternalModel:
     def heave_pitch(self, u, w, q, theta):
         """(f_w, f_q, g_w, g_q): w' = f_w + g_w delta, q' = f_q + g_q delta."""
         f0 = self.forces(u, w, q, theta, 0.0)
-        f1 = self.forces(u, w, q, theta, 1.0)
         a0 = self._mul_inv(f0)
-        a1 = self._mul_inv((f1[0] - f0[0], f1[1] - f0[1], f1[2] - f0[2]))
+        a1 = self._mul_inv(self.fin_forces(u, w, q))
         return HeavePitch(a0[1], a0[2], a1[1], a1[2])
 
 

@@ -98,10 +98,9 @@ impl InternalModel {
     ) -> HeavePitch {
         let s = state(u, w, q, theta);
         let f0 = self.vehicle.forces_at(&s, &fin(0.0), trig);
-        let f1 = self.vehicle.forces_at(&s, &fin(1.0), trig);
         let inv = self.vehicle.inertia_inv();
         let a0 = inv * f0;
-        let a1 = inv * (f1 - f0);
+        let a1 = inv * self.vehicle.fin_forces(&s);
         HeavePitch {
             f_w: a0[1],
             f_q: a0[2],

@@ -239,6 +239,22 @@ impl Vehicle {
         Vector3::new(x, z, m)
     }
 
+    /// The fin's share of the forces: `forces(s, delta = 1) - forces(s,
+    /// delta = 0)` with the other inputs zero, computed from its own terms
+    /// (`X_qδ u q + X_wδ u w + X_δδ u²`, `Z_uuδ u²`, `M_uuδ u²`) instead of
+    /// as a difference of two full sums (one evaluation instead of two, and
+    /// no cancellation).
+    #[inline]
+    pub fn fin_forces(&self, s: &State) -> Vector3<f64> {
+        let p = &self.params;
+        let State { u, w, q, .. } = *s;
+        Vector3::new(
+            p.x_qdelta * u * q + p.x_wdelta * u * w + p.x_deltadelta * u * u,
+            p.z_uudelta * u * u,
+            p.m_uudelta * u * u,
+        )
+    }
+
     /// `(u̇, ẇ, q̇) = M^-1 (f_x + g_x)` (eq. 6, first three rows).
     #[inline]
     pub fn accelerations(&self, s: &State, i: &Inputs) -> Vector3<f64> {

@@ -278,3 +278,40 @@ fn scaling_helpers_scale_what_they_say() {
     let p = VehicleParams::REMUS.scale_all(0.8);
     assert!((p.mass - 0.8 * 30.48).abs() < 1e-12 && (p.z_b - 0.8 * -0.0196).abs() < 1e-15);
 }
+
+#[test]
+fn fin_forces_are_the_difference_of_the_forces_at_full_and_zero_fin() {
+    let v = remus();
+    for k in 0..200 {
+        let a = f64::from(k);
+        let s = State {
+            u: 3.0 * (0.37 * a).sin(),
+            w: 0.5 * (0.91 * a).cos(),
+            q: 0.4 * (1.3 * a).sin(),
+            theta: 0.8 * (0.2 * a).cos(),
+            ..State::default()
+        };
+        let at = |delta| {
+            v.forces(
+                &s,
+                &Inputs {
+                    delta,
+                    ..Inputs::default()
+                },
+            )
+        };
+        let difference = at(1.0) - at(0.0);
+        let direct = v.fin_forces(&s);
+        for i in 0..3 {
+            // The difference of two sums carries their rounding (~1e-16 of
+            // the larger force); the direct terms do not.
+            let scale = at(0.0)[i].abs().max(at(1.0)[i].abs()).max(1.0);
+            assert!(
+                (direct[i] - difference[i]).abs() <= 1e-14 * scale,
+                "{s:?} row {i}: {} vs {}",
+                direct[i],
+                difference[i]
+            );
+        }
+    }
+}

@@ -24,11 +24,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+# `--ecos-pinned` (used by main() in a child process): restrict this process
+# to one core before anything loads TBB, whose default concurrency follows
+# the affinity mask. Ecos steps its instances with std::execution::par
+# twice per communication step; for two ~1 us FMUs the hand-off between
+# TBB threads costs more than it saves.
+if "--ecos-pinned" in sys.argv and hasattr(os, "sched_setaffinity"):
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "python"))
@@ -173,8 +182,14 @@ def numpy_plant_step(repeat, n=500):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3, help="take the best of N runs (default 3)")
+    ap.add_argument("--ecos-pinned", action="store_true",
+                    help="only time Ecos stepping alone, on one core; print JSON (used internally)")
     args = ap.parse_args()
     system = SCENARIOS["nominal"].build(DIST)
+    if args.ecos_pinned:
+        free, z = ecos_free_running(system, args.repeat)
+        print(json.dumps({"seconds": free, "z": z}))
+        return
     rows = [("Rust host (dlopen, C ABI)", rust_loop(args.repeat))]
     rows.append(("fmpy runner (Gauss-Seidel)", best(lambda: system.run(100.0, H), args.repeat)))
     rows.append(("OSP libcosim (libcosimpy)", best(lambda: run_libcosim(system, 100.0, H),
@@ -192,7 +207,14 @@ def main():
     free, z = ecos_free_running(system, args.repeat)
     print(f"| Ecos, stepping alone (step_for, no per-step Python) | {free * 1e3:.1f} ms | "
           f"{free / STEPS * 1e6:.2f} µs | {100.0 / free:.0f} | {free / base:.1f} |")
-    print(f"\nEcos target: 100 s loop <= 30 ms: measured {free * 1e3:.1f} ms stepping alone "
+    pinned = json.loads(subprocess.run(
+        [sys.executable, __file__, "--ecos-pinned", "--repeat", str(args.repeat)],
+        capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
+    print(f"| Ecos, stepping alone, process on one core (TBB runs the instances inline) | "
+          f"{pinned['seconds'] * 1e3:.1f} ms | {pinned['seconds'] / STEPS * 1e6:.2f} µs | "
+          f"{100.0 / pinned['seconds']:.0f} | {pinned['seconds'] / base:.1f} |")
+    print(f"\nEcos target: 100 s loop <= 30 ms: measured {pinned['seconds'] * 1e3:.1f} ms stepping "
+          f"alone on one core (final z = {pinned['z']:.4f} m), {free * 1e3:.1f} ms on every core "
           f"(final z = {z:.4f} m), {dict(rows)['Ecos (ecospy)'] * 1e3:.1f} ms with the runner's "
           "per-step reads")
     fmpy_wall = dict(rows)["fmpy runner (Gauss-Seidel)"]

@@ -153,6 +153,40 @@ def test_variable_steps_give_the_fixed_step_result(plant_host):
     assert diff < 1e-8
 
 
+def test_one_10ms_step_from_closed_loop_states_is_accurate_to_1e_8(plant_host):
+    """Issue #7's accuracy bound for the timed doStep: one 10 ms step from
+    60 states and commands of the disturbed closed loop (the NumPy loop,
+    sampled every 1.5 s), each from its own initialisation, against DOP853
+    at rtol 1e-12 with the same held inputs. Error per state as in
+    docs/plant-model.md: max |FMU - reference| over the samples divided by
+    the largest |reference| value of that state (at least 1e-3)."""
+    from auvsim.numpy_loop import simulate
+    loop = simulate(90.0, 0.01, disturbed=True)
+    vr = plant_host.vr
+    p = ref.params()
+    fmu = plant_host.slave("accuracy")
+    got, want = [], []
+    for k in range(0, 9000, 150):
+        x0 = [float(loop[s][k]) for s in STATES]
+        inputs = [float(loop[n][k]) for n in INPUTS]
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([vr[s + "0"] for s in STATES], x0)
+        fmu.exitInitializationMode()
+        fmu.setReal([vr[n] for n in INPUTS], inputs)
+        fmu.doStep(0.0, 0.01)
+        got.append(fmu.getReal([vr[s] for s in STATES]))
+        sol = ref.solve_ivp(lambda _t, y: ref.derivatives(y, *inputs, p), (0.0, 0.01), x0,
+                            method="DOP853", rtol=1e-12, atol=1e-14)
+        want.append(sol.y[:, -1])
+    fmu.terminate()
+    fmu.freeInstance()
+    err = ref.relative_error(np.array(got), np.array(want))
+    print("one 10 ms doStep, relative error per state", dict(zip(STATES, err)))
+    assert (err <= 1e-8).all(), err
+
+
 def _initialised(host, name="bad"):
     fmu = host.slave(name)
     fmu.setupExperiment(startTime=0.0)

@@ -41,11 +41,12 @@ def test_campaign_on_dask_is_identical_for_one_and_two_workers(binary, plant_fmu
     dist = plant_fmu.parent
     _, one, _ = campaign.run_campaign(20, 3, dist, duration=40.0, workers=1, chunk=3,
                                       progress=False)
-    runs, two, wall = campaign.run_campaign(20, 3, dist, duration=40.0, workers=2, chunk=3,
+    runs, two, timing = campaign.run_campaign(20, 3, dist, duration=40.0, workers=2, chunk=3,
                                             progress=False)
     assert [r["index"] for r in two] == list(range(20))
     assert one == two
-    s = campaign.write_report(runs, two, tmp_path, 40.0, wall, 2)
+    assert 0 < timing["startup_s"] and 0 < timing["compute_s"] < timing["wall_s"]
+    s = campaign.write_report(runs, two, tmp_path, 40.0, timing, 2)
     for name in ("runs.csv", "summary.md", "worst.csv", "histograms.png", "scatter.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     assert s["failed"] == 0 and s["settled_fraction"] == 1.0

@@ -113,10 +113,10 @@ def main(argv=None):
             print(json.dumps(campaign.replay(args.seed, args.replay, args.replay + 1, args.dist,
                                              args.duration), indent=1))
             return 0
-        draws, results, wall = campaign.run_campaign(
+        draws, results, timing = campaign.run_campaign(
             args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
             args.chunk, progress=not args.no_progress)
-        s = campaign.write_report(draws, results, args.out, args.duration, wall,
+        s = campaign.write_report(draws, results, args.out, args.duration, timing,
                                   args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())
         print(f"written to {args.out}")

@@ -80,8 +80,12 @@ def check_binary(binary: Path = BINARY) -> Path:
 
 def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
-                 chunk: int = 25, progress: bool = True) -> tuple[list[dict], list[dict], float]:
-    """Run a campaign on Dask; returns (draws, results sorted by index, wall s)."""
+                 chunk: int = 25, progress: bool = True) -> tuple[list[dict], list[dict], dict]:
+    """Run a campaign on Dask; returns (draws, results sorted by index,
+    timing): ``timing`` holds ``wall_s`` (everything, cluster start and close
+    included), ``startup_s`` (until the client is connected) and
+    ``compute_s`` (from submitting the chunks to having every result: the
+    part that parallelises)."""
     from dask.distributed import Client, LocalCluster
     binary = str(check_binary())
     runs = draw(n, seed, duration)
@@ -93,6 +97,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                processes=True, dashboard_address=None)
         client = Client(cluster)
+    t_ready = time.perf_counter()
     try:
         futures = client.map(run_chunk, chunks, dist=str(dist), binary=binary, pure=False)
         if progress:
@@ -100,13 +105,15 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
             bar(futures)
             print()
         results = [r for part in client.gather(futures) for r in part]
+        t_done = time.perf_counter()
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    wall = time.perf_counter() - t0
+    timing = {"wall_s": time.perf_counter() - t0, "startup_s": t_ready - t0,
+              "compute_s": t_done - t_ready}
     results.sort(key=lambda r: r["index"])
-    return runs, results, wall
+    return runs, results, timing
 
 
 def settled(r: dict, duration: float) -> bool:
@@ -136,7 +143,7 @@ def summary(results: list[dict], duration: float) -> dict:
 
 
 def write_report(runs: list[dict], results: list[dict], out: Path, duration: float,
-                 wall: float, workers: int | str) -> dict:
+                 timing: dict, workers: int | str) -> dict:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -152,7 +159,7 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
         lines.append(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
     (out / "runs.csv").write_text("\n".join(lines) + "\n")
     s = summary(results, duration)
-    s.update({"wall_s": wall, "workers": workers, "duration_s": duration})
+    s.update({**timing, "workers": workers, "duration_s": duration})
     ok = [r for r in results if r.get("failed") is None]
     worst = sorted(ok, key=lambda r: -r["last_error"])[:10]
     (out / "worst.csv").write_text("index,seed,last_error,z_settle,breaches,delta_peak_deg\n" + "".join(
@@ -160,7 +167,8 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
         f"{r['breaches']},{r['delta_peak_deg']!r}\n" for r in worst))
     md = ["# Monte-Carlo campaign", "",
           f"{s['runs']} runs of {duration:g} s, seed {runs[0]['seed'] if runs else '-'}, "
-          f"{workers} workers, {wall:.1f} s wall.", "",
+          f"{workers} workers, {timing['wall_s']:.1f} s wall ({timing['startup_s']:.1f} s "
+          f"cluster start, {timing['compute_s']:.1f} s computing).", "",
           "| quantity | value |", "|---|---|"]
     md += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |" for k, v in s.items()]
     md += ["", "Worst runs (largest |z - 20| over the last 10 s); replay with "

@@ -264,8 +264,9 @@ impl Vehicle {
     /// Time derivative of the full state (eq. 6 plus `ẋ`).
     #[inline]
     pub fn derivatives(&self, s: &State, i: &Inputs) -> State {
-        let a = self.accelerations(s, i);
+        // One sin/cos for the forces and the kinematics.
         let (sin_t, cos_t) = s.theta.sin_cos();
+        let a = self.inertia_inv * self.forces_at(s, i, (sin_t, cos_t));
         State {
             u: a[0],
             w: a[1],

@@ -308,18 +308,12 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        // Fast path, the common case (every value reference known, outputs
-        // current): copy. Anything else takes the checks below, which give
-        // the same values or the message.
-        if (self.outputs_current || self.state != ModelState::InitializationMode)
-            && vrs.iter().all(|&vr| (vr as usize) < self.values.real.len())
-        {
-            for (slot, &vr) in out.iter_mut().zip(vrs) {
-                *slot = self.values.real[vr as usize];
-            }
-            return Ok(Status::Ok);
-        }
-        if self.check_known(BaseType::Real, vrs)? {
+        // The common case (outputs current, every value reference known)
+        // needs no per-variable lookup; anything else takes the checks, which
+        // give the same values or the message.
+        let plain = (self.outputs_current || self.state != ModelState::InitializationMode)
+            && vrs.iter().all(|&vr| (vr as usize) < self.values.real.len());
+        if !plain && self.check_known(BaseType::Real, vrs)? {
             self.refresh_initial_outputs()?;
         }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
@@ -408,23 +402,11 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetReal`: atomic; a non-finite or out-of-range value rejects the
     /// whole batch.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        // Fast path for inputs (what a master sets every step): the checks
-        // of `check_set_batch` reduced to range comparisons, no side effect
-        // beyond storing. Anything else goes through the full checks.
-        if self.layout.plain_real_inputs(vrs, values) {
-            for (&vr, &value) in vrs.iter().zip(values) {
-                self.values.real[vr as usize] = value;
-            }
-            self.outputs_current = false;
-            return Ok(Status::Ok);
-        }
-        self.set_real_checked(vrs, values)
-    }
-
-    /// `fmi2SetReal` with every check and message (parameters, errors).
-    #[inline(never)]
-    fn set_real_checked(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        let tunable = self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
+        // Inputs (what a master sets every step) pass `plain_real_inputs`:
+        // the checks of `check_set_batch` reduced to range comparisons, never
+        // a tunable parameter. Anything else goes through the full checks.
+        let tunable = !self.layout.plain_real_inputs(vrs, values)
+            && self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
         let previous = if tunable {
             self.values.clone()
         } else {

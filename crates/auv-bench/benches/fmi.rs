@@ -9,10 +9,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use auv_bench::{
-    FmuLoop, H, Loaded, initialised, native_closed_loop, native_controller,
-    native_controller_replay, recorded_measurements,
+    FmuLoop, H, Loaded, PLANT_STEP_INPUTS, PLANT_STEP_STATE, native_closed_loop, native_controller,
+    native_controller_replay, plant_step_instance, recorded_measurements,
 };
-use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
+use auv_dynamics::{Integrator, Vehicle, VehicleParams};
 use criterion::{BatchSize, Criterion};
 use fmi2_testkit::{Host, OK};
 
@@ -37,16 +37,7 @@ fn main() {
     // ---- native ------------------------------------------------------------
     let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
     let integrator = Integrator::default();
-    let state = State {
-        u: 2.0,
-        z: 20.0,
-        ..State::default()
-    };
-    let inputs = Inputs {
-        f_p: 0.03,
-        delta: -0.1,
-        ..Inputs::default()
-    };
+    let (state, inputs) = (PLANT_STEP_STATE, PLANT_STEP_INPUTS);
     c.bench_function("native plant rhs", |b| {
         b.iter(|| vehicle.derivatives(black_box(&state), black_box(&inputs)))
     });
@@ -102,17 +93,10 @@ fn main() {
         })
     });
     g.finish();
-    // The single steps start from the native benchmarks' states: the
-    // plant at u = 2 m/s, z = 20 m with F_P = 0.03 N, delta = -0.1 rad; the
-    // controller initialised with u = 2 m/s, z = 20 m (the work of the
-    // observer and of sin/pow depends on the state).
+    // The single plant step through the C ABI starts from the native
+    // benchmark's state and inputs (sin/cos cost depends on the state).
     let callbacks = Host::silent_callbacks();
-    let p = initialised(
-        &loaded.plant,
-        "bench-plant-step",
-        &callbacks,
-        &[("u0", 2.0), ("z0", 20.0), ("F_P", 0.03), ("delta", -0.1)],
-    );
+    let p = plant_step_instance(&loaded.plant, "bench-plant-step", &callbacks);
     let mut tp = 0.0;
     c.bench_function("C ABI plant fmi2DoStep 10 ms", |b| {
         b.iter(|| {

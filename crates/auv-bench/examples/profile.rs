@@ -9,10 +9,10 @@
 use std::hint::black_box;
 
 use auv_bench::{
-    FmuLoop, H, Loaded, initialised, native_closed_loop, native_controller,
-    native_controller_replay, recorded_measurements,
+    FmuLoop, H, Loaded, PLANT_STEP_INPUTS, PLANT_STEP_STATE, native_closed_loop, native_controller,
+    native_controller_replay, plant_step_instance, recorded_measurements,
 };
-use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams};
+use auv_dynamics::{Integrator, Vehicle, VehicleParams};
 use fmi2_testkit::{Host, OK};
 
 /// The controller workloads replay the first STEPS of this many recorded
@@ -36,16 +36,7 @@ fn main() {
         "native-plant" => {
             let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
             let integrator = Integrator::default();
-            let mut s = State {
-                u: 2.0,
-                z: 20.0,
-                ..State::default()
-            };
-            let inputs = Inputs {
-                f_p: 0.03,
-                delta: -0.1,
-                ..Inputs::default()
-            };
+            let (mut s, inputs) = (PLANT_STEP_STATE, PLANT_STEP_INPUTS);
             for _ in 0..steps {
                 s = integrator
                     .step(&vehicle, black_box(&s), black_box(&inputs), H)
@@ -73,12 +64,7 @@ fn main() {
                     fmu.z()
                 }
                 "abi-plant" => {
-                    let p = initialised(
-                        &loaded.plant,
-                        "profile-plant",
-                        &callbacks,
-                        &[("u0", 2.0), ("z0", 20.0), ("F_P", 0.03), ("delta", -0.1)],
-                    );
+                    let p = plant_step_instance(&loaded.plant, "profile-plant", &callbacks);
                     for k in 0..steps {
                         assert_eq!(p.do_step(k as f64 * H, H), OK);
                     }

@@ -26,6 +26,62 @@ pub const REFS: References = References {
     z_ddot: 0.0,
 };
 
+/// The state the single plant step starts from (u = 2 m/s at 20 m, level).
+pub const PLANT_STEP_STATE: State = State {
+    u: 2.0,
+    w: 0.0,
+    q: 0.0,
+    theta: 0.0,
+    z: 20.0,
+    x: 0.0,
+};
+
+/// The inputs held over the single plant step (near the 2 m/s trim).
+pub const PLANT_STEP_INPUTS: Inputs = Inputs {
+    f_p: 0.03,
+    delta: -0.1,
+    z_h: 0.0,
+    m_p: 0.0,
+};
+
+/// The plant FMU initialised at [`PLANT_STEP_STATE`] with
+/// [`PLANT_STEP_INPUTS`] set: the C ABI side of the single plant step.
+pub fn plant_step_instance<'a>(
+    fmu: &'a LoadedFmu,
+    name: &str,
+    callbacks: &sys::fmi2CallbackFunctions,
+) -> Instance<'a> {
+    let (s, i) = (PLANT_STEP_STATE, PLANT_STEP_INPUTS);
+    initialised(
+        fmu,
+        name,
+        callbacks,
+        &[
+            ("u0", s.u),
+            ("w0", s.w),
+            ("q0", s.q),
+            ("theta0", s.theta),
+            ("z0", s.z),
+            ("x0", s.x),
+            ("F_P", i.f_p),
+            ("delta", i.delta),
+            ("Z_H", i.z_h),
+            ("M_P", i.m_p),
+        ],
+    )
+}
+
+/// The closed loop's initial state: u0 = 1 m/s at the surface (the plant
+/// FMU's start values).
+const LOOP_START: State = State {
+    u: 1.0,
+    w: 0.0,
+    q: 0.0,
+    theta: 0.0,
+    z: 0.0,
+    x: 0.0,
+};
+
 /// The measurements the controller gets in the native closed loop.
 fn measured(s: &State) -> Measurements {
     Measurements {
@@ -42,12 +98,8 @@ fn measured(s: &State) -> Measurements {
 fn closed_loop(steps: usize, mut record: Option<&mut Vec<Measurements>>) -> f64 {
     let vehicle = Vehicle::new(VehicleParams::REMUS).unwrap_or_else(|e| panic!("{e}"));
     let integrator = Integrator::default();
-    let mut s = State {
-        u: 1.0,
-        ..State::default()
-    };
-    let mut c = Controller::new(ControllerParams::DEFAULT, &measured(&s), &REFS)
-        .unwrap_or_else(|e| panic!("{e}"));
+    let mut s = LOOP_START;
+    let mut c = native_controller();
     for k in 0..steps {
         let m = measured(&s);
         if let Some(r) = record.as_mut() {
@@ -83,11 +135,7 @@ pub fn recorded_measurements(steps: usize) -> Vec<Measurements> {
 
 /// A controller as the native closed loop starts it.
 pub fn native_controller() -> Controller {
-    let s = State {
-        u: 1.0,
-        ..State::default()
-    };
-    Controller::new(ControllerParams::DEFAULT, &measured(&s), &REFS)
+    Controller::new(ControllerParams::DEFAULT, &measured(&LOOP_START), &REFS)
         .unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -242,6 +242,19 @@ def z_ddot(u, u_dot, w, w_dot, q, theta):
 # Level-flight trim (auv-dynamics/src/trim.rs)
 # ---------------------------------------------------------------------------
 
+def _central_jacobian(f, x0, rel_step):
+    """Central-difference Jacobian of f at x0, steps rel_step (1 + |x0_k|)
+    (as the Rust code's trim Newton and observer gain design)."""
+    jac = np.empty((len(f(x0)), len(x0)))
+    for k in range(len(x0)):
+        step = rel_step * (1.0 + abs(x0[k]))
+        xp, xm = x0.copy(), x0.copy()
+        xp[k] += step
+        xm[k] -= step
+        jac[:, k] = (np.asarray(f(xp)) - np.asarray(f(xm))) / (2.0 * step)
+    return jac
+
+
 def level_trim(model, u, z_h=0.0, m_p=0.0):
     """(w [m/s], theta [rad], delta [rad], F_P [N]) of level flight at speed u
     [m/s], or None when Newton does not converge (e.g. u = 0)."""
@@ -255,13 +268,7 @@ def level_trim(model, u, z_h=0.0, m_p=0.0):
     for _ in range(50):
         if np.linalg.norm(r) < 1e-13:
             break
-        jac = np.empty((4, 4))
-        for k in range(4):
-            step = 1e-7 * (1.0 + abs(v[k]))
-            vp, vm = v.copy(), v.copy()
-            vp[k] += step
-            vm[k] -= step
-            jac[:, k] = (residual(vp) - residual(vm)) / (2.0 * step)
+        jac = _central_jacobian(residual, v, 1e-7)
         try:
             dv = np.linalg.solve(jac, r)
         except np.linalg.LinAlgError:
@@ -326,14 +333,7 @@ def reconstruction_gain(model, op, h, q, r, riccati=filter_riccati):
     noise ``q`` on (w, q, theta, b) and measurement noise ``r`` on the z'
     innovation. ``riccati(ad, c, Q, r)`` returns the prior covariance."""
     x0 = np.array([op.w, 0.0, op.theta, 0.0])
-    a = np.empty((4, 4))
-    for k in range(4):
-        step = 1e-6 * (1.0 + abs(x0[k]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[k] += step
-        xm[k] -= step
-        a[:, k] = (_reconstruction_rate(model, op.u, xp, op.delta)
-                   - _reconstruction_rate(model, op.u, xm, op.delta)) / (2.0 * step)
+    a = _central_jacobian(lambda x: _reconstruction_rate(model, op.u, x, op.delta), x0, 1e-6)
     ct, st = math.cos(op.theta), math.sin(op.theta)
     c = np.array([ct, 0.0, -op.u * ct - op.w * st, 0.0])
     ah = a * h

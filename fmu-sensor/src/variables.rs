@@ -8,15 +8,22 @@ use model_description::{FmuInfo, Variable};
 const Z: ChannelParams = ChannelParams::PRESSURE_DEPTH;
 const U: ChannelParams = ChannelParams::DVL_SPEED;
 
+const TH: ChannelParams = ChannelParams::AHRS_PITCH;
+const Q: ChannelParams = ChannelParams::AHRS_PITCH_RATE;
+
 /// Every variable of the FMU, in modelDescription order.
 #[rustfmt::skip]
 pub const VARIABLES: &[Variable] = &[
     // --- inputs: the true values (the plant's outputs) --------------------------
     Variable::real_input("z_true", 0.0, "True depth (the plant's z)").unit("m"),
     Variable::real_input("u_true", 1.0, "True forward speed (the plant's u)").unit("m/s"),
+    Variable::real_input("theta_true", 0.0, "True pitch angle (the plant's theta)").unit("rad").display("deg"),
+    Variable::real_input("q_true", 0.0, "True pitch rate (the plant's q)").unit("rad/s").display("deg/s"),
     // --- outputs: sampled measurements, held between samples -------------------
     Variable::discrete_real_output("z_meas", "Measured depth: pressure sensor with noise, bias, resolution, sample rate and latency").unit("m").initially_from_all(),
     Variable::discrete_real_output("u_meas", "Measured forward speed: DVL with noise, bias, resolution, sample rate and latency").unit("m/s").initially_from_all(),
+    Variable::discrete_real_output("theta_meas", "Measured pitch angle: AHRS with noise, bias, resolution, sample rate and latency").unit("rad").display("deg").initially_from_all(),
+    Variable::discrete_real_output("q_meas", "Measured pitch rate: AHRS with noise, bias, resolution, sample rate and latency").unit("rad/s").display("deg/s").initially_from_all(),
     // --- depth channel -----------------------------------------------------------
     Variable::real_parameter("sigma_z", Z.sigma, "Depth noise standard deviation per sample").unit("m").range(0.0, 1e3),
     Variable::real_parameter("bias_z", Z.bias, "Depth bias").unit("m").range(-1e3, 1e3),
@@ -29,6 +36,18 @@ pub const VARIABLES: &[Variable] = &[
     Variable::real_parameter("resolution_u", U.resolution, "Speed quantisation step (0: none)").unit("m/s").range(0.0, 1e3),
     Variable::real_parameter("rate_u", U.rate, "Speed sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
     Variable::real_parameter("latency_u", U.latency, "Speed measurement delay").unit("s").range(0.0, 100.0),
+    // --- pitch channel (AHRS) ----------------------------------------------------
+    Variable::real_parameter("sigma_theta", TH.sigma, "Pitch noise standard deviation per sample").unit("rad").display("deg").range(0.0, 10.0),
+    Variable::real_parameter("bias_theta", TH.bias, "Pitch bias").unit("rad").display("deg").range(-10.0, 10.0),
+    Variable::real_parameter("resolution_theta", TH.resolution, "Pitch quantisation step (0: none)").unit("rad").display("deg").range(0.0, 10.0),
+    Variable::real_parameter("rate_theta", TH.rate, "Pitch sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
+    Variable::real_parameter("latency_theta", TH.latency, "Pitch measurement delay").unit("s").range(0.0, 100.0),
+    // --- pitch-rate channel (AHRS) -----------------------------------------------
+    Variable::real_parameter("sigma_q", Q.sigma, "Pitch-rate noise standard deviation per sample").unit("rad/s").display("deg/s").range(0.0, 10.0),
+    Variable::real_parameter("bias_q", Q.bias, "Pitch-rate bias").unit("rad/s").display("deg/s").range(-10.0, 10.0),
+    Variable::real_parameter("resolution_q", Q.resolution, "Pitch-rate quantisation step (0: none)").unit("rad/s").display("deg/s").range(0.0, 10.0),
+    Variable::real_parameter("rate_q", Q.rate, "Pitch-rate sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
+    Variable::real_parameter("latency_q", Q.latency, "Pitch-rate measurement delay").unit("s").range(0.0, 100.0),
     // --- noise and switch ----------------------------------------------------------
     Variable::integer_parameter("seed", 1, "Noise seed: the same seed gives the same noise, whatever the step size or master").int_range(0, i32::MAX),
     Variable::boolean_parameter("ideal", false, "Ideal sensor: outputs equal the inputs exactly (reproduces a direct connection)"),
@@ -37,8 +56,9 @@ pub const VARIABLES: &[Variable] = &[
 /// FMU identity and capabilities.
 pub const INFO: FmuInfo = FmuInfo::project(
     "AuvDepthSensor",
-    "Pressure depth sensor and DVL forward-speed measurement of a small AUV: seeded \
-                  white noise, bias, quantisation, sample-and-hold at a sample rate, latency",
+    "Navigation sensors of a small AUV: pressure depth, DVL forward speed, AHRS pitch \
+                  and pitch rate, each with seeded white noise, bias, quantisation, \
+                  sample-and-hold at a sample rate, latency",
     env!("CARGO_PKG_VERSION"),
     "fmu-sensor build.rs (model-description crate)",
     VARIABLES,

@@ -65,6 +65,26 @@ impl ChannelParams {
         latency: 0.1,
     };
 
+    /// The pitch angle of a MEMS-class AHRS (Xsens MTi-class in a small
+    /// AUV): 0.1 deg white noise, 50 Hz, no quantisation, latency below a
+    /// 10 ms communication step.
+    pub const AHRS_PITCH: ChannelParams = ChannelParams {
+        sigma: 0.001_745_329_251_994_329_5,
+        bias: 0.0,
+        resolution: 0.0,
+        rate: 50.0,
+        latency: 0.0,
+    };
+
+    /// The pitch rate of the same AHRS: 0.05 deg/s white noise, 50 Hz.
+    pub const AHRS_PITCH_RATE: ChannelParams = ChannelParams {
+        sigma: 0.000_872_664_625_997_164_8,
+        bias: 0.0,
+        resolution: 0.0,
+        rate: 50.0,
+        latency: 0.0,
+    };
+
     /// Check the settings; `name` prefixes the parameter names in messages.
     pub fn validate(&self, name: &str) -> Result<(), String> {
         let values = [

@@ -27,10 +27,11 @@
 
 pub mod variables;
 
+use auv_control::estimator::{Channel, DisturbanceModel, EstimatorParams};
 use auv_control::funnel::FunnelShape;
 use auv_control::{
-    Controller, ControllerParams, DepthParams, Limits, Measurements, ObserverParams, Output,
-    ReachingLaw, References, ShaperParams, SpeedParams,
+    Controller, ControllerParams, DepthParams, Limits, Measurements, Output, ReachingLaw,
+    References, Resolution, ShaperParams, SpeedParams,
 };
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
 use model_description::FmuInfo;
@@ -61,6 +62,8 @@ pub mod vr {
     pub const q_hat: u32 = vr_of(T, "q_hat", Real);
     pub const theta_hat: u32 = vr_of(T, "theta_hat", Real);
     pub const z_dot_hat: u32 = vr_of(T, "z_dot_hat", Real);
+    pub const u_hat: u32 = vr_of(T, "u_hat", Real);
+    pub const z_hat: u32 = vr_of(T, "z_hat", Real);
     pub const z_d: u32 = vr_of(T, "z_d", Real);
     pub const e_u: u32 = vr_of(T, "e_u", Real);
     pub const funnel_u: u32 = vr_of(T, "funnel_u", Real);
@@ -91,17 +94,42 @@ pub mod vr {
     pub const shape_reference: u32 = vr_of(T, "shape_reference", Boolean);
     pub const z_rate_max: u32 = vr_of(T, "z_rate_max", Real);
     pub const shaper_bandwidth: u32 = vr_of(T, "shaper_bandwidth", Real);
-    pub const L_z: u32 = vr_of(T, "L_z", Real);
-    pub const L_u: u32 = vr_of(T, "L_u", Real);
-    pub const obs_q_w: u32 = vr_of(T, "obs_q_w", Real);
-    pub const obs_q_q: u32 = vr_of(T, "obs_q_q", Real);
-    pub const obs_q_theta: u32 = vr_of(T, "obs_q_theta", Real);
-    pub const obs_q_b: u32 = vr_of(T, "obs_q_b", Real);
-    pub const obs_r_zdot: u32 = vr_of(T, "obs_r_zdot", Real);
+    pub const sigma_z: u32 = vr_of(T, "sigma_z", Real);
+    pub const resolution_z: u32 = vr_of(T, "resolution_z", Real);
+    pub const rate_z: u32 = vr_of(T, "rate_z", Real);
+    pub const latency_z: u32 = vr_of(T, "latency_z", Real);
+    pub const sigma_u: u32 = vr_of(T, "sigma_u", Real);
+    pub const resolution_u: u32 = vr_of(T, "resolution_u", Real);
+    pub const rate_u: u32 = vr_of(T, "rate_u", Real);
+    pub const latency_u: u32 = vr_of(T, "latency_u", Real);
+    pub const sigma_theta: u32 = vr_of(T, "sigma_theta", Real);
+    pub const resolution_theta: u32 = vr_of(T, "resolution_theta", Real);
+    pub const rate_theta: u32 = vr_of(T, "rate_theta", Real);
+    pub const latency_theta: u32 = vr_of(T, "latency_theta", Real);
+    pub const sigma_q: u32 = vr_of(T, "sigma_q", Real);
+    pub const resolution_q: u32 = vr_of(T, "resolution_q", Real);
+    pub const rate_q: u32 = vr_of(T, "rate_q", Real);
+    pub const latency_q: u32 = vr_of(T, "latency_q", Real);
+    pub const ideal_sensors: u32 = vr_of(T, "ideal_sensors", Boolean);
+    pub const use_attitude_sensor: u32 = vr_of(T, "use_attitude_sensor", Boolean);
+    pub const dist_bias_u: u32 = vr_of(T, "dist_bias_u", Real);
+    pub const dist_bias_w: u32 = vr_of(T, "dist_bias_w", Real);
+    pub const dist_bias_q: u32 = vr_of(T, "dist_bias_q", Real);
+    pub const wave_omega_w: u32 = vr_of(T, "wave_omega_w", Real);
+    pub const wave_omega_q: u32 = vr_of(T, "wave_omega_q", Real);
+    pub const wave_zeta: u32 = vr_of(T, "wave_zeta", Real);
+    pub const wave_amp_w: u32 = vr_of(T, "wave_amp_w", Real);
+    pub const wave_amp_q: u32 = vr_of(T, "wave_amp_q", Real);
+    pub const process_u: u32 = vr_of(T, "process_u", Real);
+    pub const process_w: u32 = vr_of(T, "process_w", Real);
+    pub const process_q: u32 = vr_of(T, "process_q", Real);
+    pub const model_uncertainty: u32 = vr_of(T, "model_uncertainty", Real);
     pub const observer_max_substep: u32 = vr_of(T, "observer_max_substep", Real);
     pub const observer_design_step: u32 = vr_of(T, "observer_design_step", Real);
     pub const compensate_drift: u32 = vr_of(T, "compensate_drift", Boolean);
-    pub const use_attitude_sensor: u32 = vr_of(T, "use_attitude_sensor", Boolean);
+    pub const funnel_sigma: u32 = vr_of(T, "funnel_sigma", Real);
+    pub const layer_sigma: u32 = vr_of(T, "layer_sigma", Real);
+    pub const fin_bandwidth: u32 = vr_of(T, "fin_bandwidth", Real);
     pub const delta_max: u32 = vr_of(T, "delta_max", Real);
     pub const F_P_min: u32 = vr_of(T, "F_P_min", Real);
     pub const F_P_max: u32 = vr_of(T, "F_P_max", Real);
@@ -174,21 +202,43 @@ fn params(v: &Values) -> Result<ControllerParams, ModelError> {
             rate_max: r(vr::z_rate_max),
             omega: r(vr::shaper_bandwidth),
         }),
-        observer: ObserverParams {
-            l_z: r(vr::L_z),
-            l_u: r(vr::L_u),
-            q: [
-                r(vr::obs_q_w),
-                r(vr::obs_q_q),
-                r(vr::obs_q_theta),
-                r(vr::obs_q_b),
-            ],
-            r: r(vr::obs_r_zdot),
+        estimator: EstimatorParams {
+            channels: [
+                [vr::sigma_z, vr::resolution_z, vr::rate_z, vr::latency_z],
+                [vr::sigma_u, vr::resolution_u, vr::rate_u, vr::latency_u],
+                [
+                    vr::sigma_theta,
+                    vr::resolution_theta,
+                    vr::rate_theta,
+                    vr::latency_theta,
+                ],
+                [vr::sigma_q, vr::resolution_q, vr::rate_q, vr::latency_q],
+            ]
+            .map(|[sigma, resolution, rate, latency]| Channel {
+                sigma: r(sigma),
+                resolution: r(resolution),
+                rate: r(rate),
+                latency: r(latency),
+            }),
+            attitude: v.boolean(vr::use_attitude_sensor),
+            ideal: v.boolean(vr::ideal_sensors),
+            disturbance: DisturbanceModel {
+                bias: [r(vr::dist_bias_u), r(vr::dist_bias_w), r(vr::dist_bias_q)],
+                omega: [r(vr::wave_omega_w), r(vr::wave_omega_q)],
+                zeta: r(vr::wave_zeta),
+                amplitude: [r(vr::wave_amp_w), r(vr::wave_amp_q)],
+                process: [r(vr::process_u), r(vr::process_w), r(vr::process_q)],
+                model_uncertainty: r(vr::model_uncertainty),
+            },
             max_substep: r(vr::observer_max_substep),
         },
         design_step: r(vr::observer_design_step),
         compensate_drift: v.boolean(vr::compensate_drift),
-        use_attitude_sensor: v.boolean(vr::use_attitude_sensor),
+        resolution: Resolution {
+            funnel_sigma: r(vr::funnel_sigma),
+            layer_sigma: r(vr::layer_sigma),
+        },
+        fin_bandwidth: r(vr::fin_bandwidth),
         limits: Limits {
             delta_max: r(vr::delta_max),
             f_p_min: r(vr::F_P_min),
@@ -211,6 +261,8 @@ fn measurements(v: &Values) -> Measurements {
         z: v.real(vr::z),
         theta: v.real(vr::theta_meas),
         q: v.real(vr::q_meas),
+        u_valid: v.boolean(vr::u_valid),
+        z_valid: v.boolean(vr::z_valid),
     }
 }
 
@@ -268,7 +320,7 @@ impl FmuModel for ControllerFmu {
         }
         let p = params(v)?;
         let (m, r) = (measurements(v), references(v));
-        let controller = Controller::new(p, &m, &r)
+        let controller = Controller::new(p, &m, &r, start_time)
             .map_err(|e| ModelError(format!("{e}{}", changed_parameters(v))))?;
         // The outputs at the start: the command the controller would apply at
         // t0 with these inputs, computed on a copy so that the first
@@ -293,6 +345,8 @@ impl FmuModel for ControllerFmu {
         v.set_real(vr::q_hat, o.q_hat);
         v.set_real(vr::theta_hat, o.theta_hat);
         v.set_real(vr::z_dot_hat, o.z_dot_hat);
+        v.set_real(vr::u_hat, o.u_hat);
+        v.set_real(vr::z_hat, o.z_hat);
         v.set_real(vr::z_d, o.z_d);
         v.set_real(vr::e_u, o.e_u);
         v.set_real(vr::funnel_u, o.funnel_u);
@@ -311,8 +365,8 @@ impl FmuModel for ControllerFmu {
                 "controller does not match its parameter values".into(),
             ));
         }
-        if !self.controller.observer().is_finite() {
-            return Err(ModelError("observer state is not finite".into()));
+        if !self.controller.estimator().is_finite() {
+            return Err(ModelError("estimator state is not finite".into()));
         }
         Ok(())
     }
@@ -324,11 +378,7 @@ impl FmuModel for ControllerFmu {
                 .map_err(StepFailure::Discard)?;
             self.checked_step = h;
         }
-        let m = self.controller.fill_missing(
-            &measurements(v),
-            v.boolean(vr::u_valid),
-            v.boolean(vr::z_valid),
-        );
+        let m = measurements(v);
         let r = references(v);
         self.out = self.controller.step(self.clock, h, &m, &r);
         self.clock += h;

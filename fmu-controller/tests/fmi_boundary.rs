@@ -30,13 +30,15 @@ fn actuator_bounds(f: &Instance) -> Vec<(u32, f64, f64)> {
 // The FMI boundary checks shared by every FMU of the project.
 fmi2_testkit::conformance_tests!(subject());
 
-const OUTPUTS: [u32; 11] = [
+const OUTPUTS: [u32; 13] = [
     vr::F_P,
     vr::delta,
     vr::w_hat,
     vr::q_hat,
     vr::theta_hat,
     vr::z_dot_hat,
+    vr::u_hat,
+    vr::z_hat,
     vr::z_d,
     vr::e_u,
     vr::funnel_u,
@@ -52,6 +54,8 @@ fn flatten(o: &auv_control::Output) -> Vec<f64> {
         o.q_hat,
         o.theta_hat,
         o.z_dot_hat,
+        o.u_hat,
+        o.z_hat,
         o.z_d,
         o.e_u,
         o.funnel_u,
@@ -66,12 +70,7 @@ fn flatten(o: &auv_control::Output) -> Vec<f64> {
 fn outputs_equal_the_library_controller_bit_for_bit() {
     let host = Host::new();
     let fmu = Instance::new(&API, &host, "ctrl", GUID);
-    let m0 = Measurements {
-        u: 1.0,
-        z: 0.0,
-        theta: 0.0,
-        q: 0.0,
-    };
+    let m0 = Measurements::new(1.0, 0.0, 0.0, 0.0);
     let r = References {
         u: 2.0,
         z: 20.0,
@@ -79,8 +78,12 @@ fn outputs_equal_the_library_controller_bit_for_bit() {
     };
     assert_eq!(fmu.setup(0.0, None), OK);
     assert_eq!(fmu.enter_init(), OK);
-    let mut lib = Controller::new(ControllerParams::DEFAULT, &m0, &r).expect("controller");
-    let first = lib.command(0.0, ControllerParams::DEFAULT.design_step, &m0, &r);
+    let mut lib = Controller::new(ControllerParams::DEFAULT, &m0, &r, 0.0).expect("controller");
+    // The initial outputs are a command computed on a copy (the first
+    // doStep takes the samples at t0 itself).
+    let first = lib
+        .clone()
+        .command(0.0, ControllerParams::DEFAULT.design_step, &m0, &r);
     assert_eq!(
         fmu.get_real(&OUTPUTS),
         (OK, flatten(&first)),
@@ -92,12 +95,7 @@ fn outputs_equal_the_library_controller_bit_for_bit() {
     let mut clock = 0.0;
     for k in 0..300 {
         let t = f64::from(k) * h;
-        let m = Measurements {
-            u: 1.0 + 0.003 * f64::from(k),
-            z: 0.01 * t * t,
-            theta: 0.0,
-            q: 0.0,
-        };
+        let m = Measurements::new(1.0 + 0.003 * f64::from(k), 0.01 * t * t, 0.0, 0.0);
         assert_eq!(fmu.set_real(&[vr::u, vr::z], &[m.u, m.z]), OK);
         assert_eq!(fmu.do_step(t, h), OK, "{}", host.dump());
         let o = lib.step(clock, h, &m, &r);

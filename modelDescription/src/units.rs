@@ -115,6 +115,26 @@ pub const UNITS: &[Unit] = &[
         display: &[],
     },
     Unit {
+        name: "m2/s3",
+        base: si(0, 2, -3, 0),
+        display: &[],
+    },
+    Unit {
+        name: "m2/s5",
+        base: si(0, 2, -5, 0),
+        display: &[],
+    },
+    Unit {
+        name: "rad2/s3",
+        base: si(0, 0, -3, 2),
+        display: &[],
+    },
+    Unit {
+        name: "rad2/s5",
+        base: si(0, 0, -5, 2),
+        display: &[],
+    },
+    Unit {
         name: "N",
         base: si(1, 1, -2, 0),
         display: &[],

@@ -3,6 +3,8 @@
 //! the closed loop of the paper (u_d = 2 m/s, z_d = 20 m, 10 ms) natively on
 //! the libraries, and through the C ABI of the packaged FMUs.
 
+pub mod vehicle;
+
 use std::path::{Path, PathBuf};
 
 use auv_control::{Controller, ControllerParams, Measurements, References};
@@ -84,12 +86,7 @@ const LOOP_START: State = State {
 
 /// The measurements the controller gets in the native closed loop.
 fn measured(s: &State) -> Measurements {
-    Measurements {
-        u: s.u,
-        z: s.z,
-        theta: s.theta,
-        q: s.q,
-    }
+    Measurements::new(s.u, s.z, s.theta, s.q)
 }
 
 /// The native closed loop: library plant and controller, `steps` steps
@@ -133,10 +130,38 @@ pub fn recorded_measurements(steps: usize) -> Vec<Measurements> {
     record
 }
 
+/// The paper's setting for the controller FMU: its depth and speed sensor
+/// settings all 0, i.e. exact measurements at every communication point
+/// (what `ideal_sensors` means; the default settings describe the default
+/// AuvDepthSensor).
+pub const PAPER_SENSORS: [(&str, f64); 8] = [
+    ("sigma_z", 0.0),
+    ("resolution_z", 0.0),
+    ("rate_z", 0.0),
+    ("latency_z", 0.0),
+    ("sigma_u", 0.0),
+    ("resolution_u", 0.0),
+    ("rate_u", 0.0),
+    ("latency_u", 0.0),
+];
+
+/// The controller's defaults with [`PAPER_SENSORS`].
+pub const PAPER_PARAMS: ControllerParams = {
+    let mut p = ControllerParams::DEFAULT;
+    p.estimator.channels[0] = auv_control::Channel::EXACT;
+    p.estimator.channels[1] = auv_control::Channel::EXACT;
+    p
+};
+
 /// A controller as the native closed loop starts it.
 pub fn native_controller() -> Controller {
-    Controller::new(ControllerParams::DEFAULT, &measured(&LOOP_START), &REFS)
-        .unwrap_or_else(|e| panic!("{e}"))
+    Controller::new(
+        PAPER_PARAMS,
+        &measured(&LOOP_START),
+        &REFS,
+        0.0,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Step `c` through the recorded measurements; returns the sum of the fin
@@ -262,7 +287,7 @@ impl<'a> FmuLoop<'a> {
         let (p, c) = (&loaded.plant, &loaded.controller);
         FmuLoop {
             plant: instance(p, "bench-plant", &callbacks),
-            controller: instance(c, "bench-controller", &callbacks),
+            controller: initialised(c, "bench-controller", &callbacks, &PAPER_SENSORS),
             vr: [
                 vr(p, "F_P"),
                 vr(p, "delta"),

@@ -1,19 +1,21 @@
 //! The AuvController: the funnel-based NTSM speed law (eq. 25-40) and depth
 //! law (eq. 54-67), corrected as documented in `docs/controller.md`, fed by
-//! the observer of [`crate::observer`].
+//! the extended state estimator of [`crate::estimator`].
 //!
 //! The controller is discrete-time at the communication step: at `t_k` it
 //! reads the measurements and references, computes `delta` first (because
 //! `f_u` contains `delta`) and then `F_P`, holds both over `[t_k, t_k + h]`
-//! and integrates the observer over that interval.
+//! and predicts the estimator over that interval.
 
 use auv_dynamics::{ParamError, VehicleParams, level_trim};
-use nalgebra::Vector4;
 
+use crate::estimator::{
+    Channel, Commands, DesignPoint, DisturbanceModel, Estimator, EstimatorError, EstimatorParams,
+    Ix, Start, Vector,
+};
 use crate::funnel::{Funnel, FunnelShape, Transformed, transform};
 use crate::model::{InternalModel, z_ddot};
-use crate::observer::{Observer, ObserverParams, OperatingPoint, reconstruction_gain};
-use crate::reaching::{ReachingLaw, reach};
+use crate::reaching::{ReachingLaw, reach_with_layer};
 use crate::reference::{ShapedReference, Shaper, ShaperParams};
 
 /// Speed-loop settings (eq. 25-40).
@@ -61,6 +63,20 @@ pub struct Limits {
     pub f_p_max: f64,
 }
 
+/// How the funnels and the reaching laws are sized from the estimator's
+/// stationary error (`docs/controller.md` §5-6): the funnel floor is at
+/// least `funnel_sigma` standard deviations of the estimated error, the
+/// boundary layer `layer_sigma` standard deviations of the estimated
+/// sliding variable.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Resolution {
+    /// Funnel floor in standard deviations of the error estimate.
+    pub funnel_sigma: f64,
+    /// Boundary-layer half-width in standard deviations of the sliding
+    /// variable's estimate.
+    pub layer_sigma: f64,
+}
+
 /// Every controller setting.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerParams {
@@ -85,14 +101,19 @@ pub struct ControllerParams {
     /// Depth reference shaping, `None` to track `z_ref` (with `z_ref_dot`,
     /// `z_ref_ddot`) as given.
     pub shaper: Option<ShaperParams>,
-    /// Observer.
-    pub observer: ObserverParams,
-    /// Step the observer gain is designed for [s].
+    /// The estimator (sensor description, disturbance model).
+    pub estimator: EstimatorParams,
+    /// Communication step the estimator's resolution (funnel floors,
+    /// boundary layers) is computed for [s].
     pub design_step: f64,
-    /// Feed the observers' lumped drifts forward into both laws.
+    /// Feed the estimated lumped disturbances forward into both laws.
     pub compensate_drift: bool,
-    /// Use the measured `theta`, `q` instead of the reconstruction.
-    pub use_attitude_sensor: bool,
+    /// Funnels and boundary layers sized from what the estimate resolves.
+    pub resolution: Resolution,
+    /// Bandwidth of the first-order fin-command filter [rad/s] (0: none):
+    /// the fin follows the law's command at this rate, so that a jump of
+    /// the estimate at a new sample is spread over several steps.
+    pub fin_bandwidth: f64,
     /// Actuator limits.
     pub limits: Limits,
     /// Depth control is engaged only at `u >= u_min` [m/s] (the fin's
@@ -105,33 +126,33 @@ impl ControllerParams {
     pub const DEFAULT: ControllerParams = ControllerParams {
         vehicle: VehicleParams::REMUS,
         speed: SpeedParams {
-            k: 1.0,
+            k: 0.1,
             rho: 0.6,
             funnel: FunnelShape {
                 gamma0: 1.45,
                 gamma_inf: 0.02,
-                a0: 2.0,
+                a0: 0.3,
             },
         },
         depth: DepthParams {
-            k: 1.0,
+            k: 0.88,
             rho: 0.6,
-            alpha: 0.3,
-            // Widened after the Monte-Carlo campaign (docs/performance.md):
-            // with 0.07/0.03/0.1 some 12 % of +/-20 % parameter draws grazed
-            // the funnel at the end of the dive.
+            alpha: 3.0,
+            // The floor gamma_inf is raised to what the estimate resolves
+            // (Resolution::funnel_sigma); gamma0 leaves room for the
+            // look-ahead trim term at the start (docs/controller.md §6).
             funnel: FunnelShape {
-                gamma0: 0.1,
+                gamma0: 0.3,
                 gamma_inf: 0.05,
                 a0: 0.05,
             },
-            lookahead: 1.5,
-            integral_gain: 0.05,
+            lookahead: 4.5,
+            integral_gain: 0.026,
             integral_limit: 0.3,
             integral_band: 0.5,
         },
         law: ReachingLaw::Robust,
-        kappa: 0.1,
+        kappa: 0.022,
         arm_margin: 0.8,
         rearm_threshold_u: 0.01,
         rearm_threshold_z: 0.01,
@@ -139,16 +160,54 @@ impl ControllerParams {
             rate_max: 0.8,
             omega: 0.8,
         }),
-        observer: ObserverParams {
-            l_z: 0.05,
-            l_u: 0.05,
-            q: [1e-4, 1e-4, 1e-6, 1e-2],
-            r: 1e-6,
+        estimator: EstimatorParams {
+            // The default AuvDepthSensor (pressure depth, DVL speed) and a
+            // MEMS-class AHRS (docs/devices.md).
+            channels: [
+                Channel {
+                    sigma: 0.01,
+                    resolution: 0.01,
+                    rate: 10.0,
+                    latency: 0.05,
+                },
+                Channel {
+                    sigma: 0.005,
+                    resolution: 0.001,
+                    rate: 5.0,
+                    latency: 0.1,
+                },
+                Channel {
+                    sigma: 0.001_745_329_251_994_329_5, // 0.1 deg
+                    resolution: 0.0,
+                    rate: 50.0,
+                    latency: 0.0,
+                },
+                Channel {
+                    sigma: 0.000_872_664_625_997_164_8, // 0.05 deg/s
+                    resolution: 0.0,
+                    rate: 50.0,
+                    latency: 0.0,
+                },
+            ],
+            attitude: false,
+            ideal: false,
+            disturbance: DisturbanceModel {
+                bias: [0.02, 2e-8, 3.7e-4],
+                omega: [1.0, 1.5],
+                zeta: 0.05,
+                amplitude: [0.012, 0.046],
+                process: [1e-6, 1.7e-6, 2.5e-5],
+                model_uncertainty: 0.0,
+            },
             max_substep: 0.001,
         },
         design_step: 0.01,
         compensate_drift: true,
-        use_attitude_sensor: false,
+        resolution: Resolution {
+            funnel_sigma: 8.0,
+            layer_sigma: 0.23,
+        },
+        fin_bandwidth: 20.0,
         limits: Limits {
             delta_max: 0.436_332_312_998_582_4, // 25 deg
             f_p_min: -30.0,
@@ -165,7 +224,7 @@ impl Default for ControllerParams {
 }
 
 /// Measured values at a communication point.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Measurements {
     /// Forward speed `u` [m/s].
     pub u: f64,
@@ -175,6 +234,40 @@ pub struct Measurements {
     pub theta: f64,
     /// Pitch rate [rad/s] (used only with an attitude sensor).
     pub q: f64,
+    /// Whether `u` holds a measurement (false: a dropout, `u` is ignored).
+    pub u_valid: bool,
+    /// Whether `z` holds a measurement.
+    pub z_valid: bool,
+}
+
+impl Measurements {
+    /// Valid measurements of `u`, `z`, `theta`, `q`.
+    pub fn new(u: f64, z: f64, theta: f64, q: f64) -> Measurements {
+        Measurements {
+            u,
+            z,
+            theta,
+            q,
+            u_valid: true,
+            z_valid: true,
+        }
+    }
+
+    /// The values per [`Sensor`], `None` where invalid.
+    fn values(&self) -> [Option<f64>; 4] {
+        [
+            self.z_valid.then_some(self.z),
+            self.u_valid.then_some(self.u),
+            Some(self.theta),
+            Some(self.q),
+        ]
+    }
+}
+
+impl Default for Measurements {
+    fn default() -> Self {
+        Measurements::new(0.0, 0.0, 0.0, 0.0)
+    }
 }
 
 /// References at a communication point.
@@ -207,6 +300,10 @@ pub struct Output {
     pub theta_hat: f64,
     /// Estimated depth rate [m/s].
     pub z_dot_hat: f64,
+    /// Estimated forward speed [m/s].
+    pub u_hat: f64,
+    /// Estimated depth [m].
+    pub z_hat: f64,
     /// The depth reference the loop tracks (shaped, or `z_ref`) [m].
     pub z_d: f64,
     /// Speed error `u - u_d` [m/s].
@@ -228,15 +325,15 @@ pub struct Output {
 pub enum ControlError {
     /// The internal model's parameters are invalid.
     Model(ParamError),
-    /// The observer gain design failed.
-    Observer(String),
+    /// The estimator cannot be designed.
+    Estimator(EstimatorError),
 }
 
 impl std::fmt::Display for ControlError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ControlError::Model(e) => write!(f, "internal model: {e}"),
-            ControlError::Observer(e) => write!(f, "observer: {e}"),
+            ControlError::Estimator(e) => write!(f, "estimator: {e}"),
         }
     }
 }
@@ -248,7 +345,11 @@ impl std::error::Error for ControlError {}
 pub struct Controller {
     p: ControllerParams,
     model: InternalModel,
-    observer: Observer,
+    estimator: Estimator,
+    /// Boundary-layer half-widths in the error's units: depth on
+    /// `e' + alpha e` [m/s], speed on `e_u` [m/s].
+    layer_z: f64,
+    layer_u: f64,
     speed_funnel: Funnel,
     depth_funnel: Funnel,
     armed: bool,
@@ -261,71 +362,113 @@ pub struct Controller {
     last_refs: References,
     depth_active: bool,
     breaches: u32,
-    /// Whether `u` / `z` were missing at the last [`Controller::fill_missing`].
+    /// Whether `u` / `z` were missing at the last command.
     u_missing: bool,
     z_missing: bool,
+    /// The measurements of the last command.
+    last_measurements: Measurements,
     /// A funnel to re-arm at the next command: a measurement came back.
     rearm_speed: bool,
     rearm_depth: bool,
     out: Output,
 }
 
-/// Level-flight trim at `u` as an operating point; level and at rest when
+/// The level-flight trim at `u_ref` (at least `u_min`) as the estimator's
+/// design point and commands, and its pitch angle; level and at rest when
 /// no trim exists (e.g. `u` below the depth-control threshold).
-fn operating_point(model: &InternalModel, u: f64, u_min: f64) -> OperatingPoint {
+fn operating_point(model: &InternalModel, u: f64, u_min: f64) -> (Vector, Commands, f64) {
     let u_design = u.max(u_min);
+    let mut x = Vector::zeros();
+    x[Ix::U as usize] = u_design;
     match level_trim(model.vehicle(), u_design, 0.0, 0.0) {
-        Ok(t) if t.theta.abs() < 1.0 => OperatingPoint {
-            u: u_design,
-            w: t.w,
-            theta: t.theta,
-            delta: t.delta,
-        },
-        _ => OperatingPoint {
-            u: u_design,
-            w: 0.0,
-            theta: 0.0,
-            delta: 0.0,
-        },
+        Ok(t) if t.theta.abs() < 1.0 => {
+            x[Ix::W as usize] = t.w;
+            x[Ix::Theta as usize] = t.theta;
+            let c = Commands {
+                delta: t.delta,
+                f_p: t.f_p,
+            };
+            (x, c, t.theta)
+        }
+        _ => (x, Commands::default(), 0.0),
     }
 }
 
-fn observer_gain(
-    model: &InternalModel,
-    p: &ControllerParams,
-    op: OperatingPoint,
-) -> Result<Vector4<f64>, ControlError> {
-    let k = reconstruction_gain(model, op, p.design_step, p.observer.q, p.observer.r)
-        .map_err(ControlError::Observer)?;
-    // Continuous-time injection gain: K per design step.
-    Ok(k / p.design_step)
+/// The fin command after the first-order filter of bandwidth `omega`
+/// [rad/s] (exact for a command held over the step; `omega <= 0`: none).
+fn fin_filter(previous: f64, command: f64, omega: f64, h: f64) -> f64 {
+    if omega > 0.0 {
+        previous + (command - previous) * -(-omega * h).exp_m1()
+    } else {
+        command
+    }
+}
+
+/// Seconds of the covariance recursion run at initialisation to find the
+/// estimator's stationary resolution.
+pub const RESOLUTION_RUN_IN: f64 = 30.0;
+
+/// Rows of the linearised look-ahead error `y = z - l sin(theta)`, of the
+/// depth law's `y' + alpha y` (`y' = -u sin(theta) + w cos(theta) - l
+/// cos(theta) q`) and of the speed error, at the design point `op`.
+fn resolution_rows(op: &Vector, l: f64, alpha: f64) -> [Vector; 3] {
+    let (u, w, th) = (
+        op[Ix::U as usize],
+        op[Ix::W as usize],
+        op[Ix::Theta as usize],
+    );
+    let (s, c) = th.sin_cos();
+    let mut y = Vector::zeros();
+    y[Ix::Z as usize] = 1.0;
+    y[Ix::Theta as usize] = -l * c;
+    let mut y_dot = Vector::zeros();
+    y_dot[Ix::U as usize] = -s;
+    y_dot[Ix::W as usize] = c;
+    y_dot[Ix::Q as usize] = -l * c;
+    y_dot[Ix::Theta as usize] = -u * c - w * s;
+    let mut e_u = Vector::zeros();
+    e_u[Ix::U as usize] = 1.0;
+    [y, y_dot + y * alpha, e_u]
 }
 
 impl Controller {
-    /// A controller for the first communication point: observer at the
-    /// measured `u`, `z`, level and at rest; reference shaper at the measured
-    /// depth; funnels armed at the first [`Controller::command`].
+    /// A controller for the first communication point `t0`: estimator at
+    /// the measured `u`, `z`, level and at rest; reference shaper at the
+    /// measured depth; funnels floored at what the estimate resolves and
+    /// armed at the first [`Controller::command`].
     pub fn new(
         p: ControllerParams,
         m: &Measurements,
         r: &References,
+        t0: f64,
     ) -> Result<Controller, ControlError> {
         let model = InternalModel::new(p.vehicle).map_err(ControlError::Model)?;
-        let op = operating_point(&model, r.u, p.u_min);
-        let gain = observer_gain(&model, &p, op)?;
-        let mut observer = Observer::new(p.observer, gain, m.z, m.u);
-        if p.use_attitude_sensor {
-            observer.use_attitude(m.u, m.theta, m.q);
-        }
+        let (op, c, theta_trim) = operating_point(&model, r.u, p.u_min);
+        let design = DesignPoint { x: op, commands: c };
+        let start = Start { t0, z: m.z, u: m.u };
+        let estimator = Estimator::new(p.estimator, &model, design, p.design_step, start)
+            .map_err(ControlError::Estimator)?;
+        let rows = resolution_rows(&op, p.depth.lookahead, p.depth.alpha);
+        let [std_y, std_s, std_u] =
+            estimator.stationary_std(&rows, p.design_step, RESOLUTION_RUN_IN);
+        let res = p.resolution;
+        let floored = |shape: FunnelShape, std: f64| FunnelShape {
+            gamma_inf: shape.gamma_inf.max(res.funnel_sigma * std),
+            ..shape
+        };
+        let depth_shape = floored(p.depth.funnel, std_y);
+        let speed_shape = floored(p.speed.funnel, std_u);
         let shaper = p.shaper.map(|s| Shaper::new(s, m.z));
         Ok(Controller {
-            speed_funnel: Funnel::armed(p.speed.funnel, 0.0, 0.0, p.arm_margin),
-            depth_funnel: Funnel::armed(p.depth.funnel, 0.0, 0.0, p.arm_margin),
+            speed_funnel: Funnel::armed(speed_shape, t0, 0.0, p.arm_margin),
+            depth_funnel: Funnel::armed(depth_shape, t0, 0.0, p.arm_margin),
+            layer_z: res.layer_sigma * std_s,
+            layer_u: res.layer_sigma * std_u,
             armed: false,
             shaper,
             zeta: 0.0,
             zeta_rate: 0.0,
-            theta_trim: op.theta,
+            theta_trim,
             last_refs: *r,
             depth_active: false,
             breaches: 0,
@@ -333,27 +476,30 @@ impl Controller {
             z_missing: false,
             rearm_speed: false,
             rearm_depth: false,
+            last_measurements: *m,
             out: Output::default(),
             model,
-            observer,
+            estimator,
             p,
         })
     }
 
-    /// Largest number of observer substeps one step may take.
+    /// Largest number of estimator substeps one step may take.
     pub const MAX_SUBSTEPS: f64 = 1e7;
 
-    /// Whether a step of length `h` can be computed (the observer integrates
-    /// with substeps of at most `max_substep`); checked before anything
-    /// changes, so a refused step leaves the controller as it was.
+    /// Whether a step of length `h` can be computed (the estimator's
+    /// substeps and latency history, the reference shaper's substeps);
+    /// checked before anything changes, so a refused step leaves the
+    /// controller as it was.
     pub fn check_step(&self, h: f64) -> Result<(), String> {
-        let needed = (h / self.p.observer.max_substep).ceil();
+        let needed = (h / self.p.estimator.max_substep).ceil();
         if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
             return Err(format!(
-                "step size {h:e} s needs {needed:e} observer substeps, more than {:e}",
+                "step size {h:e} s needs {needed:e} estimator substeps, more than {:e}",
                 Self::MAX_SUBSTEPS
             ));
         }
+        self.estimator.check_step(h).map_err(|e| e.to_string())?;
         if let Some(shaper) = &self.shaper {
             let needed = shaper.substeps(h);
             if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
@@ -373,9 +519,21 @@ impl Controller {
         &self.p
     }
 
-    /// The observer.
-    pub fn observer(&self) -> &Observer {
-        &self.observer
+    /// The estimator.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// The funnel shapes in use (depth, speed): the parameters' with the
+    /// floors raised to what the estimate resolves.
+    pub fn funnel_shapes(&self) -> (FunnelShape, FunnelShape) {
+        (self.depth_funnel.shape(), self.speed_funnel.shape())
+    }
+
+    /// The boundary-layer half-widths in use: depth on `e' + alpha e`
+    /// [m/s], speed on `e_u` [m/s].
+    pub fn layers(&self) -> (f64, f64) {
+        (self.layer_z, self.layer_u)
     }
 
     /// The last output.
@@ -411,41 +569,50 @@ impl Controller {
     }
 
     /// The commands for `[t, t + h]` from the measurements and references at
-    /// `t`. Does not advance the observer (see [`Controller::propagate`]).
+    /// `t`: the estimator takes the samples that are new at `t`, then the
+    /// depth law (eq. 54-67) and the speed law (eq. 25-40) act on the
+    /// estimate. Does not advance the estimator (see
+    /// [`Controller::propagate`]).
     pub fn command(&mut self, t: f64, h: f64, m: &Measurements, r: &References) -> Output {
         let p = self.p;
-        // Speed-reference steps: re-arm, re-trim, re-design the observer gain.
+        // A loop without its measurement has no error it could promise to
+        // keep in a funnel: its funnel is re-armed at every step of the
+        // dropout and when the measurement returns (no breach is counted).
+        self.rearm_speed |= self.u_missing || !m.u_valid;
+        self.rearm_depth |= self.z_missing || !m.z_valid;
+        self.u_missing = !m.u_valid;
+        self.z_missing = !m.z_valid;
+        self.estimator.update(&self.model, t, m.values());
+        self.last_measurements = *m;
+        if !self.estimator.is_finite() {
+            // As in `propagate`: restart at the measurements.
+            self.restart_at(*m);
+            self.estimator.update(&self.model, t, m.values());
+        }
+
+        // Speed-reference steps: re-arm, re-trim, re-linearise the estimator.
         let u_jump = (r.u - self.last_refs.u - h * r.u_dot).abs() > p.rearm_threshold_u;
+        let x = *self.estimator.state();
+        let (u, w, q, theta, z) = (x[0], x[1], x[2], x[3], x[4]);
         if u_jump || self.rearm_speed {
-            self.speed_funnel.arm(t, m.u - r.u, p.arm_margin);
+            self.speed_funnel.arm(t, u - r.u, p.arm_margin);
         }
         self.rearm_speed = false;
         if u_jump {
-            let op = operating_point(&self.model, r.u, p.u_min);
-            self.theta_trim = op.theta;
-            if let Ok(gain) = observer_gain(&self.model, &p, op) {
-                self.observer.set_gain(gain);
-            }
+            let (op, c, theta_trim) = operating_point(&self.model, r.u, p.u_min);
+            self.theta_trim = theta_trim;
+            self.estimator.redesign(&self.model, &op, c);
         }
         let z_jump = (r.z - self.last_refs.z - 0.5 * h * (r.z_dot + self.last_refs.z_dot)).abs()
             > p.rearm_threshold_z;
         self.last_refs = *r;
 
-        if p.use_attitude_sensor {
-            self.observer.use_attitude(m.u, m.theta, m.q);
-        }
-        let (w, q, theta) = self.observer.attitude();
-        let z_dot_hat = self.observer.z_dot();
+        let z_dot_hat = self.estimator.z_dot();
         let (s_th, c_th) = theta.sin_cos();
-        let u_drift = if p.compensate_drift {
-            self.observer.u_drift()
+        let (d_u, d_w, d_q) = if p.compensate_drift {
+            self.estimator.disturbance()
         } else {
-            0.0
-        };
-        let z_drift = if p.compensate_drift {
-            self.observer.z_drift()
-        } else {
-            0.0
+            (0.0, 0.0, 0.0)
         };
 
         // ---- reference ------------------------------------------------------
@@ -462,10 +629,10 @@ impl Controller {
         // ---- depth law (eq. 54-67, corrected) -------------------------------
         let d = p.depth;
         let l = d.lookahead;
-        let u_eff = m.u.max(p.u_min);
-        let in_band = (m.z - reference.z).abs() < d.integral_band;
+        let u_eff = u.max(p.u_min);
+        let in_band = (z - reference.z).abs() < d.integral_band;
         self.zeta_rate = if in_band {
-            -d.integral_gain * (m.z - reference.z)
+            -d.integral_gain * (z - reference.z)
         } else {
             0.0
         };
@@ -475,7 +642,7 @@ impl Controller {
             0.0
         };
         // Look-ahead output with trim feed-forward and integral correction.
-        let y = m.z - l * (s_th - self.theta_trim.sin()) - self.zeta;
+        let y = z - l * (s_th - self.theta_trim.sin()) - self.zeta;
         let y_dot = z_dot_hat - l * c_th * q - self.zeta_rate;
         // Its reference: the point l ahead on the reference path.
         let y_d = reference.z + l / u_eff * reference.z_dot;
@@ -484,7 +651,7 @@ impl Controller {
         let e_z = y - y_d;
         let e_z_dot = y_dot - y_d_dot;
 
-        let active = m.u >= p.u_min;
+        let active = u >= p.u_min;
         // Re-arm the depth funnel when the error jumps for a reason the
         // funnel cannot contain: first command, depth control engaging, an
         // unshaped reference step, a speed-reference step (the trim
@@ -500,7 +667,7 @@ impl Controller {
         }
         self.rearm_depth = false;
         if !self.armed {
-            self.speed_funnel.arm(t, m.u - r.u, p.arm_margin);
+            self.speed_funnel.arm(t, u - r.u, p.arm_margin);
             self.armed = true;
         }
         self.depth_active = active;
@@ -516,15 +683,17 @@ impl Controller {
         let fz = self.depth_funnel.eval(t).f;
         let s2 = tz.sigma_dot + d.alpha * tz.sigma;
         let c2 = p.law.gain(d.k, fz, tz.phi);
-        let s2_dot = reach(s2, c2, d.rho, h, p.kappa);
+        // The layer in S units at e = 0 (S = (e' + alpha e) / F there): fixed
+        // in the funnel's own scale, so that near the boundary S leaves the
+        // layer and the robust terminal law keeps its authority.
+        let s2_dot = reach_with_layer(s2, c2, d.rho, h, p.kappa, self.layer_z / fz);
         // s2' = F Phi (y'' - y_d'') + Gamma + alpha sigma'  (eq. 62-63)
         let y_ddot_cmd = y_d_ddot + (s2_dot - tz.gamma - d.alpha * tz.sigma_dot) / tz.f_phi;
-        let hp = self.model.heave_pitch(m.u, w, q, theta);
-        let f_q = hp.f_q + self.observer.pitch_bias();
-        let u_dot = self.model.f_u(m.u, w, q, theta, self.out.delta)
-            + self.model.g_u() * self.out.f_p
-            + u_drift;
-        let z_ddot_free = z_ddot(m.u, u_dot, w, hp.f_w, q, theta) + z_drift;
+        let hp = self.model.heave_pitch(u, w, q, theta);
+        let f_q = hp.f_q + d_q;
+        let u_dot =
+            self.model.f_u(u, w, q, theta, self.out.delta) + self.model.g_u() * self.out.f_p + d_u;
+        let z_ddot_free = z_ddot(u, u_dot, w, hp.f_w + d_w, q, theta);
         // y'' = f_y + g_y delta (eq. 54-55 for the look-ahead output)
         let f_y = z_ddot_free - l * (c_th * f_q - s_th * q * q) - zeta_acc;
         let g_y = c_th * (hp.g_w - l * hp.g_q);
@@ -534,10 +703,11 @@ impl Controller {
             0.0
         };
         let delta = if delta.is_finite() { delta } else { 0.0 };
+        let delta = fin_filter(self.out.delta, delta, p.fin_bandwidth, h);
 
         // ---- speed law (eq. 25-40, corrected) -------------------------------
         let sp = p.speed;
-        let e_u = m.u - r.u;
+        let e_u = u - r.u;
         let tu = Self::transformed(
             &mut self.speed_funnel,
             &mut self.breaches,
@@ -549,10 +719,10 @@ impl Controller {
         let fu = self.speed_funnel.eval(t);
         let c1 = p.law.gain(sp.k, fu.f, tu.phi);
         let s0 = tu.sigma;
-        let s0_dot = reach(s0, c1, sp.rho, h, p.kappa);
+        let s0_dot = reach_with_layer(s0, c1, sp.rho, h, p.kappa, self.layer_u / fu.f);
         // S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd
         let sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi;
-        let f_u = self.model.f_u(m.u, w, q, theta, delta) + u_drift;
+        let f_u = self.model.f_u(u, w, q, theta, delta) + d_u;
         // eq. (40) with + u_d' (printed with the wrong sign)
         let f_p = ((sigma_dot_cmd + r.u_dot - f_u) / self.model.g_u())
             .clamp(p.limits.f_p_min, p.limits.f_p_max);
@@ -565,6 +735,8 @@ impl Controller {
             q_hat: q,
             theta_hat: theta,
             z_dot_hat,
+            u_hat: u,
+            z_hat: z,
             z_d: reference.z,
             e_u,
             funnel_u: fu.f,
@@ -576,42 +748,36 @@ impl Controller {
         self.out
     }
 
-    /// The measurements with a missing one (sensor dropout) replaced by the
-    /// observer's prediction: `u` by the speed observer's `u`, `z` by the
-    /// depth observer's `z` (both propagated to now by the last step).
-    ///
-    /// Feeding the observer its own prediction makes its correction terms
-    /// `e_u = u - u_hat` and `e_z = z - z_hat` zero, so during a dropout it
-    /// integrates the internal model with the commands applied, and the
-    /// laws act on the estimates. The paper assumes continuous measurements
-    /// and is silent on dropouts; this is the usual open-loop prediction of
-    /// a state observer. When a measurement returns, the tracking error
-    /// jumps by the prediction error, which the funnel never promised to
-    /// contain: the funnel of that loop is re-armed around the new error
-    /// (as for a reference step, not counted as a breach), and the
-    /// super-twisting terms pull the estimate back in finite time.
-    pub fn fill_missing(&mut self, m: &Measurements, u_valid: bool, z_valid: bool) -> Measurements {
-        self.rearm_speed |= self.u_missing && u_valid;
-        self.rearm_depth |= self.z_missing && z_valid;
-        self.u_missing = !u_valid;
-        self.z_missing = !z_valid;
-        Measurements {
-            u: if u_valid { m.u } else { self.observer.u[0] },
-            z: if z_valid { m.z } else { self.observer.z[0] },
-            ..*m
-        }
+    /// Restart the estimate at the measurements (or the old estimate where
+    /// they are missing or not finite; 0 where neither is), keeping the
+    /// estimator's design and sample clocks.
+    fn restart_at(&mut self, m: Measurements) {
+        let x = *self.estimator.state();
+        let pick = |valid: bool, measured: f64, estimate: f64| {
+            [measured, estimate]
+                .into_iter()
+                .zip([valid, true])
+                .find(|(v, ok)| *ok && v.is_finite())
+                .map_or(0.0, |(v, _)| v)
+        };
+        let z = pick(m.z_valid, m.z, x[Ix::Z as usize]);
+        let u = pick(m.u_valid, m.u, x[Ix::U as usize]);
+        self.estimator.restart(z, u);
     }
 
-    /// Advance the observer, the integral and the reference shaper over
+    /// Advance the estimator, the integral and the reference shaper over
     /// `[t, t + h]` with the last commands held.
-    pub fn propagate(&mut self, m: &Measurements, r: &References, h: f64) {
-        let (delta, f_p) = (self.out.delta, self.out.f_p);
-        self.observer
-            .propagate(&self.model, m.u, m.z, delta, f_p, h);
-        if !self.observer.is_finite() {
-            // Cannot happen with finite inputs and a valid model; never let a
-            // NaN reach the outputs.
-            self.observer = Observer::new(self.p.observer, self.observer.gain(), m.z, m.u);
+    pub fn propagate(&mut self, r: &References, h: f64) {
+        let c = Commands {
+            delta: self.out.delta,
+            f_p: self.out.f_p,
+        };
+        self.estimator.propagate(&self.model, c, h);
+        if !self.estimator.is_finite() {
+            // Only for measurements at the edge of the floating-point range
+            // (a finite model cannot otherwise overflow in a step): never
+            // let a NaN reach the outputs; restart at the last measurements.
+            self.restart_at(self.last_measurements);
         }
         let limit = self.p.depth.integral_limit;
         self.zeta = (self.zeta + h * self.zeta_rate).clamp(-limit, limit);
@@ -626,12 +792,14 @@ impl Controller {
     /// to `t + h`.
     pub fn step(&mut self, t: f64, h: f64, m: &Measurements, r: &References) -> Output {
         self.command(t, h, m, r);
-        self.propagate(m, r, h);
-        let (w, q, theta) = self.observer.attitude();
-        self.out.w_hat = w;
-        self.out.q_hat = q;
-        self.out.theta_hat = theta;
-        self.out.z_dot_hat = self.observer.z_dot();
+        self.propagate(r, h);
+        let x = self.estimator.state();
+        self.out.u_hat = x[Ix::U as usize];
+        self.out.w_hat = x[Ix::W as usize];
+        self.out.q_hat = x[Ix::Q as usize];
+        self.out.theta_hat = x[Ix::Theta as usize];
+        self.out.z_hat = x[Ix::Z as usize];
+        self.out.z_dot_hat = self.estimator.z_dot();
         self.out
     }
 }

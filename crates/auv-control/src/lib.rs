@@ -1,6 +1,7 @@
 //! Funnel-based non-singular terminal sliding-mode control of a REMUS-class
-//! AUV in the vertical plane, with an extended super-twisting observer:
-//! sections 3-4 of "A Funnel Control based Terminal Sliding Mode Control
+//! AUV in the vertical plane, with an extended state estimator (the
+//! paper's observer rebuilt as a sampled, latency-compensated extended
+//! Kalman filter with the lumped disturbances as states): sections 3-4 of "A Funnel Control based Terminal Sliding Mode Control
 //! using a robust observer for AUVs in the vertical plane", corrected where
 //! the paper cannot be implemented as printed (`docs/controller.md`).
 //!
@@ -22,18 +23,18 @@
 )]
 
 pub mod controller;
+pub mod estimator;
 pub mod funnel;
 pub mod model;
-pub mod observer;
 pub mod reaching;
 pub mod reference;
 
 pub use controller::{
     ControlError, Controller, ControllerParams, DepthParams, Limits, Measurements, Output,
-    References, SpeedParams,
+    References, Resolution, SpeedParams,
 };
+pub use estimator::{Channel, DisturbanceModel, Estimator, EstimatorParams, Sensor};
 pub use funnel::{Funnel, FunnelShape, FunnelValue, Transformed, transform};
 pub use model::{HeavePitch, InternalModel, z_ddot, z_dot};
-pub use observer::{Observer, ObserverParams, OperatingPoint, filter_riccati, reconstruction_gain};
-pub use reaching::{ReachingLaw, implicit_magnitude, reach};
+pub use reaching::{ReachingLaw, implicit_magnitude, reach, reach_with_layer};
 pub use reference::{ShapedReference, Shaper, ShaperParams};

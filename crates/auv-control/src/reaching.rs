@@ -103,6 +103,28 @@ pub fn reach(s: f64, c: f64, rho: f64, h: f64, kappa: f64) -> f64 {
     (magnitude.copysign(s) - s) / h
 }
 
+/// [`reach`] with a boundary layer of half-width `phi >= 0` on `S`: the law
+/// is `S' = -c |S|^rho sgn S` outside and linear inside,
+/// `S' = -c phi^(rho - 1) S` for `|S| < phi` (continuous at `|S| = phi`),
+/// implicit and capped as [`reach`]. A layer as wide as the estimation
+/// error of `S` keeps the terminal law's unbounded gain near `S = 0`
+/// (`c |S|^(rho-1)`) from acting on measurement noise; outside the layer
+/// the law is unchanged, so `S` still reaches the layer in finite time
+/// (`docs/controller.md` §5). `phi = 0` is [`reach`].
+pub fn reach_with_layer(s: f64, c: f64, rho: f64, h: f64, kappa: f64, phi: f64) -> f64 {
+    if phi > 0.0 && c > 0.0 {
+        // Linear gain inside the layer.
+        let g = c * phi.powf(rho - 1.0);
+        let b = s.abs();
+        if b <= phi * (1.0 + h * g) {
+            // The implicit step lands inside the layer: x (1 + h g) = |S|.
+            let magnitude = (b / (1.0 + h * g)).max((1.0 - kappa) * b);
+            return (magnitude.copysign(s) - s) / h;
+        }
+    }
+    reach(s, c, rho, h, kappa)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,5 +174,36 @@ mod tests {
             capped > 10_000 && capped < 190_000,
             "both branches exercised: {capped}"
         );
+    }
+
+    /// The boundary-layer law is linear inside the layer, the terminal law
+    /// outside, continuous at the edge, and the terminal law for phi = 0.
+    #[test]
+    fn boundary_layer_is_linear_inside_and_continuous_at_its_edge() {
+        let (c, rho, h, kappa, phi): (f64, f64, f64, f64, f64) = (2.0, 0.6, 0.01, 0.5, 0.3);
+        let g = c * phi.powf(rho - 1.0);
+        for s in [0.01, 0.1, 0.2] {
+            let rate = reach_with_layer(s, c, rho, h, kappa, phi);
+            // implicit linear step: S+ (1 + h g) = S
+            assert!((rate - (s / (1.0 + h * g) - s) / h).abs() < 1e-12);
+            assert_eq!(
+                rate.to_bits(),
+                (-reach_with_layer(-s, c, rho, h, kappa, phi)).to_bits()
+            );
+        }
+        let edge = phi * (1.0 + h * g);
+        let inside = reach_with_layer(edge * (1.0 - 1e-12), c, rho, h, kappa, phi);
+        let outside = reach_with_layer(edge * (1.0 + 1e-12), c, rho, h, kappa, phi);
+        assert!((inside - outside).abs() < 1e-9, "{inside} vs {outside}");
+        for s in [0.5, 3.0, -7.0] {
+            assert_eq!(
+                reach_with_layer(s, c, rho, h, kappa, phi).to_bits(),
+                reach(s, c, rho, h, kappa).to_bits()
+            );
+            assert_eq!(
+                reach_with_layer(s, c, rho, h, kappa, 0.0).to_bits(),
+                reach(s, c, rho, h, kappa).to_bits()
+            );
+        }
     }
 }

@@ -2,8 +2,8 @@
 //! control laws use (issue #3 item 1).
 
 use auv_control::{
-    Funnel, FunnelShape, InternalModel, OperatingPoint, ReachingLaw, Shaper, ShaperParams,
-    filter_riccati, implicit_magnitude, reach, reconstruction_gain, transform, z_ddot, z_dot,
+    Funnel, FunnelShape, InternalModel, ReachingLaw, Shaper, ShaperParams, implicit_magnitude,
+    reach, transform, z_ddot, z_dot,
 };
 use auv_dynamics::{Inputs, State, Vehicle, VehicleParams};
 
@@ -252,58 +252,6 @@ fn depth_accelerations_match_finite_differences_along_a_trajectory() {
 }
 
 #[test]
-fn observer_gain_stabilises_the_sampled_reconstruction() {
-    let m = remus_model();
-    let t = auv_dynamics::level_trim(m.vehicle(), 2.0, 0.0, 0.0).expect("trim");
-    let op = OperatingPoint {
-        u: 2.0,
-        w: t.w,
-        theta: t.theta,
-        delta: t.delta,
-    };
-    let k = reconstruction_gain(&m, op, 0.01, [1e-4, 1e-4, 1e-6, 1e-2], 1e-6).expect("gain");
-    // Error dynamics of the sampled observer: e+ = (I - K C) Ad e; check by
-    // simulating the linearised error from a unit initial error.
-    let x0 = nalgebra::Vector4::new(t.w, 0.0, t.theta, 0.0);
-    let rate = |x: &nalgebra::Vector4<f64>| {
-        let hp = m.heave_pitch(2.0, x[0], x[1], x[2]);
-        nalgebra::Vector4::new(
-            hp.f_w + hp.g_w * t.delta,
-            hp.f_q + hp.g_q * t.delta + x[3],
-            x[1],
-            0.0,
-        )
-    };
-    let mut a = nalgebra::Matrix4::zeros();
-    for j in 0..4 {
-        let mut xp = x0;
-        xp[j] += 1e-6;
-        let mut xm = x0;
-        xm[j] -= 1e-6;
-        a.set_column(j, &((rate(&xp) - rate(&xm)) / 2e-6));
-    }
-    let c = nalgebra::RowVector4::new(
-        t.theta.cos(),
-        0.0,
-        -2.0 * t.theta.cos() - t.w * t.theta.sin(),
-        0.0,
-    );
-    let ad = nalgebra::Matrix4::identity() + a * 0.01 + a * a * 0.5e-4;
-    let closed = (nalgebra::Matrix4::identity() - k * c) * ad;
-    let mut e = nalgebra::Vector4::new(0.05, 0.02, 0.01, 0.001);
-    for _ in 0..3000 {
-        e = closed * e;
-    }
-    assert!(e.norm() < 1e-6, "observer error after 30 s: {e}");
-    // the open-loop reconstruction is unstable (the vehicle is), so the gain matters
-    let mut e_open = nalgebra::Vector4::new(0.05, 0.02, 0.01, 0.001);
-    for _ in 0..3000 {
-        e_open = ad * e_open;
-    }
-    assert!(e_open.norm() > 1.0);
-}
-
-#[test]
 fn shaper_output_is_feasible_and_its_derivatives_are_consistent() {
     let p = ShaperParams {
         rate_max: 0.8,
@@ -331,47 +279,4 @@ fn shaper_output_is_feasible_and_its_derivatives_are_consistent() {
         (prev.z - 20.0).abs() < 1e-6 && prev.z - 20.0 <= 1e-9,
         "no overshoot"
     );
-}
-
-/// The doubling solution of the filter Riccati equation satisfies the
-/// equation and makes the sampled observer stable, from a fast (r = 1e-6)
-/// to a slow (r = 10) filter on a system with an unstable mode.
-#[test]
-fn filter_riccati_by_doubling_solves_the_equation() {
-    use nalgebra::{Matrix4, RowVector4, Vector4};
-    // An unstable mode (+0.83 1/s), an integrator and a random walk, as in
-    // the reconstruction at 2 m/s, sampled at 10 ms.
-    let a = Matrix4::new(
-        -1.2, 0.4, 0.0, 0.0, //
-        0.3, 0.83, 0.0, 1.0, //
-        0.0, 1.0, 0.0, 0.0, //
-        0.0, 0.0, 0.0, 0.0,
-    );
-    let h = 0.01;
-    let ad = Matrix4::identity() + a * h + a * a * (h * h / 2.0);
-    let c = RowVector4::new(0.999, 0.0, -2.0, 0.0);
-    let q = Matrix4::from_diagonal(&Vector4::new(1e-4, 1e-4, 1e-6, 1e-2));
-    let residual = |p: &Matrix4<f64>, r: f64| {
-        let pc = p * c.transpose();
-        let s = (c * pc)[(0, 0)] + r;
-        let rhs = ad * (p - pc * pc.transpose() / s) * ad.transpose() + q;
-        (rhs - p).abs().max() / p.abs().max()
-    };
-    for r in [1e-6, 1e-3, 1e-1, 10.0] {
-        let p = filter_riccati(&ad, &c, &q, r).expect("converges");
-        assert!(
-            residual(&p, r) < 1e-9,
-            "r = {r}: residual {}",
-            residual(&p, r)
-        );
-        let k = p * c.transpose() / ((c * p * c.transpose())[(0, 0)] + r);
-        let closed = (Matrix4::identity() - k * c) * ad;
-        let mut e = Vector4::new(1.0, 1.0, 1.0, 1.0);
-        for _ in 0..200_000 {
-            e = closed * e;
-        }
-        assert!(e.norm() < 1e-6, "r = {r}: observer error {}", e.norm());
-    }
-    // A solution that satisfies the equation and makes the observer stable
-    // is the unique stabilising one.
 }

@@ -1,0 +1,879 @@
+//! The extended state estimator: the paper's "extended" observer (eq.
+//! 10-17: estimate what is not measured, and the lumped disturbance) in a
+//! form that works with real sensors. Derivation: `docs/controller.md` §3.
+//!
+//! A discrete extended Kalman filter at the communication step on twelve
+//! states ([`Ix`]): the vehicle's `(u, w, q, theta, z)` and the lumped
+//! disturbance accelerations as extended states, a random walk per axis
+//! (`d_u`, `b_w`, `b_q`: model error, buoyancy and trim errors) and a
+//! lightly damped oscillator for heave and for pitch (a narrow-band sea:
+//! Fossen's linear wave model; off for a frequency of 0):
+//!
+//! ```text
+//! u' = f_u + g_u F_P + d_u              d_u' = n_u
+//! w' = f_w + g_w delta + b_w + o_w1     b_w' = n_bw     o_w1' = o_w2,  o_w2' = -om_w^2 o_w1 - 2 zeta om_w o_w2 + n_ow
+//! q' = f_q + g_q delta + b_q + o_q1     b_q' = n_bq     (the same for pitch)
+//! theta' = q,   z' = -u sin(theta) + w cos(theta)                      (eq. 1)
+//! ```
+//!
+//! with `f`, `g` the internal model of eq. (5)-(9). The states are
+//! predicted through this nonlinear model (explicit Euler, substeps of at
+//! most `max_substep`) with the commands actually applied; the covariance
+//! through its Jacobian at the level trim of `u_ref` (re-designed when
+//! `u_ref` steps), discretised exactly (matrix exponential, Van Loan).
+//!
+//! Each measured signal ([`Channel`]: depth, speed and optionally pitch and
+//! pitch rate, described by the same numbers as AuvDepthSensor's
+//! parameters) is processed only at its own sample instants `t0 + k/rate`,
+//! as the value of the state `latency` seconds earlier: the estimator keeps
+//! the priors, covariances, measurements and commands of the last steps,
+//! applies the measurement at the step it belongs to and re-predicts to
+//! now (exact for a linear system; the cost is one prediction per step of
+//! latency, per sample). Quantisation enters as white noise of variance
+//! `resolution^2 / 12`.
+
+use std::collections::VecDeque;
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::model::{InternalModel, z_dot};
+
+/// Number of estimator states.
+pub const N: usize = 12;
+/// A state vector.
+pub type Vector = SVector<f64, N>;
+/// A state matrix.
+pub type Matrix = SMatrix<f64, N, N>;
+
+/// Index of each estimator state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum Ix {
+    /// Forward speed `u` [m/s].
+    U = 0,
+    /// Heave velocity `w` [m/s].
+    W,
+    /// Pitch rate `q` [rad/s].
+    Q,
+    /// Pitch angle `theta` [rad].
+    Theta,
+    /// Depth `z` [m].
+    Z,
+    /// Lumped surge acceleration `d_u` [m/s²] (random walk).
+    Du,
+    /// Lumped heave acceleration bias `b_w` [m/s²] (random walk).
+    Bw,
+    /// Lumped pitch acceleration bias `b_q` [rad/s²] (random walk).
+    Bq,
+    /// Heave oscillator, acceleration part [m/s²].
+    Ow1,
+    /// Heave oscillator, rate part [m/s³].
+    Ow2,
+    /// Pitch oscillator, acceleration part [rad/s²].
+    Oq1,
+    /// Pitch oscillator, rate part [rad/s³].
+    Oq2,
+}
+
+/// One measured signal, described as AuvDepthSensor describes its channels
+/// (the same parameter names): white noise, quantisation, sample rate,
+/// latency.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Channel {
+    /// Standard deviation of the white noise per sample.
+    pub sigma: f64,
+    /// Quantisation step (0: none).
+    pub resolution: f64,
+    /// Sample rate [Hz] (0: a new sample at every communication point).
+    pub rate: f64,
+    /// Delay from the true value to the measurement [s].
+    pub latency: f64,
+}
+
+impl Channel {
+    /// An exact measurement at every communication point.
+    pub const EXACT: Channel = Channel {
+        sigma: 0.0,
+        resolution: 0.0,
+        rate: 0.0,
+        latency: 0.0,
+    };
+
+    /// Noise variance of one sample: `sigma^2 + resolution^2 / 12`
+    /// (quantisation as uniform white noise), never below `floor^2`.
+    pub fn variance(&self, floor: f64) -> f64 {
+        (self.sigma * self.sigma + self.resolution * self.resolution / 12.0).max(floor * floor)
+    }
+}
+
+/// Which signal a measurement is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Sensor {
+    /// Depth `z` (pressure sensor).
+    Depth = 0,
+    /// Forward speed `u` (DVL).
+    Speed = 1,
+    /// Pitch angle `theta` (AHRS).
+    Pitch = 2,
+    /// Pitch rate `q` (AHRS).
+    PitchRate = 3,
+}
+
+impl Sensor {
+    /// Every sensor, in [`Sensor`] order.
+    pub const ALL: [Sensor; 4] = [
+        Sensor::Depth,
+        Sensor::Speed,
+        Sensor::Pitch,
+        Sensor::PitchRate,
+    ];
+
+    /// The state the sensor measures.
+    pub fn state(self) -> Ix {
+        match self {
+            Sensor::Depth => Ix::Z,
+            Sensor::Speed => Ix::U,
+            Sensor::Pitch => Ix::Theta,
+            Sensor::PitchRate => Ix::Q,
+        }
+    }
+
+    /// Smallest noise standard deviation assumed (a Kalman filter needs a
+    /// positive measurement variance; also what `ideal_sensors` assumes).
+    pub fn floor(self) -> f64 {
+        match self {
+            Sensor::Depth => 1e-4,     // 0.1 mm
+            Sensor::Speed => 1e-4,     // 0.1 mm/s
+            Sensor::Pitch => 1e-4,     // 0.006 deg
+            Sensor::PitchRate => 1e-4, // 0.006 deg/s
+        }
+    }
+}
+
+/// The lumped-disturbance model (the extended states).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DisturbanceModel {
+    /// Random-walk intensities of `d_u`, `b_w`, `b_q`
+    /// [(m/s²)²/s, (m/s²)²/s, (rad/s²)²/s].
+    pub bias: [f64; 3],
+    /// Oscillator frequencies for heave and pitch [rad/s]; 0 switches the
+    /// oscillator off.
+    pub omega: [f64; 2],
+    /// Relative damping of both oscillators.
+    pub zeta: f64,
+    /// Stationary amplitude of the oscillators' acceleration [m/s², rad/s²]
+    /// (driving intensity `2 zeta omega^3 amplitude^2`).
+    pub amplitude: [f64; 2],
+    /// White-noise intensities on `u'`, `w'`, `q'` (unmodelled fast
+    /// dynamics) [(m/s²)²/s, (m/s²)²/s, (rad/s²)²/s].
+    pub process: [f64; 3],
+    /// Relative uncertainty `eps` of the internal model's coefficients:
+    /// each of `u'`, `w'`, `q'` gets the extra white-noise intensity
+    /// `(eps a)^2 tau`, with `a` the sum of the magnitudes of its
+    /// linearised terms away from the design point (`sum_j |A_ij (x_j -
+    /// x_op,j)| + |B_i (delta - delta_op)|`) and `tau` =
+    /// [`UNCERTAINTY_CORRELATION`]: a parameter error of that size acting
+    /// on the present deviation from trim. The filter then trusts its model
+    /// less in a manoeuvre than in steady flight.
+    pub model_uncertainty: f64,
+}
+
+/// Correlation time [s] of the model-error noise of
+/// [`DisturbanceModel::model_uncertainty`] (the vehicle's own time scale).
+pub const UNCERTAINTY_CORRELATION: f64 = 1.0;
+
+/// Estimator settings.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EstimatorParams {
+    /// Depth, speed, pitch, pitch-rate channels, in [`Sensor`] order.
+    pub channels: [Channel; 4],
+    /// Whether pitch and pitch rate are measured (an attitude sensor).
+    pub attitude: bool,
+    /// Every channel exact and at every communication point (the paper's
+    /// setting): noise at the floor of [`Sensor::floor`], no latency.
+    pub ideal: bool,
+    /// The lumped-disturbance model.
+    pub disturbance: DisturbanceModel,
+    /// Largest prediction substep [s].
+    pub max_substep: f64,
+}
+
+impl EstimatorParams {
+    /// The channel of `sensor` as the estimator uses it.
+    pub fn channel(&self, sensor: Sensor) -> Channel {
+        if self.ideal {
+            Channel::EXACT
+        } else {
+            self.channels[sensor as usize]
+        }
+    }
+
+    /// Whether `sensor` is used.
+    pub fn uses(&self, sensor: Sensor) -> bool {
+        self.attitude || matches!(sensor, Sensor::Depth | Sensor::Speed)
+    }
+
+    /// The longest latency of a used channel [s].
+    pub fn max_latency(&self) -> f64 {
+        Sensor::ALL
+            .iter()
+            .filter(|s| self.uses(**s))
+            .map(|s| self.channel(*s).latency)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Why the estimator cannot be designed or stepped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EstimatorError {
+    /// A setting is out of its range.
+    Setting {
+        /// The setting.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// The linearisation or its discretisation is not finite.
+    NotFinite(&'static str),
+    /// A latency needs more history than the estimator keeps at this step.
+    History {
+        /// Steps of history needed.
+        needed: f64,
+    },
+}
+
+impl std::fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EstimatorError::Setting {
+                name,
+                value,
+                expected,
+            } => write!(f, "{name} = {value:e} must be {expected}"),
+            EstimatorError::NotFinite(what) => write!(f, "{what} is not finite"),
+            EstimatorError::History { needed } => write!(
+                f,
+                "the sensor latency needs {needed:e} steps of history at this step size, \
+                 more than {MAX_HISTORY}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for EstimatorError {}
+
+/// Largest number of past steps kept for latency compensation.
+pub const MAX_HISTORY: usize = 4096;
+
+/// The commands held over a step and the inputs of the prediction.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Commands {
+    /// Fin angle [rad].
+    pub delta: f64,
+    /// Propulsion force [N].
+    pub f_p: f64,
+}
+
+/// The continuous-time rates of the twelve states (the model of the module
+/// documentation) with the commands held.
+pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Vector {
+    let (u, w, q, theta) = (x[0], x[1], x[2], x[3]);
+    let trig = theta.sin_cos();
+    let hp = model.heave_pitch_at(u, w, q, theta, trig);
+    let [on_w, on_q] = dm.omega.map(|o| if o > 0.0 { 1.0 } else { 0.0 });
+    let d_w = x[Ix::Bw as usize] + on_w * x[Ix::Ow1 as usize];
+    let d_q = x[Ix::Bq as usize] + on_q * x[Ix::Oq1 as usize];
+    let u_dot = model.f_u_at(u, w, q, theta, c.delta, trig) + model.g_u() * c.f_p + x[5];
+    let mut r = Vector::zeros();
+    r[0] = u_dot;
+    r[1] = hp.f_w + hp.g_w * c.delta + d_w;
+    r[2] = hp.f_q + hp.g_q * c.delta + d_q;
+    r[3] = q;
+    r[4] = -u * trig.0 + w * trig.1;
+    for (k, (o1, o2)) in [(Ix::Ow1, Ix::Ow2), (Ix::Oq1, Ix::Oq2)]
+        .into_iter()
+        .enumerate()
+    {
+        let om = dm.omega[k];
+        r[o1 as usize] = x[o2 as usize];
+        r[o2 as usize] = -om * om * x[o1 as usize] - 2.0 * dm.zeta * om * x[o2 as usize];
+    }
+    r
+}
+
+/// Continuous white-noise intensities of the twelve states (diagonal).
+pub fn noise_intensities(dm: &DisturbanceModel) -> Vector {
+    let mut q = Vector::zeros();
+    q[0] = dm.process[0];
+    q[1] = dm.process[1];
+    q[2] = dm.process[2];
+    q[5] = dm.bias[0];
+    q[6] = dm.bias[1];
+    q[7] = dm.bias[2];
+    for (k, o2) in [Ix::Ow2, Ix::Oq2].into_iter().enumerate() {
+        let om = dm.omega[k];
+        q[o2 as usize] = if om > 0.0 {
+            2.0 * dm.zeta * om.powi(3) * dm.amplitude[k] * dm.amplitude[k]
+        } else {
+            0.0
+        };
+    }
+    q
+}
+
+/// Jacobian of [`rates`] at `x` with commands `c`: central differences in
+/// the vehicle states `(u, w, q, theta)` (the rates do not depend on `z`),
+/// the disturbance columns exactly (the disturbances enter linearly).
+pub fn jacobian(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Matrix {
+    let mut a = Matrix::zeros();
+    for k in 0..4 {
+        let step = 1e-6 * (1.0 + x[k].abs());
+        let (mut xp, mut xm) = (*x, *x);
+        xp[k] += step;
+        xm[k] -= step;
+        let col = (rates(model, dm, &xp, c) - rates(model, dm, &xm, c)) / (2.0 * step);
+        a.set_column(k, &col);
+    }
+    let [on_w, on_q] = dm.omega.map(|o| if o > 0.0 { 1.0 } else { 0.0 });
+    a[(Ix::U as usize, Ix::Du as usize)] = 1.0;
+    a[(Ix::W as usize, Ix::Bw as usize)] = 1.0;
+    a[(Ix::Q as usize, Ix::Bq as usize)] = 1.0;
+    a[(Ix::W as usize, Ix::Ow1 as usize)] = on_w;
+    a[(Ix::Q as usize, Ix::Oq1 as usize)] = on_q;
+    for (k, (o1, o2)) in [(Ix::Ow1, Ix::Ow2), (Ix::Oq1, Ix::Oq2)]
+        .into_iter()
+        .enumerate()
+    {
+        let om = dm.omega[k];
+        a[(o1 as usize, o2 as usize)] = 1.0;
+        a[(o2 as usize, o1 as usize)] = -om * om;
+        a[(o2 as usize, o2 as usize)] = -2.0 * dm.zeta * om;
+    }
+    a
+}
+
+/// The discrete model of one step `h`: transition `ad = exp(A h)` and
+/// process noise `qd = int_0^h exp(A s) Q exp(A' s) ds` (Van Loan).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Discrete {
+    /// The step [s].
+    pub h: f64,
+    /// Transition matrix.
+    pub ad: Matrix,
+    /// Process-noise covariance.
+    pub qd: Matrix,
+}
+
+/// Longest step [s] the covariance model is discretised over in one piece.
+pub const COVARIANCE_SUBSTEP: f64 = 0.01;
+
+/// Discretise the continuous Jacobian `a` and noise intensities `q` for
+/// `h`: over a piece `h_s = h / 2^k <= COVARIANCE_SUBSTEP` (`k` from `h`
+/// alone, so the method never changes with the state) the transition is
+/// the fourth-order Taylor series of `exp(A h_s)` (truncation
+/// `|A h_s|^5 / 120`, below 1e-7 for `|A| <= 10 1/s`) and the noise the
+/// trapezoidal rule `(Q h_s + ad Q ad' h_s) / 2`; then `k` doublings
+/// `qd <- ad qd ad' + qd`, `ad <- ad ad` (exact compositions).
+pub fn discretise(a: &Matrix, q: &Vector, h: f64) -> Discrete {
+    let doublings = if h > COVARIANCE_SUBSTEP {
+        (h / COVARIANCE_SUBSTEP).log2().ceil().min(60.0) as i32
+    } else {
+        0
+    };
+    let hs = h / 2f64.powi(doublings);
+    let ah = a * hs;
+    let i = Matrix::identity();
+    let mut ad = i + ah * (i + ah * 0.5 * (i + ah * (1.0 / 3.0) * (i + ah * 0.25)));
+    let qh = q * (0.5 * hs);
+    let mut qd = ad * Matrix::from_diagonal(&qh) * ad.transpose();
+    for k in 0..N {
+        qd[(k, k)] += qh[k];
+    }
+    for _ in 0..doublings {
+        qd += ad * qd * ad.transpose();
+        ad *= ad;
+    }
+    Discrete { h, ad, qd }
+}
+
+/// Where the covariance model is linearised: a state of the twelve
+/// (usually the level trim at `u_ref`) and the commands there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignPoint {
+    /// The state.
+    pub x: Vector,
+    /// The commands.
+    pub commands: Commands,
+}
+
+/// Where the estimate starts: the start time (the sample clocks count from
+/// it) and a first depth and speed; level and at rest otherwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    /// Start time [s].
+    pub t0: f64,
+    /// First depth [m].
+    pub z: f64,
+    /// First forward speed [m/s].
+    pub u: f64,
+}
+
+/// One past communication step: what the prediction into it started
+/// from, what was measured at it and what was applied over it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Entry {
+    /// Communication point [s].
+    t: f64,
+    /// Prior state at `t` (before the measurements at `t`).
+    prior: Vector,
+    /// Prior covariance at `t`.
+    p_prior: Matrix,
+    /// Measurements that belong to `t`, per [`Sensor`].
+    meas: [Option<f64>; 4],
+    /// Commands held over `[t, t + h]`.
+    commands: Commands,
+    /// Step length (0 until the step is taken).
+    h: f64,
+}
+
+/// The estimator's state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Estimator {
+    params: EstimatorParams,
+    /// Continuous Jacobian at the design point.
+    a: Matrix,
+    /// The design point and its commands.
+    op: Vector,
+    op_commands: Commands,
+    /// Continuous noise intensities.
+    noise: Vector,
+    /// The discrete model of the last step length.
+    disc: Discrete,
+    /// Start time: the sample clocks count from it.
+    t0: f64,
+    /// Current estimate (posterior after [`Estimator::update`], prior after
+    /// [`Estimator::propagate`]).
+    x: Vector,
+    /// Its covariance.
+    p: Matrix,
+    history: VecDeque<Entry>,
+    /// Index of the last sample taken per [`Sensor`] (-1: none yet).
+    last_sample: [f64; 4],
+}
+
+/// Initial standard deviations: speed and depth from a first measurement
+/// (wide, the first sample sets them), attitude and rates of a vehicle at
+/// rest, disturbances of the size of the paper's.
+const INITIAL_STD: [f64; N] = [
+    1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03,
+];
+
+/// One explicit-Euler prediction of the states over `h` with substeps of
+/// at most `max_substep` and the commands held.
+pub fn predict_state(
+    model: &InternalModel,
+    dm: &DisturbanceModel,
+    x: &Vector,
+    c: Commands,
+    h: f64,
+    max_substep: f64,
+) -> Vector {
+    let n = (h / max_substep).ceil().max(1.0);
+    let hs = h / n;
+    let mut x = *x;
+    for _ in 0..n as u64 {
+        x += rates(model, dm, &x, c) * hs;
+    }
+    x
+}
+
+/// The scalar Kalman update of state `i` measured as `y` with variance `r`.
+fn apply(x: &mut Vector, p: &mut Matrix, i: usize, y: f64, r: f64) {
+    let pc: Vector = p.column(i).into_owned();
+    let k = pc / (pc[i] + r);
+    *x += k * (y - x[i]);
+    *p -= k * pc.transpose();
+    *p = (*p + p.transpose()) * 0.5;
+}
+
+impl Estimator {
+    /// An estimator started at `start`, with its covariance model
+    /// linearised at `design` and discretised for the step `h`.
+    pub fn new(
+        params: EstimatorParams,
+        model: &InternalModel,
+        design: DesignPoint,
+        h: f64,
+        start: Start,
+    ) -> Result<Estimator, EstimatorError> {
+        Self::validate(&params)?;
+        let DesignPoint { x: op, commands: c } = design;
+        let Start { t0, z, u } = start;
+        let a = jacobian(model, &params.disturbance, &op, c);
+        let noise = noise_intensities(&params.disturbance);
+        let disc = discretise(&a, &noise, h);
+        if !(disc.ad.iter().chain(disc.qd.iter()).all(|v| v.is_finite())) {
+            return Err(EstimatorError::NotFinite("the discretised estimator model"));
+        }
+        let mut e = Estimator {
+            params,
+            a,
+            op,
+            op_commands: c,
+            noise,
+            disc,
+            t0,
+            x: Vector::zeros(),
+            p: Matrix::zeros(),
+            history: VecDeque::new(),
+            last_sample: [-1.0; 4],
+        };
+        e.restart(z, u);
+        Ok(e)
+    }
+
+    fn validate(p: &EstimatorParams) -> Result<(), EstimatorError> {
+        let mut checks: Vec<(&'static str, f64)> = Vec::new();
+        let names = [
+            ["sigma_z", "resolution_z", "rate_z", "latency_z"],
+            ["sigma_u", "resolution_u", "rate_u", "latency_u"],
+            [
+                "sigma_theta",
+                "resolution_theta",
+                "rate_theta",
+                "latency_theta",
+            ],
+            ["sigma_q", "resolution_q", "rate_q", "latency_q"],
+        ];
+        for (c, n) in p.channels.iter().zip(names) {
+            checks.extend([
+                (n[0], c.sigma),
+                (n[1], c.resolution),
+                (n[2], c.rate),
+                (n[3], c.latency),
+            ]);
+        }
+        let d = &p.disturbance;
+        checks.extend([
+            ("dist_bias_u", d.bias[0]),
+            ("dist_bias_w", d.bias[1]),
+            ("dist_bias_q", d.bias[2]),
+            ("wave_omega_w", d.omega[0]),
+            ("wave_omega_q", d.omega[1]),
+            ("wave_zeta", d.zeta),
+            ("wave_amp_w", d.amplitude[0]),
+            ("wave_amp_q", d.amplitude[1]),
+            ("process_u", d.process[0]),
+            ("process_w", d.process[1]),
+            ("process_q", d.process[2]),
+        ]);
+        for (name, value) in checks {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(EstimatorError::Setting {
+                    name,
+                    value,
+                    expected: "finite and >= 0",
+                });
+            }
+        }
+        if !(p.max_substep.is_finite() && p.max_substep > 0.0) {
+            return Err(EstimatorError::Setting {
+                name: "observer_max_substep",
+                value: p.max_substep,
+                expected: "finite and > 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// Start the estimate again at depth `z` and speed `u`, level and at
+    /// rest, with the initial covariance and no history; the design and the
+    /// sample clocks are kept.
+    pub fn restart(&mut self, z: f64, u: f64) {
+        self.x = Vector::zeros();
+        self.x[Ix::U as usize] = u;
+        self.x[Ix::Z as usize] = z;
+        self.p = Matrix::from_diagonal(&Vector::from(INITIAL_STD.map(|s| s * s)));
+        self.history.clear();
+    }
+
+    /// Re-linearise the covariance model at `op` (after a speed-reference
+    /// step: the trim moved).
+    pub fn redesign(&mut self, model: &InternalModel, op: &Vector, c: Commands) {
+        self.a = jacobian(model, &self.params.disturbance, op, c);
+        self.op = *op;
+        self.op_commands = c;
+        self.disc = discretise(&self.a, &self.noise, self.disc.h);
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &EstimatorParams {
+        &self.params
+    }
+
+    /// The current estimate.
+    pub fn state(&self) -> &Vector {
+        &self.x
+    }
+
+    /// Its covariance.
+    pub fn covariance(&self) -> &Matrix {
+        &self.p
+    }
+
+    /// Estimated lumped accelerations `(d_u, d_w, d_q)` acting on `u'`,
+    /// `w'`, `q'` now [m/s², m/s², rad/s²].
+    pub fn disturbance(&self) -> (f64, f64, f64) {
+        let x = &self.x;
+        let [on_w, on_q] = self
+            .params
+            .disturbance
+            .omega
+            .map(|o| if o > 0.0 { 1.0 } else { 0.0 });
+        (
+            x[Ix::Du as usize],
+            x[Ix::Bw as usize] + on_w * x[Ix::Ow1 as usize],
+            x[Ix::Bq as usize] + on_q * x[Ix::Oq1 as usize],
+        )
+    }
+
+    /// Estimated depth rate `z' = -u sin(theta) + w cos(theta)`.
+    pub fn z_dot(&self) -> f64 {
+        z_dot(self.x[0], self.x[1], self.x[3])
+    }
+
+    /// Whether every estimate and variance is finite.
+    pub fn is_finite(&self) -> bool {
+        self.x.iter().chain(self.p.iter()).all(|v| v.is_finite())
+    }
+
+    /// Steps of history a step of length `h` needs for the latencies.
+    pub fn history_needed(&self, h: f64) -> f64 {
+        (self.params.max_latency() / h).ceil() + 2.0
+    }
+
+    /// Whether a step of length `h` can be taken (history and substeps),
+    /// checked before anything changes.
+    pub fn check_step(&self, h: f64) -> Result<(), EstimatorError> {
+        let needed = self.history_needed(h);
+        if needed.is_nan() || needed > MAX_HISTORY as f64 {
+            return Err(EstimatorError::History { needed });
+        }
+        Ok(())
+    }
+
+    /// The sample of `sensor` that is new at `t`, as the time it measures
+    /// (`t_k - latency`), or `None`. Advances that sensor's sample clock.
+    fn new_sample(&mut self, sensor: Sensor, t: f64) -> Option<f64> {
+        let ch = self.params.channel(sensor);
+        if ch.rate <= 0.0 {
+            return Some(t - ch.latency);
+        }
+        let k = ((t - self.t0) * ch.rate + 1e-9).floor();
+        let last = &mut self.last_sample[sensor as usize];
+        if k > *last {
+            *last = k;
+            Some(self.t0 + k / ch.rate - ch.latency)
+        } else {
+            None
+        }
+    }
+
+    /// The measurements at the communication point `t` (`None`: that
+    /// signal is not available now, a dropout or an unused sensor). Each
+    /// sensor whose sample clock has a new sample contributes its value as
+    /// a measurement of the state `latency` earlier; the estimate is then
+    /// re-filtered from the oldest step a new measurement belongs to.
+    pub fn update(&mut self, model: &InternalModel, t: f64, values: [Option<f64>; 4]) {
+        self.history.push_back(Entry {
+            t,
+            prior: self.x,
+            p_prior: self.p,
+            meas: [None; 4],
+            commands: Commands::default(),
+            h: 0.0,
+        });
+        let keep_after = t - self.params.max_latency() - self.disc.h * 1.5;
+        while self.history.len() > 1 && self.history[1].t <= keep_after {
+            self.history.pop_front();
+        }
+        let mut from = self.history.len() - 1;
+        for sensor in Sensor::ALL {
+            if !self.params.uses(sensor) {
+                continue;
+            }
+            let Some(tau) = self.new_sample(sensor, t) else {
+                continue;
+            };
+            let Some(y) = values[sensor as usize] else {
+                continue;
+            };
+            let tol = 1e-9 * tau.abs().max(1.0);
+            let j = self
+                .history
+                .iter()
+                .rposition(|e| e.t <= tau + tol)
+                .unwrap_or(0);
+            self.history[j].meas[sensor as usize] = Some(y);
+            from = from.min(j);
+        }
+        self.refilter(model, from);
+    }
+
+    /// Re-run the filter from history entry `from` to now.
+    fn refilter(&mut self, model: &InternalModel, from: usize) {
+        let (mut x, mut p) = (self.history[from].prior, self.history[from].p_prior);
+        let last = self.history.len() - 1;
+        for j in from..=last {
+            if j > from {
+                let e = &mut self.history[j];
+                e.prior = x;
+                e.p_prior = p;
+            }
+            let e = &self.history[j];
+            for sensor in Sensor::ALL {
+                if let Some(y) = e.meas[sensor as usize] {
+                    let r = self.params.channel(sensor).variance(sensor.floor());
+                    apply(&mut x, &mut p, sensor.state() as usize, y, r);
+                }
+            }
+            if j < last {
+                let (c, h) = (e.commands, e.h);
+                (x, p) = self.predicted(model, &x, &p, c, h);
+            }
+        }
+        self.x = x;
+        self.p = p;
+    }
+
+    /// `(x, P)` predicted over `h` with the commands `c`.
+    fn predicted(
+        &self,
+        model: &InternalModel,
+        x: &Vector,
+        p: &Matrix,
+        c: Commands,
+        h: f64,
+    ) -> (Vector, Matrix) {
+        let dm = &self.params.disturbance;
+        let xn = predict_state(model, dm, x, c, h, self.params.max_substep);
+        // Extended Kalman filter: the covariance through the Jacobian at
+        // the estimate and the commands applied.
+        let a = jacobian(model, dm, x, c);
+        let noise = self.noise + self.model_error_noise(model, &a, x, c);
+        let d = discretise(&a, &noise, h);
+        (xn, d.ad * p * d.ad.transpose() + d.qd)
+    }
+
+    /// The extra noise intensities of [`DisturbanceModel::model_uncertainty`]
+    /// at `x` with commands `c`, `a` the Jacobian there.
+    fn model_error_noise(
+        &self,
+        model: &InternalModel,
+        a: &Matrix,
+        x: &Vector,
+        c: Commands,
+    ) -> Vector {
+        let dm = &self.params.disturbance;
+        let mut q = Vector::zeros();
+        if dm.model_uncertainty <= 0.0 {
+            return q;
+        }
+        let step = 1e-6;
+        let up = Commands {
+            delta: c.delta + step,
+            ..c
+        };
+        let down = Commands {
+            delta: c.delta - step,
+            ..c
+        };
+        let b = (rates(model, dm, x, up) - rates(model, dm, x, down)) / (2.0 * step);
+        let dx = x - self.op;
+        let dd = c.delta - self.op_commands.delta;
+        for i in [Ix::U as usize, Ix::W as usize, Ix::Q as usize] {
+            let terms = (0..4).map(|j| (a[(i, j)] * dx[j]).abs()).sum::<f64>() + (b[i] * dd).abs();
+            let e = dm.model_uncertainty * terms;
+            q[i] = e * e * UNCERTAINTY_CORRELATION;
+        }
+        q
+    }
+
+    /// Predict over `[t, t + h]` with the commands `c` held (they are
+    /// recorded for re-filtering).
+    pub fn propagate(&mut self, model: &InternalModel, c: Commands, h: f64) {
+        if h.to_bits() != self.disc.h.to_bits() {
+            self.disc = discretise(&self.a, &self.noise, h);
+        }
+        if let Some(e) = self.history.back_mut() {
+            e.commands = c;
+            e.h = h;
+        }
+        (self.x, self.p) = self.predicted(model, &self.x, &self.p, c, h);
+    }
+
+    /// The standard deviations of the linear functions `rows` of the
+    /// current estimate in the stationary (periodic) regime of the sample
+    /// pattern at step `h`: the largest over the last second of a
+    /// `duration`-second run of the covariance recursion from the initial
+    /// covariance, each sample applied as soon as it is taken and then
+    /// predicted over the longest latency before it counts (conservative
+    /// when the latencies differ). What the estimate can resolve, for the
+    /// funnel floors and boundary layers of the laws.
+    pub fn stationary_std<const R: usize>(
+        &self,
+        rows: &[Vector; R],
+        h: f64,
+        duration: f64,
+    ) -> [f64; R] {
+        let d = discretise(&self.a, &self.noise, h);
+        let delay = (self.params.max_latency() / h).round() as usize;
+        let mut p = Matrix::from_diagonal(&Vector::from(INITIAL_STD.map(|s| s * s)));
+        let mut clocks = [-1.0f64; 4];
+        let steps = (duration / h).ceil().max(1.0) as usize;
+        let tail = ((1.0 / h).ceil() as usize).min(steps);
+        let mut posteriors: VecDeque<Matrix> = VecDeque::with_capacity(delay + 1);
+        let mut worst = [0.0f64; R];
+        let mut x = Vector::zeros();
+        for k in 0..steps {
+            let t = k as f64 * h;
+            for sensor in Sensor::ALL {
+                if !self.params.uses(sensor) {
+                    continue;
+                }
+                let ch = self.params.channel(sensor);
+                let due = if ch.rate <= 0.0 {
+                    true
+                } else {
+                    let i = (t * ch.rate + 1e-9).floor();
+                    let new = i > clocks[sensor as usize];
+                    clocks[sensor as usize] = i;
+                    new
+                };
+                if due {
+                    let r = ch.variance(sensor.floor());
+                    apply(&mut x, &mut p, sensor.state() as usize, 0.0, r);
+                }
+            }
+            posteriors.push_back(p);
+            if posteriors.len() > delay + 1 {
+                posteriors.pop_front();
+            }
+            if k + tail >= steps {
+                // What the delayed filter knows now: the posterior `delay`
+                // steps ago, predicted to now.
+                let mut pd = posteriors[0];
+                for _ in 0..posteriors.len() - 1 {
+                    pd = d.ad * pd * d.ad.transpose() + d.qd;
+                }
+                for (w, row) in worst.iter_mut().zip(rows) {
+                    *w = w.max((row.transpose() * pd * row)[(0, 0)].max(0.0).sqrt());
+                }
+            }
+            p = d.ad * p * d.ad.transpose() + d.qd;
+        }
+        worst
+    }
+}

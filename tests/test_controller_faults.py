@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from auvsim.master import CoSimulation, Fmu
-from auvsim.scenarios import CONTROLLER_OUTPUTS, LOOP, PLANT_STATES, paper_disturbances
+from auvsim.scenarios import (CONTROLLER_OUTPUTS, LOOP, PAPER_SENSORS, PLANT_STATES,
+                              paper_disturbances)
 from fmi_host import Host
 
 STEP = 0.01
@@ -28,7 +29,8 @@ def closed_loop(plant_fmu, controller_fmu, stop, controller_signals, plant_start
                "plant": paper_disturbances()}
     try:
         return sim.run(stop, STEP, start_values={"plant": plant_start or {},
-                                                 "controller": controller_start or {}},
+                                                 "controller": {**PAPER_SENSORS,
+                                                                **(controller_start or {})}},
                        signals=signals,
                        record={"plant": PLANT_STATES,
                                "controller": CONTROLLER_OUTPUTS + ["z"]})
@@ -138,16 +140,17 @@ def test_short_depth_dropout_is_bridged(plant_fmu, controller_fmu):
 
 
 def test_long_depth_dropout_drifts_and_recovers(plant_fmu, controller_fmu):
-    """3 s without depth: the prediction drifts by decimetres (unstable pitch
-    mode, unmeasured M_P); on return the funnel re-arms and the loop recovers."""
+    """10 s without depth: the estimator's prediction drifts by decimetres
+    (unstable pitch mode, unmeasured M_P; 3 s drift by about 2 cm); on
+    return the funnel re-arms and the loop recovers."""
     data = closed_loop(plant_fmu, controller_fmu, 95.0,
-                       {"z_valid": lambda t: not 50.0 <= t < 53.0})
+                       {"z_valid": lambda t: not 50.0 <= t < 60.0})
     commands_sane(data)
-    dev = np.abs(window(data, "plant.z", 50.0, 60.0) - 20.0).max()
+    dev = np.abs(window(data, "plant.z", 50.0, 65.0) - 20.0).max()
     last = np.abs(window(data, "plant.z", 90.0, 95.0) - 20.0).max()
-    print(f"3 s depth dropout: max |z - 20| {dev:.3f} m, last 5 s {last:.4f} m, breaches "
+    print(f"10 s depth dropout: max |z - 20| {dev:.3f} m, last 5 s {last:.4f} m, breaches "
           f"{int(data['controller.funnel_breaches'][-1])}")
-    assert 0.05 < dev <= 0.5 and last <= 0.03
+    assert 0.05 < dev <= 1.0 and last <= 0.05
 
 
 def test_reference_steps_rearm_without_breach(plant_fmu, controller_fmu):

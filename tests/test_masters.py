@@ -47,7 +47,7 @@ def test_control_metrics_hold_in_every_master(runs, case, master):
     assert m["funnel_breaches"] == 0
     assert m["z_settle_2pct"] <= (45.0 if case == "nominal" else 60.0)
     assert m["z_last_error"] <= (0.005 if case == "nominal" else 0.03)
-    assert m["u_settle_2pct"] <= 2.0
+    assert m["u_settle_2pct"] <= 6.0
 
 
 def test_coupling_order_difference_is_small_and_documented(runs):

@@ -201,10 +201,13 @@ def test_both_fmus_in_one_process_resolve_their_own_functions(pairs, scope):
 
 
 def test_both_fmus_in_one_process_match_the_fmpy_master_bit_for_bit(pairs, plant_fmu):
-    from auvsim.scenarios import SCENARIOS
+    from auvsim.scenarios import _closed_loop
     z = {scope: float.fromhex(keys["final_z_hex"]) for scope, (_, keys) in pairs.items()}
     assert z["local"] == z["global"]
-    data = SCENARIOS["nominal"].build(plant_fmu.parent).run(PAIR_STEPS * 0.01, 0.01)
+    # The C host sets no parameters: the same loop with the controller at its
+    # defaults (not the paper's ideal_sensors), stepped by the fmpy master.
+    loop = _closed_loop(controller_start={"ideal_sensors": False})(plant_fmu.parent)
+    data = loop.run(PAIR_STEPS * 0.01, 0.01)
     assert data["time"][-1] == pytest.approx(PAIR_STEPS * 0.01)
     assert float(data["plant.z"][-1]).hex() == float(z["local"]).hex()
     assert float(data["plant.u"][-1]) == float(pairs["local"][1]["final_u"])

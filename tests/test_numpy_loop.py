@@ -6,17 +6,19 @@ controller first) and ``nominal`` in Jacobi coupling.
 
 The two loops share no code, only the equations; they differ in the last
 bits (the plant's M^-1 f by np.linalg.solve instead of a precomputed
-inverse, the observer gain's Riccati solution, the trim's linear solves).
-The loop does not amplify such differences (perturbing an FMU parameter by
-one ulp moves z by ~3e-13 m), so agreement to 1e-6 on every recorded signal
-means the port is faithful, not merely similar."""
+inverse, the estimator's 12x12 products summed in NumPy's order, the trim's
+linear solves). The loop does not amplify such differences (perturbing an
+FMU parameter by one ulp moves z by ~3e-13 m), so agreement to 1e-8 on
+every recorded signal means the port is faithful, not merely similar. A
+1 s depth dropout (the estimator's prediction, the funnel suspended and
+re-armed) is compared too."""
 
 import math
 
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from scipy.linalg import solve_discrete_are
+from scipy.linalg import expm
 
 from auvsim import numpy_loop as nl
 from auvsim.metrics import closed_loop_metrics
@@ -25,12 +27,18 @@ from auvsim.scenarios import CONTROLLER_OUTPUTS, PLANT_STATES, SCENARIOS
 #: Largest difference accepted on z [m] and u [m/s] (the brief of issue #7).
 TOL = 1e-6
 #: Largest difference accepted on every recorded signal (m, m/s, rad, rad/s,
-#: N). Measured: <= 3e-10 (delta and F_P, disturbed). Tighter than TOL on
+#: N). Measured: <= 1e-11 (delta and F_P, disturbed). Tighter than TOL on
 #: purpose: z moves by only ~1e-6 m when kappa changes by 0.1 %, the
 #: commands by ~1e-4, so a bound on z alone would let small porting errors
 #: through.
 ALL_TOL = 1e-8
-CASES = [("nominal", "gauss-seidel"), ("disturbed", "gauss-seidel"), ("nominal", "jacobi")]
+CASES = [("nominal", "gauss-seidel"), ("disturbed", "gauss-seidel"), ("nominal", "jacobi"),
+         ("dropout", "gauss-seidel")]
+
+
+def _dropout(t):
+    """z_valid false for 1 s at t = 50 s."""
+    return True, not 50.0 <= t < 51.0
 
 
 @pytest.fixture(scope="module")
@@ -38,10 +46,13 @@ def runs(plant_fmu, controller_fmu):
     dist = plant_fmu.parent
     out = {}
     for name, coupling in CASES:
-        sc = SCENARIOS[name]
-        fmu = sc.run(dist, coupling)
-        npy = nl.simulate(sc.stop_time, sc.step, disturbed=(name == "disturbed"),
-                          coupling=coupling)
+        sc = SCENARIOS["disturbed" if name == "dropout" else name]
+        system = sc.build(dist)
+        if name == "dropout":
+            system.signals["controller"]["z_valid"] = lambda t: _dropout(t)[1]
+        fmu = system.run(sc.stop_time, sc.step, coupling)
+        npy = nl.simulate(sc.stop_time, sc.step, disturbed=(name != "nominal"),
+                          coupling=coupling, valid=_dropout if name == "dropout" else None)
         out[(name, coupling)] = (sc, fmu, npy)
     return out
 
@@ -89,31 +100,36 @@ def test_both_settle_at_the_references_at_the_same_times(runs, name, coupling):
     assert abs(m_fmu["z_settle_2pct"] - m_npy["z_settle_2pct"]) <= 0.05
 
 
-def test_defaults_are_the_controller_fmus_start_values(controller_fmu):
+def test_defaults_are_read_from_the_controller_fmus_model_description(controller_fmu):
+    """The port's parameters are the FMU's, from its generated XML: every
+    parameter the port reads exists there with its start value."""
     md = read_model_description(str(controller_fmu))
-    starts = {}
-    for v in md.modelVariables:
-        if v.causality != "parameter":
-            continue
-        if v.type == "Boolean":
-            starts[v.name] = v.start in (True, "true", "1", 1)
-        else:
-            starts[v.name] = float(v.start)
-    assert set(starts) == set(nl.CONTROLLER_DEFAULTS)
-    for name, value in nl.CONTROLLER_DEFAULTS.items():
-        assert starts[name] == value, name
+    starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    defaults = nl.controller_defaults(controller_fmu)
+    assert set(defaults) == set(starts)
+    assert defaults["lookahead"] == float(starts["lookahead"])
+    assert defaults["ideal_sensors"] is False and defaults["use_attitude_sensor"] is False
 
 
-def test_doubling_riccati_matches_scipy_dare():
-    p = nl.CONTROLLER_DEFAULTS
+def test_discretisation_matches_scipys_van_loan():
+    """The estimator's covariance discretisation (fourth-order series over
+    10 ms pieces, trapezoidal noise, doublings) against scipy's matrix
+    exponential of Van Loan's block matrix, at 10 ms and 0.5 s."""
+    p = nl.controller_defaults()
     model = nl.InternalModel(p)
-    op = nl.operating_point(model, 2.0, p["u_min"])
-
-    def dare(ad, c, q, r):
-        return solve_discrete_are(ad.T, c.reshape(4, 1), q, np.array([[r]]))
-
-    doubling = nl.observer_gain(model, p, op)
-    scipy = nl.observer_gain(model, p, op, riccati=dare)
-    print("\nobserver gain (doubling)", doubling, "\nobserver gain (scipy)   ", scipy)
-    assert np.all(np.isfinite(doubling))
-    np.testing.assert_allclose(doubling, scipy, rtol=1e-8)
+    op, c, _ = nl.operating_point(model, 2.0, p["u_min"])
+    dm = nl.DisturbanceModel(p)
+    a = nl.jacobian(model, dm, op, *c)
+    q = 1e-4 * (1.0 + np.arange(nl.N_STATES))
+    n = nl.N_STATES
+    for h in (0.01, 0.5):
+        ad, qd = nl.discretise(a, q, h)
+        big = np.zeros((2 * n, 2 * n))
+        big[:n, :n], big[:n, n:], big[n:, n:] = -a * h, np.diag(q) * h, a.T * h
+        e = expm(big)
+        ad_exact = e[n:, n:].T
+        qd_exact = ad_exact @ e[:n, n:]
+        print(f"h = {h}: transition {np.abs(ad - ad_exact).max():.1e}, noise "
+              f"{np.abs(qd - qd_exact).max() / np.abs(qd_exact).max():.1e}")
+        assert np.abs(ad - ad_exact).max() < 1e-6
+        assert np.abs(qd - qd_exact).max() < 1e-3 * np.abs(qd_exact).max()

@@ -76,6 +76,7 @@ def undisturbed(dist):
     off.signals.pop("plant")
     from auvsim.scenarios import VEHICLE_SSP_PARAMETER_SETS
     off.start_values["sensor"] = dict(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["sensor"])
+    off.start_values["controller"].update(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["controller"])
     return {"libcosim": run_libcosim(realistic, 90.0, 0.01),
             "ecos-realistic": run_ecos(realistic, 90.0, 0.01),
             "ecos-sensor-off": run_ecos(off, 90.0, 0.01)}
@@ -89,7 +90,7 @@ def test_vehicle_ssp_has_four_components(exported):
     from fmpy.ssp.ssd import read_ssd
     ssd = read_ssd(str(exported / "AuvVehicle.ssp"))  # validated against the SSP 1.0 XSD
     assert {c.name for c in ssd.system.elements} == {"controller", "thruster", "plant", "sensor"}
-    assert len(ssd.system.connections) == 8
+    assert len(ssd.system.connections) == 12
 
 
 def test_vehicle_ssp_runs_in_libcosim(exported, undisturbed):

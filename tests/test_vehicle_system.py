@@ -1,10 +1,12 @@
-"""The four-FMU vehicle (issue #6): AuvController -> AuvThruster
+"""The four-FMU vehicle (issues #6, #11): AuvController -> AuvThruster
 -> AuvPlant -> AuvDepthSensor -> AuvController through the project's fmpy
 master (python/auvsim/scenarios.py, VEHICLE_LOOP). With ideal devices it
 must equal the two-FMU loop bit for bit; with the thruster's lag the loop
 still settles; the sensor's measurements have the configured statistics and
-are reproducible; with the controller tuned for measured depth the
-realistic chain settles within 10 cm (docs/devices.md)."""
+are reproducible; with the controller's defaults the realistic chain meets
+issue #11's targets depth-only and with the AHRS, for the nominal plant over
+sensor seeds 1-10 and under plant-model error over seeds 1-5
+(docs/controller.md, docs/devices.md)."""
 
 from pathlib import Path
 
@@ -67,7 +69,7 @@ def test_thruster_lag_delays_thrust_and_keeps_the_depth_metrics(runs):
     print({k: m[k] for k in ("u_settle_2pct", "z_settle_2pct", "z_last_error",
                              "funnel_breaches", "F_P_chatter_rms")})
     assert m["z_last_error"] <= 0.03 and m["z_settle_2pct"] <= 45.0
-    assert m["u_settle_2pct"] <= 3.0
+    assert m["u_settle_2pct"] <= 6.0
 
 
 def test_measurements_have_the_configured_statistics(runs):
@@ -98,30 +100,55 @@ def test_noisy_runs_are_reproducible_and_stay_within_the_limits(runs):
         assert np.abs(r["controller.delta"]).max() <= np.radians(25.0) + 1e-12
         m = closed_loop_metrics(r)
         print(name, {k: round(m[k], 4) for k in ("z_last_error", "delta_chatter_rms_deg",
-                                                  "F_P_chatter_rms", "funnel_breaches")})
-        # What holds today with the default controller (docs/devices.md):
-        # the depth stays within 30 cm of 20 m over the last 10 s.
-        assert m["z_last_error"] <= 0.3
+                                                  "delta_std_deg", "funnel_breaches")})
+        assert m["z_last_error"] <= 0.06 and m["funnel_breaches"] == 0
 
 
-def test_tuning_for_measured_depth_over_ten_noise_seeds(plant_fmu):
-    """The realistic chain with MEASURED_TUNING, sensor seeds 1-10: no
-    funnel breach, fin chatter below 0.6 deg RMS (2.8 deg untuned), depth
-    RMS error over 60-90 s below 6 cm, and the depth within 10 cm of 20 m
-    over the last 10 s (the issue's target) for the scenario's seed and for
-    at least 9 of the 10 seeds (all 10 measured; 39 of 40 over seeds 1-40,
-    docs/devices.md)."""
-    from auvsim.scenarios import MEASURED_TUNING, _vehicle
-    peaks = []
-    for seed in range(1, 11):
-        d = _vehicle({"sensor": {"seed": seed}}, MEASURED_TUNING)(DIST).run(90.0, 0.01)
-        m = closed_loop_metrics(d)
-        t = d["time"]
-        e = d["plant.z"][t >= 60.0] - 20.0
-        assert m["funnel_breaches"] == 0, seed
-        assert m["delta_chatter_rms_deg"] < 0.6, seed
-        assert np.sqrt(np.mean(e * e)) < 0.06, seed
-        peaks.append(m["z_last_error"])
-    print("max |z - 20| over the last 10 s per seed:", [round(p, 3) for p in peaks])
-    assert peaks[0] <= 0.10, "the scenario's own seed (1)"
-    assert sum(p <= 0.10 for p in peaks) >= 9 and max(peaks) < 0.11
+def _seeds(seeds, controller_start=None, plant_start=None):
+    """Issue #11's metrics of the realistic vehicle over sensor seeds."""
+    from auvsim.scenarios import _vehicle
+    rows = []
+    for seed in seeds:
+        d = _vehicle({"sensor": {"seed": seed}}, controller_start, plant_start)(DIST).run(90.0, 0.01)
+        rows.append(closed_loop_metrics(d))
+    keys = ("z_last_error", "z_rms_60_90", "delta_std_deg", "delta_chatter_rms_deg")
+    mean = {k: float(np.mean([r[k] for r in rows])) for k in keys}
+    breaches = [r["funnel_breaches"] for r in rows]
+    print({k: round(v, 4) for k, v in mean.items()}, "breaches", breaches)
+    return mean, breaches
+
+
+def test_depth_only_meets_issue_11_over_ten_sensor_seeds(plant_fmu):
+    """Default AuvThruster and AuvDepthSensor, the paper's disturbances,
+    the controller's defaults (which describe that sensor): mean over seeds
+    1-10 of max |z - 20| over the last 10 s <= 4 cm, RMS over 60-90 s
+    <= 2 cm, fin std after 40 s <= 4 deg, fin increments RMS <= 0.4 deg,
+    and no funnel breach on any seed."""
+    m, breaches = _seeds(range(1, 11))
+    assert m["z_last_error"] <= 0.04 and m["z_rms_60_90"] <= 0.02
+    assert m["delta_std_deg"] <= 4.0 and m["delta_chatter_rms_deg"] <= 0.4
+    assert breaches == [0] * 10
+
+
+def test_with_the_ahrs_meets_issue_11_over_ten_sensor_seeds(plant_fmu):
+    """The same vehicle with the sensor's AHRS channels (0.1 deg, 0.05 deg/s,
+    50 Hz) used by the controller: <= 0.6 cm, RMS <= 0.33 cm, fin std
+    <= 0.5 deg, no breach."""
+    m, breaches = _seeds(range(1, 11), {"use_attitude_sensor": True})
+    assert m["z_last_error"] <= 0.006 and m["z_rms_60_90"] <= 0.0033
+    assert m["delta_std_deg"] <= 0.5
+    assert breaches == [0] * 10
+
+
+@pytest.mark.parametrize("which, factor", [("hydro", 0.8), ("hydro", 1.2), ("all", 0.8),
+                                           ("all", 1.2)])
+def test_plant_model_error_with_realistic_sensors(plant_fmu, which, factor):
+    """Plant parameters scaled, the controller's model nominal, seeds 1-5:
+    <= 6 cm over the last 10 s depth-only and <= 1 cm with the AHRS (means
+    over seeds), no breach."""
+    from auvsim.scenarios import scaled_plant
+    plant = scaled_plant(factor, which)
+    m, breaches = _seeds(range(1, 6), None, plant)
+    assert m["z_last_error"] <= 0.06 and breaches == [0] * 5
+    m, breaches = _seeds(range(1, 6), {"use_attitude_sensor": True}, plant)
+    assert m["z_last_error"] <= 0.01 and breaches == [0] * 5

@@ -53,7 +53,7 @@ def run(names, dist: Path, out: Path):
 
 def export(dist: Path, out: Path):
     """The documented command behind `python -m auvsim export`."""
-    from .structure import build_third_party, write_container, write_osp, write_ssp
+    from .structure import build_baseline, build_third_party, write_container, write_osp, write_ssp
     from .scenarios import CONTAINER_INPUTS, CONTAINER_OUTPUTS, SSP_PARAMETER_SETS
     from .scenarios import SCENARIOS as S
     system = S["nominal"].build(dist)
@@ -62,13 +62,14 @@ def export(dist: Path, out: Path):
     container = write_container(system, out / "AuvClosedLoop.fmu", CONTAINER_INPUTS,
                                 CONTAINER_OUTPUTS, 0.01)
     vehicle = build_third_party(out / "thirdparty")
+    baseline = build_baseline(out / "baseline")
     from .scenarios import VEHICLE_SSP_PARAMETER_SETS
     four = S["vehicle-realistic"].build(dist)
     vehicle_ssp = write_ssp(four, out / "AuvVehicle.ssp", "AuvVehicle",
                             VEHICLE_SSP_PARAMETER_SETS, 90.0)
     vehicle_osp = write_osp(four, out / "osp-vehicle", VEHICLE_SSP_PARAMETER_SETS["realistic"],
                             0.01, 90.0)
-    return [ssp, osp, container, vehicle, vehicle_ssp, vehicle_osp]
+    return [ssp, osp, container, vehicle, baseline, vehicle_ssp, vehicle_osp]
 
 
 def main(argv=None):
@@ -91,6 +92,18 @@ def main(argv=None):
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     r.add_argument("--out", type=Path, default=ROOT / "out", help="output folder")
+    b = sub.add_parser("baselines", help="AuvController against the textbook baselines "
+                                         "(LQG, LQG with wave states, PID cascade) on the "
+                                         "realistic four-FMU vehicle: writes out/baselines/ and "
+                                         "the table in docs/controller.md")
+    b.add_argument("--seeds", type=int, default=10, help="sensor seeds, nominal plant (default 10)")
+    b.add_argument("--robust-seeds", type=int, default=5,
+                   help="sensor seeds per model-error plant (default 5)")
+    b.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    b.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
+    b.add_argument("--out", type=Path, default=ROOT / "out" / "baselines", help="output folder")
+    b.add_argument("--docs", type=Path, default=ROOT / "docs" / "controller.md",
+                   help="markdown file whose marked table is replaced (default docs/controller.md)")
     c = sub.add_parser("campaign", help="Monte-Carlo robustness campaign on Dask: N seeded "
                                         "draws of plant parameters (+/-20 %%) and disturbances, "
                                         "CSV, summary, histograms, scatter plot, worst cases")
@@ -104,18 +117,32 @@ def main(argv=None):
     c.add_argument("--replay", type=int, metavar="INDEX",
                    help="rerun draw INDEX of the campaign with --seed and print its metrics")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--realistic", action="store_true",
+                   help="the four-FMU vehicle with the default thruster and sensor (a sensor "
+                        "seed per draw) and the controller's defaults")
+    c.add_argument("--ahrs", action="store_true",
+                   help="with --realistic: the controller also uses the sensor's pitch and "
+                        "pitch rate (use_attitude_sensor)")
     c.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     c.add_argument("--out", type=Path, default=ROOT / "out" / "campaign", help="output folder")
     args = ap.parse_args(argv)
+    if args.cmd == "baselines":
+        from . import baselines
+        results = baselines.run_table(args.dist, args.seeds, args.robust_seeds, args.workers)
+        print(baselines.write(results, args.out, args.seeds, args.robust_seeds, args.docs))
+        print(f"written to {args.out}")
+        return 0
     if args.cmd == "campaign":
         from . import campaign
         if args.replay is not None:
             print(json.dumps(campaign.replay(args.seed, args.replay, args.replay + 1, args.dist,
-                                             args.duration), indent=1))
+                                             args.duration, args.realistic, args.ahrs),
+                             indent=1))
             return 0
         draws, results, timing = campaign.run_campaign(
             args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
-            args.chunk, progress=not args.no_progress)
+            args.chunk, progress=not args.no_progress, realistic=args.realistic,
+            ahrs=args.ahrs)
         s = campaign.write_report(draws, results, args.out, args.duration, timing,
                                   args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())

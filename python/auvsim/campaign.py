@@ -13,6 +13,11 @@ fractions, distributions, plots and the worst cases with what replays them.
   +/-1 % buoyancy error is what a trimmed vehicle has). Disturbances
   Z_H = a1 sin(t + p1), M_P = a2 cos(1.5 t + p2) with a1 ~ U(0, 0.6) N,
   a2 ~ U(0, 0.4) N.m (up to twice the paper's), phases ~ U(0, 2 pi).
+* Modes: the two-FMU loop with exact measurements (the paper's setting: the
+  controller with ``ideal_sensors``), or ``realistic``: the four-FMU vehicle
+  with AuvThruster and AuvDepthSensor at their defaults, a sensor seed per
+  draw (``index + 1``) and the controller at its defaults (depth-only, or
+  with ``ahrs`` the sensor's pitch and pitch rate: ``use_attitude_sensor``).
 * Runs: Dask tasks, each a chunk of draws, executed by ``auv-campaign`` (the
   Rust host in crates/auv-bench, which loads the packaged FMUs with dlopen
   and couples them Gauss-Seidel at 10 ms). A local cluster (one worker
@@ -40,11 +45,14 @@ BINARY = ROOT / "target" / "release" / "auv-campaign"
 
 #: Metrics per run, in CSV order.
 METRICS = ["z_settle", "overshoot", "final_error", "last_error", "delta_peak_deg",
-           "delta_chatter_deg", "F_P_chatter", "breaches", "closest_z", "closest_u"]
+           "delta_chatter_deg", "F_P_chatter", "fin_std_deg", "breaches", "closest_z",
+           "closest_u"]
 
 
-def draw(n: int, seed: int, duration: float = 60.0) -> list[dict]:
-    """The ``n`` runs of a campaign, each a pure function of (seed, index)."""
+def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
+         ahrs: bool = False) -> list[dict]:
+    """The ``n`` runs of a campaign, each a pure function of (seed, index)
+    (the plant and disturbance draws do not depend on the mode)."""
     names = [k for k in ref.TABLE1 if k != "B"]
     runs = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
@@ -58,6 +66,11 @@ def draw(n: int, seed: int, duration: float = 60.0) -> list[dict]:
             "z_h": [float(rng.uniform(0.0, 0.6)), float(rng.uniform(0.0, 2 * math.pi))],
             "m_p": [float(rng.uniform(0.0, 0.4)), float(rng.uniform(0.0, 2 * math.pi))],
         })
+        if realistic:
+            runs[-1].update({"devices": True, "sensor_seed": i + 1,
+                             "controller_flags": {"use_attitude_sensor": ahrs}})
+        else:
+            runs[-1]["controller_flags"] = {"ideal_sensors": True}
     return runs
 
 
@@ -80,7 +93,8 @@ def check_binary(binary: Path = BINARY) -> Path:
 
 def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
-                 chunk: int = 25, progress: bool = True) -> tuple[list[dict], list[dict], dict]:
+                 chunk: int = 25, progress: bool = True, realistic: bool = False,
+                 ahrs: bool = False) -> tuple[list[dict], list[dict], dict]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
     timing): ``timing`` holds ``wall_s`` (everything, cluster start and close
     included), ``startup_s`` (until the client is connected) and
@@ -88,7 +102,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     part that parallelises)."""
     from dask.distributed import Client, LocalCluster
     binary = str(check_binary())
-    runs = draw(n, seed, duration)
+    runs = draw(n, seed, duration, realistic, ahrs)
     chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
     t0 = time.perf_counter()
     if scheduler:
@@ -132,9 +146,12 @@ def summary(results: list[dict], duration: float) -> dict:
         "breach_fraction": float(np.mean(arr["breaches"] > 0)) if ok else math.nan,
         "settled_no_breach_fraction":
             sum(settled(r, duration) and r.get("breaches", 1) == 0 for r in results) / n,
+        "no_breach_fraction": float(np.mean(arr["breaches"] == 0)) if ok else math.nan,
+        "within_10cm_fraction": float(np.mean(arr["last_error"] <= 0.10)) if ok else math.nan,
+        "within_5cm_fraction": float(np.mean(arr["last_error"] <= 0.05)) if ok else math.nan,
     }
     for m in ("z_settle", "overshoot", "last_error", "delta_peak_deg", "delta_chatter_deg",
-              "F_P_chatter", "closest_z"):
+              "F_P_chatter", "fin_std_deg", "closest_z"):
         if ok:
             s[f"{m}_median"] = float(np.median(arr[m]))
             s[f"{m}_p99"] = float(np.percentile(arr[m], 99))
@@ -165,14 +182,20 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
     (out / "worst.csv").write_text("index,seed,last_error,z_settle,breaches,delta_peak_deg\n" + "".join(
         f"{r['index']},{runs[r['index']]['seed']},{r['last_error']!r},{r['z_settle']!r},"
         f"{r['breaches']},{r['delta_peak_deg']!r}\n" for r in worst))
-    md = ["# Monte-Carlo campaign", "",
+    realistic = bool(runs and runs[0].get("devices"))
+    ahrs = bool(runs and runs[0].get("controller_flags", {}).get("use_attitude_sensor"))
+    mode = ("realistic four-FMU vehicle (default AuvThruster and AuvDepthSensor, a sensor seed "
+            "per draw), controller defaults" + (" with the AHRS" if ahrs else ", depth only")
+            if realistic else "two FMUs, exact measurements (ideal_sensors)")
+    flags = (" --realistic" + (" --ahrs" if ahrs else "")) if realistic else ""
+    md = ["# Monte-Carlo campaign", "", f"Mode: {mode}.", "",
           f"{s['runs']} runs of {duration:g} s, seed {runs[0]['seed'] if runs else '-'}, "
           f"{workers} workers, {timing['wall_s']:.1f} s wall ({timing['startup_s']:.1f} s "
           f"cluster start, {timing['compute_s']:.1f} s computing).", "",
           "| quantity | value |", "|---|---|"]
     md += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |" for k, v in s.items()]
     md += ["", "Worst runs (largest |z - 20| over the last 10 s); replay with "
-           "`python -m auvsim campaign --seed SEED --replay INDEX`:", "",
+           f"`python -m auvsim campaign{flags} --seed SEED --replay INDEX`:", "",
            "| index | seed | last 10 s [m] | settle [s] | breaches |", "|---|---|---|---|---|"]
     md += [f"| {r['index']} | {runs[r['index']]['seed']} | {r['last_error']:.4f} | "
            f"{r['z_settle']:.1f} | {r['breaches']} |" for r in worst]
@@ -205,7 +228,8 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
     return s
 
 
-def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0) -> dict:
+def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0,
+           realistic: bool = False, ahrs: bool = False) -> dict:
     """Rerun draw ``index`` of a campaign of ``n`` draws with ``seed``."""
-    runs = draw(n, seed, duration)
+    runs = draw(n, seed, duration, realistic, ahrs)
     return run_chunk([runs[index]], str(dist), str(check_binary()))[0]

@@ -26,12 +26,47 @@ def chatter_rms(t, x, after):
     return float(np.sqrt(np.mean(d * d))) if len(d) else 0.0
 
 
+def fin_std(t, delta, after=40.0):
+    """Standard deviation of the fin angle for t >= after."""
+    x = delta[t >= after]
+    return float(np.std(x)) if len(x) else math.nan
+
+
+def fin_moving_average_deviation(t, delta, after=40.0, window=1.0):
+    """RMS of the fin's deviation from its centred ``window``-second moving
+    average for t >= after (points within half a window of the end
+    excluded): the fin's activity above 1 Hz, which the step-to-step
+    increments understate when the fin moves every sample."""
+    h = float(np.median(np.diff(t)))
+    n = max(1, int(round(window / h)))
+    half = n // 2
+    kernel = np.ones(n) / n
+    ma = np.convolve(delta, kernel, mode="same")
+    idx = np.nonzero(t >= after)[0]
+    idx = idx[(idx >= half) & (idx < len(t) - half)]
+    d = delta[idx] - ma[idx]
+    return float(np.sqrt(np.mean(d * d))) if len(d) else math.nan
+
+
+def rms_between(t, x, target, t0=60.0, t1=90.0):
+    """RMS of x - target over [t0, t1]."""
+    sel = (t >= t0) & (t <= t1)
+    e = x[sel] - target
+    return float(np.sqrt(np.mean(e * e))) if len(e) else math.nan
+
+
 def closed_loop_metrics(data, u_ref=2.0, z_ref=20.0, observer_after=5.0, last=10.0):
-    """The metrics of issue #3 for a run against constant references
-    (``z_ref=None`` for a trajectory: the step-response metrics are NaN)."""
+    """The metrics of issues #3 and #11 for a run against constant
+    references (``z_ref=None`` for a trajectory: the step-response metrics
+    are NaN). Columns a controller does not output (the baseline has no
+    funnels) give NaN."""
     t = data["time"]
     u, z = data["plant.u"], data["plant.z"]
-    c = lambda n: data[f"controller.{n}"]  # noqa: E731
+    names = set(data.dtype.names) if hasattr(data, "dtype") else set(data)
+
+    def c(n):
+        key = f"controller.{n}"
+        return data[key] if key in names else np.full(len(t), math.nan)
     after = t >= observer_after
     tail = t >= t[-1] - last
     step = z_ref is not None
@@ -45,13 +80,17 @@ def closed_loop_metrics(data, u_ref=2.0, z_ref=20.0, observer_after=5.0, last=10
         "delta_peak_deg": float(np.max(np.abs(c("delta"))) * DEG),
         "F_P_peak": float(np.max(np.abs(c("F_P")))),
         "delta_chatter_rms_deg": chatter_rms(t, c("delta"), 10.0) * DEG,
+        "delta_std_deg": fin_std(t, c("delta")) * DEG,
+        "delta_ma_dev_deg": fin_moving_average_deviation(t, c("delta")) * DEG,
+        "z_rms_60_90": rms_between(t, z, z_ref) if step else nan,
         "F_P_chatter_rms": chatter_rms(t, c("F_P"), 10.0),
         "obs_theta_err_deg": float(np.max(np.abs(c("theta_hat") - data["plant.theta"])[after]) * DEG),
         "obs_q_err_degps": float(np.max(np.abs(c("q_hat") - data["plant.q"])[after]) * DEG),
         "obs_w_err": float(np.max(np.abs(c("w_hat") - data["plant.w"])[after])),
         "funnel_u_closest": float(np.max(np.abs(c("e_u")) / c("funnel_u"))),
         "funnel_z_closest": float(np.max(np.abs(c("e_z")) / c("funnel_z"))),
-        "funnel_breaches": int(c("funnel_breaches")[-1]),
+        "funnel_breaches": (int(c("funnel_breaches")[-1])
+                            if np.isfinite(c("funnel_breaches")[-1]) else nan),
         "F_z_at_30s": float(np.interp(30.0, t, c("funnel_z"))) if t[-1] >= 30 else math.nan,
         "theta_peak_deg": float(np.max(np.abs(data["plant.theta"])) * DEG),
         "z_track_max": float(np.max(np.abs(z - c("z_d"))[after])),
@@ -68,7 +107,10 @@ TABLE = [
     ("z_last_error", "max abs(z-z_d) last 10 s [m]", "{:.4f}"),
     ("delta_peak_deg", "peak abs(delta) [deg]", "{:.1f}"),
     ("F_P_peak", "peak abs(F_P) [N]", "{:.1f}"),
-    ("delta_chatter_rms_deg", "delta chatter RMS [deg]", "{:.2e}"),
+    ("z_rms_60_90", "RMS z-z_d 60-90 s [m]", "{:.4f}"),
+    ("delta_chatter_rms_deg", "delta increments RMS [deg]", "{:.3f}"),
+    ("delta_std_deg", "delta std after 40 s [deg]", "{:.2f}"),
+    ("delta_ma_dev_deg", "delta - 1 s mean, RMS [deg]", "{:.2f}"),
     ("F_P_chatter_rms", "F_P chatter RMS [N]", "{:.2e}"),
     ("obs_theta_err_deg", "obs theta err [deg]", "{:.3f}"),
     ("obs_q_err_degps", "obs q err [deg/s]", "{:.3f}"),

@@ -8,18 +8,19 @@ an independent cross-check of the packaged FMUs. It mirrors:
   (the force model itself, ``crates/auv-dynamics/src/model.rs``
   ``Vehicle::forces``, is ported in :meth:`InternalModel.forces`);
 * ``crates/auv-dynamics/src/trim.rs``      -> :func:`level_trim` (Newton, central differences);
-* ``crates/auv-control/src/observer.rs``   -> :func:`reconstruction_gain`, :func:`filter_riccati`
-  (the structure-preserving doubling iteration), :class:`Observer`;
+* ``crates/auv-control/src/estimator.rs``  -> :func:`rates`, :func:`jacobian`, :func:`discretise`,
+  :class:`Estimator` (the extended Kalman filter: sample clocks, latency by re-filtering,
+  stationary resolution);
 * ``crates/auv-control/src/funnel.rs``     -> :class:`Funnel`, :func:`transform`;
 * ``crates/auv-control/src/reaching.rs``   -> :func:`reaching_gain`, :func:`implicit_magnitude`,
-  :func:`reach`;
+  :func:`reach`, :func:`reach_with_layer`;
 * ``crates/auv-control/src/reference.rs``  -> :class:`Shaper`;
 * ``crates/auv-control/src/controller.rs`` -> :class:`Controller` (``command``, ``propagate``,
-  ``step``), :func:`operating_point`, :func:`observer_gain`;
+  ``step``, dropouts, re-arming, the fin filter), :func:`operating_point`;
 * ``fmu-controller/src/lib.rs``            -> the controller's clock (start time plus the sum of
   the step sizes) and its initial outputs (a command on a copy);
-* ``fmu-controller/src/variables.rs``      -> :data:`CONTROLLER_DEFAULTS` (the FMU's parameter
-  names and start values, ``docs/generated/AuvController-variables.md``).
+* ``fmu-controller/src/variables.rs``      -> :func:`controller_defaults`, read from the packaged
+  FMU's generated ``modelDescription.xml`` (the one table), not copied.
 
 The plant is the independent NumPy model of :mod:`auvsim.reference`
 (``reference.derivatives``) integrated by classical RK4 with substeps of at
@@ -44,6 +45,7 @@ from __future__ import annotations
 import copy
 import math
 from collections import namedtuple
+from pathlib import Path
 
 import numpy as np
 
@@ -53,57 +55,33 @@ from . import reference as ref
 # Parameters
 # ---------------------------------------------------------------------------
 
-#: The controller FMU's parameters and their start values
-#: (fmu-controller/src/variables.rs, ControllerParams::DEFAULT in
-#: crates/auv-control/src/controller.rs). The internal vehicle model defaults
-#: to Table 1 (VehicleParams::REMUS), the same numbers as the plant.
-CONTROLLER_DEFAULTS = {
-    **ref.params(),
-    # speed loop (eq. 25-40)
-    "k_u": 1.0,              # reaching gain [1/s]
-    "rho_u": 0.6,            # reaching exponent [-]
-    "gamma0_u": 1.45,        # funnel decaying part [m/s]
-    "gamma_inf_u": 0.02,     # funnel asymptotic width [m/s]
-    "a0_u": 2.0,             # funnel decay rate [1/s]
-    # depth loop (eq. 54-67)
-    "k_z": 1.0,              # reaching gain [1/s^(2-rho)]
-    "rho_z": 0.6,            # reaching exponent [-]
-    "alpha_z": 0.3,          # sliding-surface coefficient [1/s]
-    "gamma0_z": 0.1,         # funnel decaying part [m]
-    "gamma_inf_z": 0.05,     # funnel asymptotic width [m]
-    "a0_z": 0.05,            # funnel decay rate [1/s]
-    "lookahead": 1.5,        # look-ahead l of y = z - l sin(theta) [m]
-    "ki_z": 0.05,            # integral gain [1/s]
-    "zeta_max": 0.3,         # integral bound [m]
-    "zeta_band": 0.5,        # integral runs while |z - z_d| < band [m]
-    # both loops
-    "reaching_law": 1,       # 0 = paper (divided by F Phi), 1 = robust (multiplied)
-    "kappa": 0.1,            # largest fraction of S removed per step [-]
-    "arm_margin": 0.8,       # a (re-)armed funnel starts with |e| <= margin F [-]
-    "rearm_threshold_u": 0.01,  # [m/s]
-    "rearm_threshold_z": 0.01,  # [m]
-    # reference shaping
-    "shape_reference": True,
-    "z_rate_max": 0.8,       # [m/s]
-    "shaper_bandwidth": 0.8,  # [rad/s]
-    # observer
-    "L_z": 0.05,             # [m/s^3]
-    "L_u": 0.05,             # [m/s^3]
-    "obs_q_w": 1e-4,
-    "obs_q_q": 1e-4,
-    "obs_q_theta": 1e-6,
-    "obs_q_b": 1e-2,
-    "obs_r_zdot": 1e-6,
-    "observer_max_substep": 0.001,  # [s]
-    "observer_design_step": 0.01,   # [s]
-    "compensate_drift": True,
-    "use_attitude_sensor": False,
-    # limits
-    "delta_max": 0.4363323129985824,  # 25 deg [rad]
-    "F_P_min": -30.0,        # [N]
-    "F_P_max": 60.0,         # [N]
-    "u_min": 0.5,            # depth control engages at u >= u_min [m/s]
-}
+#: The packaged controller whose generated modelDescription.xml holds the
+#: parameters' start values (fmu-controller/src/variables.rs, the one table).
+CONTROLLER_FMU = Path(__file__).resolve().parents[2] / "dist" / "AuvController.fmu"
+
+_DEFAULTS: dict = {}
+
+
+def controller_defaults(fmu=CONTROLLER_FMU) -> dict:
+    """The controller FMU's parameters and their start values, read from its
+    generated modelDescription.xml (Real and Integer as float/int, Boolean
+    as bool); the internal vehicle model defaults to Table 1."""
+    key = str(fmu)
+    if key not in _DEFAULTS:
+        from fmpy import read_model_description
+        out = {}
+        for v in read_model_description(key).modelVariables:
+            if v.causality != "parameter":
+                continue
+            if v.type == "Boolean":
+                out[v.name] = v.start in (True, "true", "1", 1)
+            elif v.type == "Integer":
+                out[v.name] = int(v.start)
+            else:
+                out[v.name] = float(v.start)
+        _DEFAULTS[key] = out
+    return dict(_DEFAULTS[key])
+
 
 #: The plant FMU's initial state (u0 = 1 m/s at the surface, fmu-plant/src/variables.rs).
 PLANT_START = {"u0": 1.0, "w0": 0.0, "q0": 0.0, "theta0": 0.0, "z0": 0.0, "x0": 0.0}
@@ -111,15 +89,15 @@ PLANT_START = {"u0": 1.0, "w0": 0.0, "q0": 0.0, "theta0": 0.0, "z0": 0.0, "x0": 
 #: AuvPlant's default RK4 substep [s] (auv_dynamics::Integrator::DEFAULT_MAX_SUBSTEP).
 PLANT_MAX_SUBSTEP = 0.005
 
-Measurements = namedtuple("Measurements", "u z theta q")     # m/s, m, rad, rad/s
+Measurements = namedtuple("Measurements", "u z theta q u_valid z_valid",
+                          defaults=(True, True))                # m/s, m, rad, rad/s
 References = namedtuple("References", "u u_dot z z_dot z_ddot")  # m/s, m/s^2, m, m/s, m/s^2
 HeavePitch = namedtuple("HeavePitch", "f_w f_q g_w g_q")     # m/s^2, rad/s^2, per rad
 FunnelValue = namedtuple("FunnelValue", "f fd fdd")
 Transformed = namedtuple("Transformed", "sigma phi sigma_dot phi_dot gamma f_phi proximity")
-OperatingPoint = namedtuple("OperatingPoint", "u w theta delta")
-Output = namedtuple("Output", "f_p delta w_hat q_hat theta_hat z_dot_hat z_d e_u funnel_u "
-                              "e_z funnel_z depth_active breaches")
-ZERO_OUTPUT = Output(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0)
+Output = namedtuple("Output", "f_p delta w_hat q_hat theta_hat z_dot_hat u_hat z_hat z_d e_u "
+                              "funnel_u e_z funnel_z depth_active breaches")
+ZERO_OUTPUT = Output(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0)
 
 
 # Rust's f64::max / f64::min / clamp: a NaN operand of max/min is ignored,
@@ -244,7 +222,7 @@ def z_ddot(u, u_dot, w, w_dot, q, theta):
 
 def _central_jacobian(f, x0, rel_step):
     """Central-difference Jacobian of f at x0, steps rel_step (1 + |x0_k|)
-    (as the Rust code's trim Newton and observer gain design)."""
+    (as the Rust code's trim Newton)."""
     jac = np.empty((len(f(x0)), len(x0)))
     for k in range(len(x0)):
         step = rel_step * (1.0 + abs(x0[k]))
@@ -282,128 +260,292 @@ def level_trim(model, u, z_h=0.0, m_p=0.0):
 
 
 # ---------------------------------------------------------------------------
-# Observer (observer.rs)
+# Extended state estimator (estimator.rs)
 # ---------------------------------------------------------------------------
 
-def signed_power(x, p):
-    """|x|^p sgn(x)."""
-    return 0.0 if x == 0.0 else math.copysign(math.pow(abs(x), p), x)
+#: State indices: u, w, q, theta, z, d_u, b_w, b_q, o_w1, o_w2, o_q1, o_q2.
+U, W, Q, THETA, Z, DU, BW, BQ, OW1, OW2, OQ1, OQ2 = range(12)
+N_STATES = 12
+#: Sensors in estimator order: (suffix of the parameters, measured state,
+#: noise floor of Sensor::floor).
+SENSORS = (("z", Z, 1e-4), ("u", U, 1e-4), ("theta", THETA, 1e-4), ("q", Q, 1e-4))
+#: Initial standard deviations (estimator.rs INITIAL_STD).
+INITIAL_STD = (1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03)
+#: Correlation time of the model-error noise [s] (UNCERTAINTY_CORRELATION).
+UNCERTAINTY_CORRELATION = 1.0
+#: Seconds of the covariance run-in for the resolution (RESOLUTION_RUN_IN).
+RESOLUTION_RUN_IN = 30.0
+MAX_HISTORY = 4096
 
 
-def _sign(x):
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+class DisturbanceModel:
+    """The lumped disturbances (DisturbanceModel): random walks, oscillators,
+    white process noise, model uncertainty."""
+
+    def __init__(self, p):
+        self.bias = (p["dist_bias_u"], p["dist_bias_w"], p["dist_bias_q"])
+        self.omega = (p["wave_omega_w"], p["wave_omega_q"])
+        self.zeta = p["wave_zeta"]
+        self.amplitude = (p["wave_amp_w"], p["wave_amp_q"])
+        self.process = (p["process_u"], p["process_w"], p["process_q"])
+        self.model_uncertainty = p["model_uncertainty"]
+        self.on = tuple(1.0 if o > 0.0 else 0.0 for o in self.omega)
 
 
-def _reconstruction_rate(model, u, x, delta):
-    """(w, q, theta, b)' of the reconstruction for held u [m/s], delta [rad]."""
-    hp = model.heave_pitch(u, x[0], x[1], x[2])
-    return np.array([hp.f_w + hp.g_w * delta, hp.f_q + hp.g_q * delta + x[3], x[1], 0.0])
+def rates(model, dm, x, delta, f_p):
+    """The twelve states' rates with the commands held (estimator::rates)."""
+    u, w, q, theta = x[U], x[W], x[Q], x[THETA]
+    hp = model.heave_pitch(u, w, q, theta)
+    d_w = x[BW] + dm.on[0] * x[OW1]
+    d_q = x[BQ] + dm.on[1] * x[OQ1]
+    r = np.zeros(N_STATES)
+    r[U] = model.f_u(u, w, q, theta, delta) + model.g_u * f_p + x[DU]
+    r[W] = hp.f_w + hp.g_w * delta + d_w
+    r[Q] = hp.f_q + hp.g_q * delta + d_q
+    r[THETA] = q
+    r[Z] = -u * math.sin(theta) + w * math.cos(theta)
+    for k, (o1, o2) in enumerate(((OW1, OW2), (OQ1, OQ2))):
+        om = dm.omega[k]
+        r[o1] = x[o2]
+        r[o2] = -om * om * x[o1] - 2.0 * dm.zeta * om * x[o2]
+    return r
 
 
-def filter_riccati(ad, c, q, r):
-    """Prior covariance P of ``P = A (P - P C' (C P C' + r)^-1 C P) A' + Q`` by
-    the structure-preserving doubling algorithm on the dual control equation
-    (``A -> A'``, ``B -> C'``), as observer.rs does."""
-    if not (r > 0.0 and math.isfinite(r)):
-        raise ValueError(f"observer measurement noise r = {r} must be finite and > 0")
-    eye = np.eye(4)
-    a = ad.T.copy()
-    g = np.outer(c, c) / r
-    h = q.copy()
-    for _ in range(100):
-        try:
-            w = np.linalg.inv(eye + g @ h)
-        except np.linalg.LinAlgError:
-            raise ValueError("observer Riccati doubling: I + G H is singular") from None
-        a_next = a @ w @ a
-        g_next = g + a @ w @ g @ a.T
-        h_next = h + a.T @ h @ w @ a
-        change = np.abs(h_next - h).max()
-        a, g, h = a_next, g_next, h_next
-        if not np.all(np.isfinite(h)):
-            break
-        if change <= 1e-13 * max(np.abs(h).max(), 1e-300):
-            return (h + h.T) * 0.5
-    raise ValueError("observer Riccati iteration did not converge (is the trim observable?)")
+def noise_intensities(dm):
+    q = np.zeros(N_STATES)
+    q[U], q[W], q[Q] = dm.process
+    q[DU], q[BW], q[BQ] = dm.bias
+    for k, o2 in enumerate((OW2, OQ2)):
+        om = dm.omega[k]
+        q[o2] = 2.0 * dm.zeta * om ** 3 * dm.amplitude[k] ** 2 if om > 0.0 else 0.0
+    return q
 
 
-def reconstruction_gain(model, op, h, q, r, riccati=filter_riccati):
-    """Steady-state Kalman gain (per step, shape (4,)) of the reconstruction
-    linearised at the trim ``op`` (q = b = 0), sampled at h [s], for process
-    noise ``q`` on (w, q, theta, b) and measurement noise ``r`` on the z'
-    innovation. ``riccati(ad, c, Q, r)`` returns the prior covariance."""
-    x0 = np.array([op.w, 0.0, op.theta, 0.0])
-    a = _central_jacobian(lambda x: _reconstruction_rate(model, op.u, x, op.delta), x0, 1e-6)
-    ct, st = math.cos(op.theta), math.sin(op.theta)
-    c = np.array([ct, 0.0, -op.u * ct - op.w * st, 0.0])
-    ah = a * h
-    ad = np.eye(4) + ah + ah @ ah * 0.5          # second-order discretisation
-    p = riccati(ad, c, np.diag(np.asarray(q, dtype=float)), r)
-    pc = p @ c
-    k = pc / (c @ pc + r)
-    if not np.all(np.isfinite(k)):
-        raise ValueError("observer gain is not finite")
-    return k
+def jacobian(model, dm, x, delta, f_p):
+    """Central differences in (u, w, q, theta), the disturbance columns exact."""
+    a = np.zeros((N_STATES, N_STATES))
+    for k in range(4):
+        step = 1e-6 * (1.0 + abs(x[k]))
+        xp, xm = x.copy(), x.copy()
+        xp[k] += step
+        xm[k] -= step
+        a[:, k] = (rates(model, dm, xp, delta, f_p) - rates(model, dm, xm, delta, f_p)) \
+            / (2.0 * step)
+    a[U, DU] = a[W, BW] = a[Q, BQ] = 1.0
+    a[W, OW1], a[Q, OQ1] = dm.on
+    for k, (o1, o2) in enumerate(((OW1, OW2), (OQ1, OQ2))):
+        om = dm.omega[k]
+        a[o1, o2] = 1.0
+        a[o2, o1] = -om * om
+        a[o2, o2] = -2.0 * dm.zeta * om
+    return a
 
 
-class Observer:
-    """Levant observer on z, super-twisting observer on u, model-based
-    reconstruction of (w, q, theta, b) with a constant injection gain."""
+#: Longest step [s] the covariance model is discretised over in one piece.
+COVARIANCE_SUBSTEP = 0.01
 
-    def __init__(self, p, gain, z, u):
-        self.l_z, self.l_u = p["L_z"], p["L_u"]        # [m/s^3]
-        self.max_substep = p["observer_max_substep"]   # [s]
-        self.gain = tuple(float(g) for g in gain)      # [1/s] per unit innovation
-        self.z = [z, 0.0, 0.0]          # z [m], z' [m/s], lumped drift of z'' [m/s^2]
-        self.u = [u, 0.0]               # u [m/s], lumped drift of u' [m/s^2]
-        self.x = [0.0, 0.0, 0.0, 0.0]   # w [m/s], q [rad/s], theta [rad], b [rad/s^2]
 
-    def use_attitude(self, u, theta, q):
-        """Overwrite (q, theta) with sensor values; w from the estimated z'."""
-        c = math.cos(theta)
-        self.x[1] = q
-        self.x[2] = theta
-        if abs(c) > 1e-3:
-            self.x[0] = (self.z[1] + u * math.sin(theta)) / c
+def discretise(a, q, h):
+    """(ad, qd) for the step h (estimator::discretise): fourth-order series
+    and trapezoidal noise over pieces h / 2^k <= 10 ms, then k doublings."""
+    k = min(math.ceil(math.log2(h / COVARIANCE_SUBSTEP)), 60) if h > COVARIANCE_SUBSTEP else 0
+    hs = h / 2.0 ** k
+    ah = a * hs
+    i = np.eye(N_STATES)
+    ad = i + ah @ (i + (ah * 0.5) @ (i + (ah * (1.0 / 3.0)) @ (i + ah * 0.25)))
+    qh = q * (0.5 * hs)
+    qd = ad @ np.diag(qh) @ ad.T + np.diag(qh)
+    for _ in range(k):
+        qd = qd + ad @ qd @ ad.T
+        ad = ad @ ad
+    return ad, qd
 
-    def propagate(self, model, u, z, delta, f_p, h):
-        """Integrate over [t, t + h] with the measured u [m/s], z [m] at t and
-        the commands delta [rad], f_p [N] held; innovations held over the step."""
-        cbrt = math.cbrt(self.l_z)
-        mu1, mu2, mu3 = 6.0 * cbrt, 11.0 * (cbrt * cbrt), 6.0 * self.l_z
-        k1, k2 = 1.5 * math.sqrt(self.l_u), 1.1 * self.l_u
-        e_z = z - self.z[0]
-        e_u = u - self.u[0]
-        x = self.x
-        innovation = self.z[1] - z_dot(u, x[0], x[2])
-        g = self.gain
-        corr = (g[0] * innovation, g[1] * innovation, g[2] * innovation, g[3] * innovation)
-        phi1, phi2, phi3 = signed_power(e_z, 2.0 / 3.0), signed_power(e_z, 1.0 / 3.0), _sign(e_z)
-        psi1, psi2 = signed_power(e_u, 0.5), _sign(e_u)
-        n = int(_fmax(math.ceil(h / self.max_substep), 1.0))
-        hs = h / n
-        g_u = model.g_u
-        w, q, theta, b = x
-        z1, z2, z3 = self.z
-        u1, d = self.u
-        for _ in range(n):
-            hp = model.heave_pitch(u, w, q, theta)
-            w_dot = hp.f_w + hp.g_w * delta
-            u_dot = model.f_u(u, w, q, theta, delta) + g_u * f_p
-            a = z_ddot(u, u_dot, w, w_dot, q, theta)
-            # reconstruction (w, q, theta, b) += rate * hs (rate from the old state)
-            rate_q = hp.f_q + hp.g_q * delta + b
-            w, q, theta, b = (w + (w_dot + corr[0]) * hs, q + (rate_q + corr[1]) * hs,
-                              theta + (q + corr[2]) * hs, b + (0.0 + corr[3]) * hs)
-            z1, z2, z3 = z1 + hs * (z2 + mu1 * phi1), z2 + hs * (z3 + a + mu2 * phi2), \
-                z3 + hs * mu3 * phi3
-            u1, d = u1 + hs * (u_dot + d + k1 * psi1), d + hs * k2 * psi2
-        self.x = [w, q, theta, b]
-        self.z = [z1, z2, z3]
-        self.u = [u1, d]
+
+def predict_state(model, dm, x, delta, f_p, h, max_substep):
+    n = int(_fmax(math.ceil(h / max_substep), 1.0))
+    hs = h / n
+    x = x.copy()
+    for _ in range(n):
+        x = x + rates(model, dm, x, delta, f_p) * hs
+    return x
+
+
+def _apply(x, p, i, y, r):
+    """Scalar Kalman update of state i measured as y with variance r."""
+    pc = p[:, i].copy()
+    k = pc / (pc[i] + r)
+    x = x + k * (y - x[i])
+    p = p - np.outer(k, pc)
+    return x, (p + p.T) * 0.5
+
+
+class Estimator:
+    """The extended Kalman filter of estimator.rs: samples on each sensor's
+    clock ``t0 + k / rate``, applied at the step they belong to (latency) and
+    re-filtered to now; covariance through the Jacobian at the estimate."""
+
+    def __init__(self, p, model, op_x, op_c, h, t0, z, u):
+        self.dm = DisturbanceModel(p)
+        self.ideal = bool(p["ideal_sensors"])
+        self.attitude = bool(p["use_attitude_sensor"])
+        self.channels = [tuple(p[f"{k}_{name}"] for k in ("sigma", "resolution", "rate",
+                                                          "latency"))
+                         for name, _, _ in SENSORS]
+        self.max_substep = p["observer_max_substep"]
+        self.noise = noise_intensities(self.dm)
+        self.a = jacobian(model, self.dm, op_x, *op_c)
+        self.op_x, self.op_c = op_x.copy(), op_c
+        self.h = h
+        self.t0 = t0
+        self.history = []
+        self.last_sample = [-1.0] * 4
+        self.restart(z, u)
+
+    def channel(self, i):
+        return (0.0, 0.0, 0.0, 0.0) if self.ideal else self.channels[i]
+
+    def uses(self, i):
+        return self.attitude or i < 2
+
+    def variance(self, i):
+        sigma, res, _, _ = self.channel(i)
+        floor = SENSORS[i][2]
+        return _fmax(sigma * sigma + res * res / 12.0, floor * floor)
+
+    def max_latency(self):
+        return max([self.channel(i)[3] for i in range(4) if self.uses(i)] + [0.0])
+
+    def restart(self, z, u):
+        self.x = np.zeros(N_STATES)
+        self.x[U], self.x[Z] = u, z
+        self.p = np.diag(np.square(INITIAL_STD))
+        self.history = []
+
+    def redesign(self, model, op_x, op_c):
+        self.a = jacobian(model, self.dm, op_x, *op_c)
+        self.op_x, self.op_c = op_x.copy(), op_c
+
+    def disturbance(self):
+        x, on = self.x, self.dm.on
+        return x[DU], x[BW] + on[0] * x[OW1], x[BQ] + on[1] * x[OQ1]
+
+    def z_dot(self):
+        return z_dot(self.x[U], self.x[W], self.x[THETA])
 
     def is_finite(self):
-        return all(math.isfinite(v) for v in (*self.x, *self.z, *self.u))
+        return bool(np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.p)))
+
+    def _new_sample(self, i, t):
+        _, _, rate, latency = self.channel(i)
+        if rate <= 0.0:
+            return t - latency
+        k = math.floor((t - self.t0) * rate + 1e-9)
+        if k > self.last_sample[i]:
+            self.last_sample[i] = k
+            return self.t0 + k / rate - latency
+        return None
+
+    def update(self, model, t, values):
+        self.history.append({"t": t, "prior": self.x, "p_prior": self.p, "meas": [None] * 4,
+                             "c": (0.0, 0.0), "h": 0.0})
+        keep_after = t - self.max_latency() - self.h * 1.5
+        while len(self.history) > 1 and self.history[1]["t"] <= keep_after:
+            self.history.pop(0)
+        start = len(self.history) - 1
+        for i in range(4):
+            if not self.uses(i):
+                continue
+            tau = self._new_sample(i, t)
+            if tau is None or values[i] is None:
+                continue
+            tol = 1e-9 * _fmax(abs(tau), 1.0)
+            j = 0
+            for idx in range(len(self.history) - 1, -1, -1):
+                if self.history[idx]["t"] <= tau + tol:
+                    j = idx
+                    break
+            self.history[j]["meas"][i] = values[i]
+            start = min(start, j)
+        self._refilter(model, start)
+
+    def _refilter(self, model, start):
+        x, p = self.history[start]["prior"], self.history[start]["p_prior"]
+        last = len(self.history) - 1
+        for j in range(start, last + 1):
+            e = self.history[j]
+            if j > start:
+                e["prior"], e["p_prior"] = x, p
+            for i in range(4):
+                y = e["meas"][i]
+                if y is not None:
+                    x, p = _apply(x, p, SENSORS[i][1], y, self.variance(i))
+            if j < last:
+                x, p = self._predicted(model, x, p, e["c"], e["h"])
+        self.x, self.p = x, p
+
+    def _model_error_noise(self, model, a, x, c):
+        q = np.zeros(N_STATES)
+        mu = self.dm.model_uncertainty
+        if mu <= 0.0:
+            return q
+        step = 1e-6
+        b = (rates(model, self.dm, x, c[0] + step, c[1])
+             - rates(model, self.dm, x, c[0] - step, c[1])) / (2.0 * step)
+        dx = x - self.op_x
+        dd = c[0] - self.op_c[0]
+        for i in (U, W, Q):
+            terms = sum(abs(a[i, j] * dx[j]) for j in range(4)) + abs(b[i] * dd)
+            q[i] = (mu * terms) ** 2 * UNCERTAINTY_CORRELATION
+        return q
+
+    def _predicted(self, model, x, p, c, h):
+        xn = predict_state(model, self.dm, x, c[0], c[1], h, self.max_substep)
+        a = jacobian(model, self.dm, x, *c)
+        ad, qd = discretise(a, self.noise + self._model_error_noise(model, a, x, c), h)
+        return xn, ad @ p @ ad.T + qd
+
+    def propagate(self, model, c, h):
+        self.h = h
+        if self.history:
+            self.history[-1]["c"], self.history[-1]["h"] = c, h
+        self.x, self.p = self._predicted(model, self.x, self.p, c, h)
+
+    def stationary_std(self, rows, h, duration):
+        """What the estimate resolves (Estimator::stationary_std)."""
+        ad, qd = discretise(self.a, self.noise, h)
+        delay = int(round(self.max_latency() / h))
+        p = np.diag(np.square(INITIAL_STD))
+        clocks = [-1.0] * 4
+        steps = int(_fmax(math.ceil(duration / h), 1.0))
+        tail = min(int(math.ceil(1.0 / h)), steps)
+        posteriors = []
+        worst = [0.0] * len(rows)
+        x = np.zeros(N_STATES)
+        for k in range(steps):
+            t = k * h
+            for i in range(4):
+                if not self.uses(i):
+                    continue
+                rate = self.channel(i)[2]
+                if rate <= 0.0:
+                    due = True
+                else:
+                    idx = math.floor(t * rate + 1e-9)
+                    due = idx > clocks[i]
+                    clocks[i] = idx
+                if due:
+                    x, p = _apply(x, p, SENSORS[i][1], 0.0, self.variance(i))
+            posteriors.append(p)
+            if len(posteriors) > delay + 1:
+                posteriors.pop(0)
+            if k + tail >= steps:
+                pd = posteriors[0]
+                for _ in range(len(posteriors) - 1):
+                    pd = ad @ pd @ ad.T + qd
+                for n, row in enumerate(rows):
+                    worst[n] = _fmax(worst[n], math.sqrt(_fmax(row @ pd @ row, 0.0)))
+            p = ad @ p @ ad.T + qd
+        return worst
 
 
 # ---------------------------------------------------------------------------
@@ -501,6 +643,18 @@ def reach(s, c, rho, h, kappa):
     return (math.copysign(magnitude, s) - s) / h
 
 
+def reach_with_layer(s, c, rho, h, kappa, phi):
+    """reach with a boundary layer of half-width phi: linear inside
+    (S' = -c phi^(rho-1) S), the terminal law outside."""
+    if phi > 0.0 and c > 0.0:
+        g = c * _powf(phi, rho - 1.0)
+        b = abs(s)
+        if b <= phi * (1.0 + h * g):
+            magnitude = _fmax(b / (1.0 + h * g), (1.0 - kappa) * b)
+            return (math.copysign(magnitude, s) - s) / h
+    return reach(s, c, rho, h, kappa)
+
+
 # ---------------------------------------------------------------------------
 # Reference shaper (reference.rs)
 # ---------------------------------------------------------------------------
@@ -558,50 +712,74 @@ class Shaper:
 # ---------------------------------------------------------------------------
 
 def operating_point(model, u, u_min):
-    """Level trim at max(u, u_min) as the gain-design point; level and at rest
-    when no trim exists."""
+    """The level trim at max(u, u_min) as the estimator's design state and
+    commands, and its pitch; level and at rest when no trim exists."""
     u_design = _fmax(u, u_min)
+    x = np.zeros(N_STATES)
+    x[U] = u_design
     trim = level_trim(model, u_design)
     if trim is not None and abs(trim[1]) < 1.0:
-        w, theta, delta, _ = trim
-        return OperatingPoint(u_design, w, theta, delta)
-    return OperatingPoint(u_design, 0.0, 0.0, 0.0)
+        w, theta, delta, f_p = trim
+        x[W], x[THETA] = w, theta
+        return x, (delta, f_p), theta
+    return x, (0.0, 0.0), 0.0
 
 
-def observer_gain(model, p, op, riccati=filter_riccati):
-    """Continuous-time injection gain: the per-step Kalman gain / design step."""
-    q = [p["obs_q_w"], p["obs_q_q"], p["obs_q_theta"], p["obs_q_b"]]
-    k = reconstruction_gain(model, op, p["observer_design_step"], q, p["obs_r_zdot"], riccati)
-    return k / p["observer_design_step"]
+def resolution_rows(op, l, alpha):  # noqa: E741
+    """Rows of y = z - l sin(theta), of y' + alpha y and of e_u at op."""
+    u, w, th = op[U], op[W], op[THETA]
+    s, c = math.sin(th), math.cos(th)
+    y = np.zeros(N_STATES)
+    y[Z], y[THETA] = 1.0, -l * c
+    y_dot = np.zeros(N_STATES)
+    y_dot[U], y_dot[W], y_dot[Q], y_dot[THETA] = -s, c, -l * c, -u * c - w * s
+    e_u = np.zeros(N_STATES)
+    e_u[U] = 1.0
+    return [y, y_dot + y * alpha, e_u]
+
+
+def fin_filter(previous, command, omega, h):
+    """The first-order fin-command filter of bandwidth omega [rad/s]."""
+    if omega > 0.0:
+        return previous + (command - previous) * -math.expm1(-omega * h)
+    return command
 
 
 class Controller:
-    """The AuvController: observer, funnels, reference shaper, NTSM speed and
-    depth laws. ``p``: a dict like :data:`CONTROLLER_DEFAULTS`."""
+    """The AuvController: estimator, funnels, reference shaper, NTSM speed and
+    depth laws. ``p``: overrides of :func:`controller_defaults`."""
 
-    def __init__(self, p, m, r, riccati=filter_riccati):
-        self.p = p = {**CONTROLLER_DEFAULTS, **(p or {})}
+    def __init__(self, p, m, r, t0=0.0):
+        self.p = p = {**controller_defaults(), **(p or {})}
         if p["F_P_min"] > p["F_P_max"]:
             raise ValueError("F_P_min is greater than F_P_max")
         self.model = InternalModel(p)
-        self.riccati = riccati
-        op = operating_point(self.model, r.u, p["u_min"])
-        self.observer = Observer(p, observer_gain(self.model, p, op, riccati), m.z, m.u)
-        if p["use_attitude_sensor"]:
-            self.observer.use_attitude(m.u, m.theta, m.q)
+        op, c, theta_trim = operating_point(self.model, r.u, p["u_min"])
+        self.estimator = Estimator(p, self.model, op, c, p["observer_design_step"], t0, m.z, m.u)
+        rows = resolution_rows(op, p["lookahead"], p["alpha_z"])
+        std_y, std_s, std_u = self.estimator.stationary_std(rows, p["observer_design_step"],
+                                                            RESOLUTION_RUN_IN)
+        fs = p["funnel_sigma"]
+        margin = p["arm_margin"]
+        self.speed_funnel = Funnel(p["gamma0_u"], _fmax(p["gamma_inf_u"], fs * std_u), p["a0_u"],
+                                   t0, 0.0, margin)
+        self.depth_funnel = Funnel(p["gamma0_z"], _fmax(p["gamma_inf_z"], fs * std_y), p["a0_z"],
+                                   t0, 0.0, margin)
+        self.layer_z = p["layer_sigma"] * std_s
+        self.layer_u = p["layer_sigma"] * std_u
         self.shaper = (Shaper(p["z_rate_max"], p["shaper_bandwidth"], m.z)
                        if p["shape_reference"] else None)
-        margin = p["arm_margin"]
-        self.speed_funnel = Funnel(p["gamma0_u"], p["gamma_inf_u"], p["a0_u"], 0.0, 0.0, margin)
-        self.depth_funnel = Funnel(p["gamma0_z"], p["gamma_inf_z"], p["a0_z"], 0.0, 0.0, margin)
         self.robust = p["reaching_law"] != 0
         self.armed = False
         self.zeta = 0.0          # integral correction [m]
         self.zeta_rate = 0.0     # [m/s]
-        self.theta_trim = op.theta   # [rad]
+        self.theta_trim = theta_trim   # [rad]
         self.last_refs = r
         self.depth_active = False
         self.breaches = 0
+        self.u_missing = self.z_missing = False
+        self.rearm_speed = self.rearm_depth = False
+        self.last_measurements = m
         self.out = ZERO_OUTPUT
 
     def _transformed(self, funnel, t, e, e_dot):
@@ -614,32 +792,48 @@ class Controller:
         tr = transform(e, e_dot, funnel.eval(t))
         return tr if tr is not None else _FALLBACK
 
+    def _restart_at(self, m):
+        x = self.estimator.x
+
+        def pick(valid, measured, estimate):
+            for v, ok in ((measured, valid), (estimate, True)):
+                if ok and math.isfinite(v):
+                    return v
+            return 0.0
+        self.estimator.restart(pick(m.z_valid, m.z, x[Z]), pick(m.u_valid, m.u, x[U]))
+
     def command(self, t, h, m, r):
         """Commands for [t, t + h] from the measurements m and references r at t
-        (t [s], h [s]); does not advance the observer."""
+        (t [s], h [s]): the estimator takes the samples new at t, the laws act
+        on the estimate; does not advance the estimator."""
         p = self.p
-        model, obs = self.model, self.observer
-        # Speed-reference steps: re-arm, re-trim, re-design the observer gain.
+        model, est = self.model, self.estimator
+        self.rearm_speed |= self.u_missing or not m.u_valid
+        self.rearm_depth |= self.z_missing or not m.z_valid
+        self.u_missing, self.z_missing = not m.u_valid, not m.z_valid
+        values = [m.z if m.z_valid else None, m.u if m.u_valid else None, m.theta, m.q]
+        est.update(model, t, values)
+        self.last_measurements = m
+        if not est.is_finite():
+            self._restart_at(m)
+            est.update(model, t, values)
+
         u_jump = abs(r.u - self.last_refs.u - h * r.u_dot) > p["rearm_threshold_u"]
+        x = est.x
+        u, w, q, theta, z = x[U], x[W], x[Q], x[THETA], x[Z]
+        if u_jump or self.rearm_speed:
+            self.speed_funnel.arm(t, u - r.u, p["arm_margin"])
+        self.rearm_speed = False
         if u_jump:
-            self.speed_funnel.arm(t, m.u - r.u, p["arm_margin"])
-            op = operating_point(model, r.u, p["u_min"])
-            self.theta_trim = op.theta
-            try:
-                obs.gain = tuple(float(g) for g in observer_gain(model, p, op, self.riccati))
-            except ValueError:
-                pass
+            op, c, self.theta_trim = operating_point(model, r.u, p["u_min"])
+            est.redesign(model, op, c)
         z_jump = abs(r.z - self.last_refs.z - 0.5 * h * (r.z_dot + self.last_refs.z_dot)) \
             > p["rearm_threshold_z"]
         self.last_refs = r
 
-        if p["use_attitude_sensor"]:
-            obs.use_attitude(m.u, m.theta, m.q)
-        w, q, theta = obs.x[0], obs.x[1], obs.x[2]
-        z_dot_hat = obs.z[1]
+        z_dot_hat = est.z_dot()
         s_th, c_th = math.sin(theta), math.cos(theta)
-        u_drift = obs.u[1] if p["compensate_drift"] else 0.0
-        z_drift = obs.z[2] if p["compensate_drift"] else 0.0
+        d_u, d_w, d_q = est.disturbance() if p["compensate_drift"] else (0.0, 0.0, 0.0)
 
         # ---- reference ----
         if self.shaper is not None:
@@ -649,26 +843,25 @@ class Controller:
 
         # ---- depth law (eq. 54-67, corrected) ----
         l = p["lookahead"]  # noqa: E741  [m]
-        u_eff = _fmax(m.u, p["u_min"])
-        in_band = abs(m.z - zr) < p["zeta_band"]
-        self.zeta_rate = -p["ki_z"] * (m.z - zr) if in_band else 0.0
+        u_eff = _fmax(u, p["u_min"])
+        in_band = abs(z - zr) < p["zeta_band"]
+        self.zeta_rate = -p["ki_z"] * (z - zr) if in_band else 0.0
         zeta_acc = -p["ki_z"] * (z_dot_hat - zr_dot) if in_band else 0.0
-        # Look-ahead output with trim feed-forward and integral correction [m].
-        y = m.z - l * (s_th - math.sin(self.theta_trim)) - self.zeta
+        y = z - l * (s_th - math.sin(self.theta_trim)) - self.zeta
         y_dot = z_dot_hat - l * c_th * q - self.zeta_rate
-        # Its reference: the point l ahead on the reference path.
         y_d = zr + l / u_eff * zr_dot
         y_d_dot = zr_dot + l / u_eff * zr_ddot
         y_d_ddot = zr_ddot + l / u_eff * zr_dddot
         e_z = y - y_d
         e_z_dot = y_dot - y_d_dot
 
-        active = m.u >= p["u_min"]
+        active = u >= p["u_min"]
         if (not self.armed or (active and not self.depth_active)
-                or (z_jump and self.shaper is None) or u_jump):
+                or (z_jump and self.shaper is None) or u_jump or self.rearm_depth):
             self.depth_funnel.arm(t, e_z, p["arm_margin"])
+        self.rearm_depth = False
         if not self.armed:
-            self.speed_funnel.arm(t, m.u - r.u, p["arm_margin"])
+            self.speed_funnel.arm(t, u - r.u, p["arm_margin"])
             self.armed = True
         self.depth_active = active
 
@@ -677,15 +870,12 @@ class Controller:
         alpha = p["alpha_z"]
         s2 = tz.sigma_dot + alpha * tz.sigma
         c2 = reaching_gain(self.robust, p["k_z"], fz, tz.phi)
-        s2_dot = reach(s2, c2, p["rho_z"], h, p["kappa"])
-        # s2' = F Phi (y'' - y_d'') + Gamma + alpha sigma'  (eq. 62-63)
+        s2_dot = reach_with_layer(s2, c2, p["rho_z"], h, p["kappa"], self.layer_z / fz)
         y_ddot_cmd = y_d_ddot + (s2_dot - tz.gamma - alpha * tz.sigma_dot) / tz.f_phi
-        hp = model.heave_pitch(m.u, w, q, theta)
-        f_q = hp.f_q + obs.x[3]
-        u_dot = (model.f_u(m.u, w, q, theta, self.out.delta) + model.g_u * self.out.f_p
-                 + u_drift)
-        z_ddot_free = z_ddot(m.u, u_dot, w, hp.f_w, q, theta) + z_drift
-        # y'' = f_y + g_y delta (eq. 54-55 for the look-ahead output)
+        hp = model.heave_pitch(u, w, q, theta)
+        f_q = hp.f_q + d_q
+        u_dot = model.f_u(u, w, q, theta, self.out.delta) + model.g_u * self.out.f_p + d_u
+        z_ddot_free = z_ddot(u, u_dot, w, hp.f_w + d_w, q, theta)
         f_y = z_ddot_free - l * (c_th * f_q - s_th * q * q) - zeta_acc
         g_y = c_th * (hp.g_w - l * hp.g_q)
         delta_max = p["delta_max"]
@@ -695,31 +885,29 @@ class Controller:
             delta = 0.0
         if not math.isfinite(delta):
             delta = 0.0
+        delta = fin_filter(self.out.delta, delta, p["fin_bandwidth"], h)
 
         # ---- speed law (eq. 25-40, corrected) ----
-        e_u = m.u - r.u
+        e_u = u - r.u
         tu = self._transformed(self.speed_funnel, t, e_u, 0.0)
         fu = self.speed_funnel.eval(t)
         c1 = reaching_gain(self.robust, p["k_u"], fu.f, tu.phi)
-        s0_dot = reach(tu.sigma, c1, p["rho_u"], h, p["kappa"])
-        # S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd
+        s0_dot = reach_with_layer(tu.sigma, c1, p["rho_u"], h, p["kappa"], self.layer_u / fu.f)
         sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi
-        f_u = model.f_u(m.u, w, q, theta, delta) + u_drift
-        # eq. (40) with + u_d'
+        f_u = model.f_u(u, w, q, theta, delta) + d_u
         f_p = _clamp((sigma_dot_cmd + r.u_dot - f_u) / model.g_u, p["F_P_min"], p["F_P_max"])
         if not math.isfinite(f_p):
             f_p = 0.0
 
-        self.out = Output(f_p, delta, w, q, theta, z_dot_hat, zr, e_u, fu.f, e_z, fz,
+        self.out = Output(f_p, delta, w, q, theta, z_dot_hat, u, z, zr, e_u, fu.f, e_z, fz,
                           active, self.breaches)
         return self.out
 
-    def propagate(self, m, r, h):
-        """Advance observer, integral and shaper over [t, t + h], commands held."""
-        obs = self.observer
-        obs.propagate(self.model, m.u, m.z, self.out.delta, self.out.f_p, h)
-        if not obs.is_finite():
-            self.observer = Observer(self.p, obs.gain, m.z, m.u)
+    def propagate(self, r, h):
+        """Advance estimator, integral and shaper over [t, t + h], commands held."""
+        self.estimator.propagate(self.model, (self.out.delta, self.out.f_p), h)
+        if not self.estimator.is_finite():
+            self._restart_at(self.last_measurements)
         limit = self.p["zeta_max"]
         self.zeta = _clamp(self.zeta + h * self.zeta_rate, -limit, limit)
         if self.shaper is not None:
@@ -729,10 +917,10 @@ class Controller:
         """command then propagate: the commands for [t, t + h] and the
         estimates propagated to t + h."""
         self.command(t, h, m, r)
-        self.propagate(m, r, h)
-        obs = self.observer
-        self.out = self.out._replace(w_hat=obs.x[0], q_hat=obs.x[1], theta_hat=obs.x[2],
-                                     z_dot_hat=obs.z[1])
+        self.propagate(r, h)
+        x = self.estimator.x
+        self.out = self.out._replace(u_hat=x[U], w_hat=x[W], q_hat=x[Q], theta_hat=x[THETA],
+                                     z_hat=x[Z], z_dot_hat=self.estimator.z_dot())
         return self.out
 
 
@@ -771,17 +959,18 @@ SIGNALS = ("t", "u", "w", "q", "theta", "z", "x", "Z_H", "M_P", "F_P", "delta", 
 
 
 def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller_params=None,
-             plant_start=None, u_ref=2.0, z_ref=20.0, coupling="gauss-seidel",
-             riccati=filter_riccati):
+             plant_start=None, u_ref=2.0, z_ref=20.0, coupling="gauss-seidel", valid=None):
     """Run the closed loop from t = 0 to t_end [s] with communication step h [s].
 
     ``disturbed``: Z_H = 0.3 sin t [N], M_P = 0.2 cos 1.5t [N m] on the plant
     (the ``disturbed`` scenario); ``plant_params``: overrides of the plant's
     Table 1 values (:func:`auvsim.reference.params`); ``controller_params``:
-    overrides of :data:`CONTROLLER_DEFAULTS`; ``plant_start``: overrides of
+    overrides of :func:`controller_defaults` (default: the paper's setting,
+    ``ideal_sensors``, as the scenarios); ``plant_start``: overrides of
     :data:`PLANT_START`; ``u_ref`` [m/s], ``z_ref`` [m]: constant references;
     ``coupling``: ``"gauss-seidel"`` (controller first, as the scenarios) or
-    ``"jacobi"``.
+    ``"jacobi"``; ``valid``: ``t -> (u_valid, z_valid)`` (sensor dropouts,
+    the controller's Boolean inputs; default always valid).
 
     Returns a dict of NumPy arrays of length ``n + 1`` (n = t_end / h), one per
     name in :data:`SIGNALS`, sampled at the communication points ``t_k = k h``:
@@ -804,12 +993,14 @@ def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller
             return 0.3 * math.sin(t), 0.2 * math.cos(1.5 * t)
         return 0.0, 0.0
 
-    def measure(x):
-        return Measurements(float(x[0]), float(x[4]), float(x[3]), float(x[2]))
+    def measure(x, t=0.0):
+        u_valid, z_valid = valid(t) if valid is not None else (True, True)
+        return Measurements(float(x[0]), float(x[4]), float(x[3]), float(x[2]), u_valid, z_valid)
 
     refs = References(u_ref, 0.0, z_ref, 0.0, 0.0)
     m = measure(x)
-    ctrl = Controller(controller_params, m, refs, riccati)
+    ctrl = Controller({"ideal_sensors": True} if controller_params is None else controller_params,
+                      m, refs)
     # Initial outputs: the command at t0 on a copy (fmu-controller initialize).
     out = copy.deepcopy(ctrl).command(0.0, ctrl.p["observer_design_step"], m, refs)
 
@@ -834,7 +1025,7 @@ def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller
         t = k * h        # the master's communication point
         zh, mp = disturbances(t)
         applied = out    # Jacobi: the plant gets the command of the previous point
-        out = ctrl.step(clock, hm, measure(x), refs)
+        out = ctrl.step(clock, hm, measure(x, t), refs)
         clock += hm
         if not jacobi:
             applied = out

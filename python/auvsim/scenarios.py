@@ -17,11 +17,16 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
   plant with other variable and parameter names;
 * ``vehicle-ideal``, ``vehicle-thruster``, ``vehicle-sensor``,
-  ``vehicle-realistic``, ``vehicle-realistic-tuned``: four FMUs (controller -> AuvThruster -> plant ->
+  ``vehicle-realistic``, ``vehicle-ahrs``: four FMUs (controller -> AuvThruster -> plant ->
   AuvDepthSensor -> controller) with ideal devices (equal to ``disturbed``),
   the thruster's lag and limits, the sensor's noise, resolution, sampling and
-  latency, both, and both with the controller tuned for measured depth
-  (issue #6).
+  latency, both, and both with the controller using the sensor's AHRS
+  channels (issues #6, #11), all with the controller's default parameters
+  (which describe the default AuvDepthSensor; ``ideal_sensors`` where the
+  sensor is ideal);
+* ``baseline-lqg``, ``baseline-lqg-wave``, ``baseline-pid``,
+  ``baseline-lqg-wave-ahrs``: the same realistic vehicle with the textbook
+  AuvBaseline controller (python/baseline) in place of AuvController.
 
 Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
@@ -39,6 +44,16 @@ from .master import CoSimulation, Fmu, Signal
 PLANT_STATES = ["u", "w", "q", "theta", "z", "x"]
 CONTROLLER_OUTPUTS = ["F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat", "z_d", "e_u",
                       "funnel_u", "e_z", "funnel_z", "funnel_breaches"]
+
+#: The paper's setting for the controller: exact measurements at every
+#: communication point (its defaults describe the default AuvDepthSensor).
+PAPER_SENSORS = {"ideal_sensors": True}
+
+#: The same as Real parameters (a channel with every setting 0 is exact at
+#: every communication point, which is what ``ideal_sensors`` means): for
+#: SSP parameter sets, which carry Real values only.
+PAPER_SENSOR_REALS = {f"{k}_{c}": 0.0 for c in ("z", "u")
+                      for k in ("sigma", "resolution", "rate", "latency")}
 
 #: The closed loop: commands to the plant, measurements (and, for an AUV
 #: with an attitude sensor, theta and q) to the controller.
@@ -64,31 +79,26 @@ VEHICLE_LOOP = [
     "controller.delta -> plant.delta",
     "plant.z -> sensor.z_true",
     "plant.u -> sensor.u_true",
+    "plant.theta -> sensor.theta_true",
+    "plant.q -> sensor.q_true",
     "sensor.z_meas -> controller.z",
     "sensor.u_meas -> controller.u",
+    "sensor.theta_meas -> controller.theta_meas",
+    "sensor.q_meas -> controller.q_meas",
 ]
 VEHICLE_ORDER = ["controller", "thruster", "plant", "sensor"]
 THRUSTER_OUTPUTS = ["thrust", "rpm", "rpm_cmd"]
-SENSOR_OUTPUTS = ["z_meas", "u_meas"]
+SENSOR_OUTPUTS = ["z_meas", "u_meas", "theta_meas", "q_meas"]
 
 #: Ideal devices: the four-FMU loop then equals the two-FMU loop bit for bit.
 IDEAL_DEVICES = {"thruster": {"ideal": True}, "sensor": {"ideal": True}}
 
-#: Controller settings for the measured depth and speed of the default
-#: sensor and the thruster's lag (docs/devices.md): a slower, model-trusting
-#: reconstruction (obs_r_zdot), wider funnels that contain the noise, a
-#: slower reaching law, a gentler speed observer, no feed-forward of the
-#: depth observer's (noisy) drift estimate. Found by two seeded random
-#: searches over twelve parameters (the worst of 3, then of 5, noise seeds
-#: per draw), rounded, then drift feed-forward off and a stronger integral,
-#: checked over 40 noise seeds.
-MEASURED_TUNING = {
-    "obs_r_zdot": 1.0, "obs_q_q": 0.0036, "obs_q_b": 0.0002, "L_u": 0.021,
-    "gamma_inf_z": 0.365, "gamma0_z": 0.73, "a0_z": 0.1, "alpha_z": 0.5, "lookahead": 0.94, "ki_z": 0.02,
-    "compensate_drift": False,
-    "gamma_inf_u": 0.089, "a0_u": 0.9, "kappa": 0.0264,
-}
+#: What the textbook baseline (python/baseline/AuvBaseline.py) outputs.
+BASELINE_OUTPUTS = ["F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_hat", "z_d"]
 
+#: The baseline archive (built by ``python -m auvsim export``) and its designs.
+BASELINE_FMU = "baseline/AuvBaseline.fmu"
+BASELINE_DESIGNS = {"lqg": 0, "lqg-wave": 1, "pid": 2}
 
 @dataclass
 class System:
@@ -179,7 +189,8 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
             signals["controller"]["z_ref"] = lambda t: 20.0
         if disturbed:
             signals["plant"] = paper_disturbances()
-        start = {"plant": dict(plant_start or {}), "controller": dict(controller_start or {})}
+        start = {"plant": dict(plant_start or {}),
+                 "controller": {**PAPER_SENSORS, **(controller_start or {})}}
         if depth_profile:
             start["controller"]["shape_reference"] = False
         record = {"plant": PLANT_STATES + ["Z_H", "M_P"],
@@ -188,11 +199,13 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
     return build
 
 
-def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=True):
+def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=True,
+             controller: str = "AuvController.fmu"):
     """The four-FMU loop with the paper's references; ``devices`` holds the
-    thruster's and the sensor's start values."""
+    thruster's and the sensor's start values; ``controller`` is the
+    controller archive in ``dist/`` (AuvController, or the baseline)."""
     def build(dist: Path) -> System:
-        fmus = {"controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
+        fmus = {"controller": dist / controller, "thruster": dist / "AuvThruster.fmu",
                 "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
         signals = {"controller": {"u_ref": lambda t: 2.0, "z_ref": lambda t: 20.0}}
         if disturbed:
@@ -200,8 +213,9 @@ def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=T
         start = {"controller": dict(controller_start or {}), "plant": dict(plant_start or {}),
                  "thruster": dict(devices.get("thruster", {})),
                  "sensor": dict(devices.get("sensor", {}))}
+        outputs = CONTROLLER_OUTPUTS if controller == "AuvController.fmu" else BASELINE_OUTPUTS
         record = {"plant": PLANT_STATES + ["F_P", "Z_H", "M_P"],
-                  "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref", "u", "z"],
+                  "controller": outputs + ["u_ref", "z_ref", "u", "z"],
                   "thruster": THRUSTER_OUTPUTS + ["F_demand"], "sensor": SENSOR_OUTPUTS}
         return System(fmus, VEHICLE_LOOP, VEHICLE_ORDER, start, signals, record)
     return build
@@ -262,7 +276,8 @@ def third_party_system(controller: Path, vehicle: Path) -> System:
     from fmpy import read_model_description
     starts = {v.name: float(v.start) for v in read_model_description(str(vehicle)).modelVariables
               if v.causality == "parameter"}
-    controller_start = {ours: starts[theirs] for ours, theirs in THIRD_PARTY_PARAMETERS.items()}
+    controller_start = {**PAPER_SENSORS,
+                        **{ours: starts[theirs] for ours, theirs in THIRD_PARTY_PARAMETERS.items()}}
     record = {"vehicle": [k.split(".", 1)[1] for k in THIRD_PARTY_ALIASES],
               "controller": CONTROLLER_OUTPUTS + ["u_ref", "z_ref"]}
     return System({"controller": controller, "vehicle": vehicle},
@@ -327,10 +342,10 @@ SCENARIOS: dict[str, Scenario] = {
                  "with other variable and parameter names, mapped by tables", 90.0,
                  _third_party, LOOP_PLOTS, closed_loop=True, aliases=THIRD_PARTY_ALIASES),
         Scenario("vehicle-ideal", "Four FMUs, ideal thruster and sensor, disturbances: "
-                 "equals `disturbed` bit for bit", 90.0, _vehicle(IDEAL_DEVICES),
+                 "equals `disturbed` bit for bit", 90.0, _vehicle(IDEAL_DEVICES, PAPER_SENSORS),
                  LOOP_PLOTS + ["devices"], closed_loop=True),
         Scenario("vehicle-thruster", "Four FMUs: thruster lag and limits, ideal sensor, "
-                 "disturbances", 90.0, _vehicle({"sensor": {"ideal": True}}),
+                 "disturbances", 90.0, _vehicle({"sensor": {"ideal": True}}, PAPER_SENSORS),
                  LOOP_PLOTS + ["devices"], closed_loop=True),
         Scenario("vehicle-sensor", "Four FMUs: realistic sensor (noise, resolution, 10/5 Hz, "
                  "latency), ideal thruster, disturbances, default controller", 90.0,
@@ -339,9 +354,20 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario("vehicle-realistic", "Four FMUs: thruster lag and realistic sensor, "
                  "disturbances, default controller", 90.0, _vehicle({}),
                  LOOP_PLOTS + ["devices"], closed_loop=True),
-        Scenario("vehicle-realistic-tuned", "Four FMUs: thruster lag and realistic sensor, "
-                 "disturbances, controller tuned for measured depth", 90.0,
-                 _vehicle({}, MEASURED_TUNING), LOOP_PLOTS + ["devices"], closed_loop=True),
+        Scenario("vehicle-ahrs", "Four FMUs: thruster lag and realistic sensor, the "
+                 "controller also using the sensor's AHRS (pitch, pitch rate), disturbances",
+                 90.0, _vehicle({}, {"use_attitude_sensor": True}), LOOP_PLOTS + ["devices"],
+                 closed_loop=True),
+        *[Scenario(f"baseline-{name}", f"Four FMUs: the realistic vehicle with the textbook "
+                   f"baseline controller AuvBaseline (design {name})", 90.0,
+                   _vehicle({}, {"design": design}, controller=BASELINE_FMU),
+                   ["speed", "depth", "controls"], closed_loop=True)
+          for name, design in BASELINE_DESIGNS.items()],
+        Scenario("baseline-lqg-wave-ahrs", "Four FMUs: the realistic vehicle with AuvBaseline's "
+                 "LQG with wave states, using the AHRS", 90.0,
+                 _vehicle({}, {"design": 1, "use_attitude_sensor": True},
+                          controller=BASELINE_FMU),
+                 ["speed", "depth", "controls"], closed_loop=True),
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",
@@ -364,8 +390,9 @@ SCENARIOS: dict[str, Scenario] = {
 #: signal sources, so the disturbances of the robustness scenarios are not
 #: part of the archive.
 SSP_PARAMETER_SETS = {
-    "nominal": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0}},
-    "hydro-0.8": {"controller": {"u_ref": 2.0, "z_ref": 20.0},
+    "nominal": {"controller": {"u_ref": 2.0, "z_ref": 20.0, **PAPER_SENSOR_REALS},
+                "plant": {"u0": 1.0}},
+    "hydro-0.8": {"controller": {"u_ref": 2.0, "z_ref": 20.0, **PAPER_SENSOR_REALS},
                   "plant": {"u0": 1.0, **scaled_plant(0.8, "hydro")}},
 }
 
@@ -375,14 +402,18 @@ SSP_PARAMETER_SETS = {
 #: Every component lists its bindings in set order and libcosim applies each
 #: component's first binding, so the default set names the sensor's
 #: defaults explicitly.
-_SENSOR_OFF = {f"{k}_{c}": 0.0 for c in "zu" for k in ("sigma", "resolution", "rate", "latency")}
+#: In ``sensor-off`` the controller is told so through the same settings
+#: (all 0: exact measurements at every communication point, which is what
+#: its ``ideal_sensors`` switch means too).
+_SENSOR_OFF = {f"{k}_{c}": 0.0 for c in ("z", "u", "theta", "q")
+               for k in ("sigma", "resolution", "rate", "latency")}
 _SENSOR_DEFAULTS = {"sigma_z": 0.01, "resolution_z": 0.01, "rate_z": 10.0, "latency_z": 0.05,
                     "sigma_u": 0.005, "resolution_u": 0.001, "rate_u": 5.0, "latency_u": 0.1}
 VEHICLE_SSP_PARAMETER_SETS = {
-    "realistic": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0},
-                  "sensor": _SENSOR_DEFAULTS},
-    "sensor-off": {"controller": {"u_ref": 2.0, "z_ref": 20.0}, "plant": {"u0": 1.0},
-                   "sensor": _SENSOR_OFF},
+    "realistic": {"controller": {"u_ref": 2.0, "z_ref": 20.0, **_SENSOR_DEFAULTS},
+                  "plant": {"u0": 1.0}, "sensor": _SENSOR_DEFAULTS},
+    "sensor-off": {"controller": {"u_ref": 2.0, "z_ref": 20.0, **_SENSOR_OFF},
+                   "plant": {"u0": 1.0}, "sensor": _SENSOR_OFF},
 }
 
 #: What the container FMU (dist/AuvClosedLoop.fmu) exposes.

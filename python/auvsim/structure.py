@@ -21,6 +21,7 @@ The XML is built with lxml's element API, never by string concatenation.
 from __future__ import annotations
 
 import shutil
+import os
 import subprocess
 import sys
 import zipfile
@@ -226,6 +227,13 @@ def write_osp(system, directory: Path, initial_values: dict[str, dict], step: fl
     return directory
 
 
+def _start_text(value) -> str:
+    """A start value as fmucontainer's configuration spells it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
 def write_container(system, path: Path, expose_inputs: dict[str, str],
                     expose_outputs: list[str], step: float) -> Path:
     """The closed loop packed as one FMU with fmu-manipulation-toolbox's
@@ -259,6 +267,10 @@ def write_container(system, path: Path, expose_inputs: dict[str, str],
                   for name, t in expose_inputs.items()],
         "output": [[fname[o.split(".")[0]], o.split(".", 1)[1], o.split(".", 1)[1]]
                    for o in expose_outputs],
+        # The system's start values (e.g. the controller's ideal_sensors)
+        # travel with the container.
+        "start": [[fname[n], var, _start_text(value)]
+                  for n, values in system.start_values.items() for var, value in values.items()],
     }
     fmucontainer = Path(sys.executable).with_name("fmucontainer")
     with tempfile.TemporaryDirectory() as tmp:
@@ -275,13 +287,32 @@ def write_container(system, path: Path, expose_inputs: dict[str, str],
     return path
 
 
-def build_third_party(out: Path) -> Path:
-    """Build the PythonFMU RemusVehicle into ``out``."""
+def _pythonfmu(script: Path, out: Path, extra: list[Path] = ()) -> Path:
+    """``pythonfmu build`` of ``script`` (with ``extra`` project files) into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     pythonfmu = Path(sys.executable).with_name("pythonfmu")
-    source = Path(__file__).resolve().parents[2] / "python" / "thirdparty" / "RemusVehicle.py"
-    run = subprocess.run([str(pythonfmu), "build", "-f", str(source), "-d", str(out),
-                          "--no-external-tool"], capture_output=True, text=True)
+    # The script is imported at build time: its own folder and the project's
+    # python/ (for auvsim.reference) on the path.
+    root = Path(__file__).resolve().parents[2] / "python"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(script.parent), str(root)])}
+    run = subprocess.run([str(pythonfmu), "build", "-f", str(script), "-d", str(out),
+                          "--no-external-tool", *map(str, extra)], capture_output=True, text=True,
+                         env=env)
     if run.returncode != 0:
         raise RuntimeError(f"pythonfmu build failed:\n{run.stdout}\n{run.stderr}")
-    return out / "RemusVehicle.fmu"
+    return out / f"{script.stem}.fmu"
+
+
+def build_third_party(out: Path) -> Path:
+    """Build the PythonFMU RemusVehicle into ``out``."""
+    root = Path(__file__).resolve().parents[2] / "python"
+    return _pythonfmu(root / "thirdparty" / "RemusVehicle.py", out)
+
+
+def build_baseline(out: Path) -> Path:
+    """Build the PythonFMU AuvBaseline (the textbook controllers of
+    python/baseline) into ``out``, with the independent plant model it
+    linearises as a resource."""
+    root = Path(__file__).resolve().parents[2] / "python"
+    return _pythonfmu(root / "baseline" / "AuvBaseline.py", out,
+                      [root / "baseline" / "baseline_control.py", root / "auvsim" / "reference.py"])

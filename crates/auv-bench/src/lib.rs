@@ -155,13 +155,8 @@ pub const PAPER_PARAMS: ControllerParams = {
 
 /// A controller as the native closed loop starts it.
 pub fn native_controller() -> Controller {
-    Controller::new(
-        PAPER_PARAMS,
-        &measured(&LOOP_START),
-        &REFS,
-        0.0,
-    )
-    .unwrap_or_else(|e| panic!("{e}"))
+    Controller::new(PAPER_PARAMS, &measured(&LOOP_START), &REFS, 0.0)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Step `c` through the recorded measurements; returns the sum of the fin

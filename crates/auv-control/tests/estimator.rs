@@ -138,12 +138,17 @@ fn expm<const K: usize>(m: &SMatrix<f64, K, K>) -> SMatrix<f64, K, K> {
 }
 
 /// Van Loan's exact discretisation: `(exp(A h), int_0^h exp(A s) Q exp(A' s) ds)`.
-fn van_loan(a: &SMatrix<f64, N, N>, q: &Vector, h: f64) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
+fn van_loan(
+    a: &SMatrix<f64, N, N>,
+    q: &Vector,
+    h: f64,
+) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
     let mut big = SMatrix::<f64, 24, 24>::zeros();
     big.fixed_view_mut::<N, N>(0, 0).copy_from(&(-a * h));
     big.fixed_view_mut::<N, N>(0, N)
         .copy_from(&(SMatrix::<f64, N, N>::from_diagonal(q) * h));
-    big.fixed_view_mut::<N, N>(N, N).copy_from(&(a.transpose() * h));
+    big.fixed_view_mut::<N, N>(N, N)
+        .copy_from(&(a.transpose() * h));
     let e = expm(&big);
     let ad = e.fixed_view::<N, N>(N, N).transpose();
     (ad, ad * e.fixed_view::<N, N>(0, N))
@@ -158,7 +163,9 @@ fn discretisation_matches_van_loan() {
     let (x, c) = trim();
     let a = jacobian(&m, &DM, &x, c);
     let mut q = Vector::zeros();
-    q.iter_mut().enumerate().for_each(|(i, v)| *v = 1e-4 * (1.0 + i as f64));
+    q.iter_mut()
+        .enumerate()
+        .for_each(|(i, v)| *v = 1e-4 * (1.0 + i as f64));
     for h in [0.01, 0.5] {
         let fast = discretise(&a, &q, h);
         let (ad, qd) = van_loan(&a, &q, h);

@@ -459,10 +459,11 @@ class PidCascade(_Base):
 #: The designs' tuning. Found by seeded random searches over Bryson-rule
 #: scales (the maximum acceptable value of each weighted quantity) and the
 #: filter's noise intensities, on the realistic four-FMU vehicle with the
-#: paper's disturbances (2 noise seeds per draw, 220 draws for the LQG
-#: designs, 120 for the PID cascade), scored by RMS depth error at a fin
-#: standard deviation of at most 4.5 deg: the same kind of search, on the
-#: same harness, as AuvController's defaults (docs/controller.md, "Baselines").
+#: paper's disturbances (2 noise seeds per draw; 220 draws for the LQG
+#: designs, 160 for the PID cascade: a global search, then one round around
+#: the best), scored by the RMS depth error at a fin standard deviation of
+#: at most 4.5 deg: the same kind of search as AuvController's defaults
+#: (docs/controller.md §13), which were also scored on plant-model errors.
 #: LQR scales: z [m], integral [m s], theta [rad], q [rad/s], fin [rad],
 #: fin rate [rad/s]; Kalman: random-walk intensity of the pitch acceleration
 #: (heave: a tenth), oscillator amplitude factor and damping, white
@@ -472,8 +473,8 @@ TUNING = {
             qb=9.0e-06, amp=0.304, zeta=0.103, qp=3.18e-05),
     1: dict(z=0.142, integral=0.428, theta=0.948, q=0.982, fin=0.166, rate=4.96,
             qb=1.42e-07, amp=1.65, zeta=0.0147, qp=7.43e-07),
-    2: dict(kp_z=0.1, ki_z=0.005, theta_max=math.radians(30), kp_t=3.0, kd_t=1.5, ki_t=0.0,
-            qb=9.0e-06, qp=3.18e-05),
+    2: dict(kp_z=0.0936, ki_z=0.00185, theta_max=math.radians(30), kp_t=4.32, kd_t=0.748,
+            ki_t=0.0019, qb=2.66e-07, qp=8.27e-06),
 }
 
 #: The paper's disturbance frequencies (heave 1 rad/s, pitch 1.5 rad/s),

@@ -4,7 +4,9 @@
 # (dist/AuvClosedLoop.ssp, dist/osp/, dist/AuvVehicle.ssp, dist/osp-vehicle/,
 # the container FMU, the third-party plant), run every scenario through the
 # fmpy-based master and write CSV and PNG plots to out/, then run the
-# 1000-draw Monte-Carlo campaign on a local Dask cluster (out/campaign/).
+# 1000-draw Monte-Carlo campaign on a local Dask cluster with the paper's
+# exact measurements (out/campaign/), with the realistic devices
+# (out/campaign-realistic/) and with the AHRS too (out/campaign-ahrs/).
 # Extra arguments are passed to `python -m auvsim run` (e.g. scenario names).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -14,3 +16,7 @@ cargo build --release --quiet -p auv-bench --bin auv-campaign
 PYTHONPATH=python .venv/bin/python -m auvsim export
 PYTHONPATH=python .venv/bin/python -m auvsim run "$@"
 PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress
+PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress \
+    --realistic --out out/campaign-realistic
+PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress \
+    --realistic --ahrs --out out/campaign-ahrs

@@ -46,18 +46,25 @@ def _finish(fig, ax, title, path):
     plt.close(fig)
 
 
+def _column(data, name):
+    """``data[name]``, or None for a controller without that output (the
+    textbook baselines have no funnels)."""
+    return data[name] if name in data.dtype.names else None
+
+
 def speed(data, title, path):
     """Paper Fig. 2: forward speed with its funnel around u_d (whole run and
     the first 5 s)."""
     t = data["time"]
-    u, u_ref, f = data["plant.u"], data["controller.u_ref"], data["controller.funnel_u"]
+    u, u_ref, f = data["plant.u"], data["controller.u_ref"], _column(data, "controller.funnel_u")
     fig, ax = plt.subplots(1, 2, figsize=(11, 4), width_ratios=[2, 1])
     for a, end in zip(ax, (t[-1], min(5.0, t[-1]))):
         k = t <= end
         a.plot(t[k], u[k], label="u")
         a.plot(t[k], u_ref[k], "k--", label="u_d")
-        a.fill_between(t[k], (u_ref - f)[k], (u_ref + f)[k], color="C0", alpha=0.12,
-                       label="funnel u_d +/- F_u")
+        if f is not None:
+            a.fill_between(t[k], (u_ref - f)[k], (u_ref + f)[k], color="C0", alpha=0.12,
+                           label="funnel u_d +/- F_u")
         a.set_xlabel("t [s]")
         a.set_ylim(min(u.min(), 0.8) - 0.1, max(u.max(), 2.0) + 0.2)
     ax[0].set_ylabel("u [m/s]")
@@ -71,19 +78,21 @@ def depth(data, title, path):
     error drawn around the tracked reference."""
     t = data["time"]
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True, height_ratios=[3, 1])
-    z_d = data["controller.z_d"]
+    z_d, f = data["controller.z_d"], _column(data, "controller.funnel_z")
     ax[0].plot(t, data["plant.z"], label="z")
     ax[0].plot(t, z_d, "k--", label="z_d (tracked reference)")
-    ax[0].fill_between(t, z_d - data["controller.funnel_z"], z_d + data["controller.funnel_z"],
-                       color="C0", alpha=0.15, label="z_d +/- F_z")
+    if f is not None:
+        ax[0].fill_between(t, z_d - f, z_d + f, color="C0", alpha=0.15, label="z_d +/- F_z")
     ax[0].invert_yaxis()
     ax[0].set_ylabel("depth [m] (down)")
     ax[0].legend(loc="upper right")
     ax[1].plot(t, data["plant.z"] - z_d, label="z - z_d")
-    ax[1].plot(t, data["controller.e_z"], label="e_z (look-ahead)")
-    ax[1].plot(t, data["controller.funnel_z"], "k:", label="+/- F_z")
-    ax[1].plot(t, -data["controller.funnel_z"], "k:")
-    lim = 1.5 * max(float(abs(data["controller.e_z"]).max()), 0.05)
+    e = _column(data, "controller.e_z")
+    if e is not None and f is not None:
+        ax[1].plot(t, e, label="e_z (look-ahead)")
+        ax[1].plot(t, f, "k:", label="+/- F_z")
+        ax[1].plot(t, -f, "k:")
+    lim = 1.5 * max(float(abs(data["plant.z"] - z_d if e is None else e).max()), 0.05)
     ax[1].set_ylim(-lim, lim)
     ax[1].set_xlabel("t [s]")
     ax[1].set_ylabel("error [m]")

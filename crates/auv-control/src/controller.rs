@@ -589,6 +589,16 @@ impl Controller {
             self.restart_at(*m);
             self.estimator.update(&self.model, t, m.values());
         }
+        // Depth control engaging (the speed reached `u_min` after the first
+        // command): below `u_min` the fin has no authority and the pitch
+        // states are not observable from depth, so what the estimate holds
+        // there (e.g. after a master's zero inputs before its first
+        // exchange) is not trusted; it starts again, level, at the measured
+        // depth and speed (docs/controller.md §3).
+        if self.armed && !self.depth_active && self.estimator.state()[Ix::U as usize] >= p.u_min {
+            self.restart_at(*m);
+            self.estimator.update(&self.model, t, m.values());
+        }
 
         // Speed-reference steps: re-arm, re-trim, re-linearise the estimator.
         let u_jump = (r.u - self.last_refs.u - h * r.u_dot).abs() > p.rearm_threshold_u;

@@ -1,5 +1,6 @@
-"""The packaged archives themselves: ZIP layout, exported symbols, glibc
-requirement, and silence on stdout/stderr."""
+"""The packaged archives themselves (every FMU the workspace builds): ZIP
+layout, the model.png icon, exported symbols, glibc requirement, and
+silence on stdout/stderr."""
 
 import pathlib
 import re
@@ -9,6 +10,7 @@ import textwrap
 import zipfile
 
 import pytest
+from project_fmus import project_fmus
 
 #: The 25 common and 9 Co-Simulation functions of FMI 2.0 (§2.1, §4.2).
 FMI2_CS_FUNCTIONS = sorted("""
@@ -26,9 +28,12 @@ fmi2GetBooleanStatus fmi2GetStringStatus
 MAX_GLIBC = (2, 34)
 
 
-@pytest.fixture(params=["AuvPlant", "AuvController"])
-def fmu(request, plant_fmu, controller_fmu):
-    return {"AuvPlant": plant_fmu, "AuvController": controller_fmu}[request.param], request.param
+FMUS = project_fmus()
+
+
+@pytest.fixture(params=FMUS, ids=[p.stem for p in FMUS])
+def fmu(request):
+    return request.param, request.param.stem
 
 
 def test_zip_layout(fmu):
@@ -37,13 +42,31 @@ def test_zip_layout(fmu):
         infos = z.infolist()
         names = sorted(i.filename for i in infos)
         assert names == sorted(["modelDescription.xml", f"binaries/linux64/{ident}.so",
-                                "documentation/index.html"])
+                                "documentation/index.html", "model.png"])
         for i in infos:
             assert "\\" not in i.filename and i.filename.isascii()
             assert i.compress_type in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
             assert i.extract_version <= 20, "no ZIP64 or newer features"
             assert i.flag_bits & 0x1 == 0, "not encrypted"
         assert z.testzip() is None
+
+
+def test_model_png_is_a_128_pixel_icon_of_its_own(fmu, tmp_path):
+    """FMI 2.0 §2.3: `model.png` at the archive root, the model's icon; read
+    by an independent decoder (matplotlib's PNG reader)."""
+    import matplotlib.image as mpimg
+    import numpy as np
+    path, ident = fmu
+    with zipfile.ZipFile(path) as z:
+        z.extract("model.png", tmp_path)
+    img = mpimg.imread(tmp_path / "model.png")
+    assert img.shape == (128, 128, 4)
+    assert img[64, 64, 3] == 1.0 and img[0, 0, 3] < 0.5, "opaque tile, transparent corners"
+    assert len(np.unique(img.reshape(-1, 4), axis=0)) > 20, "drawn, not uniform"
+    others = [p for p in FMUS if p != path]
+    for other in others:
+        with zipfile.ZipFile(other) as z:
+            assert z.read("model.png") != (tmp_path / "model.png").read_bytes(), other.stem
 
 
 def _extract_so(path, ident, tmp_path):
@@ -114,3 +137,15 @@ def test_nothing_is_printed_by_the_fmu(fmu):
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert run.stdout == "" and run.stderr == ""
+
+
+def test_default_experiment_carries_the_designed_step(exported):
+    """Every FMU the project ships, the PythonFMUs included, declares the
+    10 ms communication step it is designed for (issue #12)."""
+    from fmpy import read_model_description
+    paths = FMUS + [exported / "baseline" / "AuvBaseline.fmu",
+                    exported / "thirdparty" / "RemusVehicle.fmu"]
+    for path in paths:
+        d = read_model_description(str(path)).defaultExperiment
+        assert d is not None and float(d.stepSize) == 0.01, path.name
+        assert (float(d.startTime), float(d.stopTime)) == (0.0, 90.0), path.name

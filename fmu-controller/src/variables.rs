@@ -4,7 +4,7 @@
 
 use auv_control::estimator::{Channel, DisturbanceModel, Sensor};
 use auv_control::{ControllerParams, ReachingLaw, ShaperParams};
-use model_description::{FmuInfo, Variable, concat};
+use model_description::{FmuInfo, Icon, Variable, concat};
 use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
 
 const D: ControllerParams = ControllerParams::DEFAULT;
@@ -156,4 +156,5 @@ pub const INFO: FmuInfo = FmuInfo::project(
     env!("CARGO_PKG_VERSION"),
     "fmu-controller build.rs (model-description crate)",
     VARIABLES,
-);
+)
+.with_icon(Icon::Funnel);

@@ -3,7 +3,7 @@
 //! documentation tables. Units are SI; angles in rad (displayed in deg).
 
 use auv_dynamics::Integrator;
-use model_description::{FmuInfo, Variable, concat};
+use model_description::{FmuInfo, Icon, Variable, concat};
 use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
 
 /// Default fin-angle limit: 25 deg.
@@ -125,4 +125,5 @@ pub const INFO: FmuInfo = FmuInfo::project(
     env!("CARGO_PKG_VERSION"),
     "fmu-plant build.rs (model-description crate)",
     VARIABLES,
-);
+)
+.with_icon(Icon::Hull);

@@ -3,7 +3,7 @@
 //! the documentation tables.
 
 use auv_devices::sensor::ChannelParams;
-use model_description::{FmuInfo, Variable};
+use model_description::{FmuInfo, Icon, Variable};
 
 const Z: ChannelParams = ChannelParams::PRESSURE_DEPTH;
 const U: ChannelParams = ChannelParams::DVL_SPEED;
@@ -62,4 +62,5 @@ pub const INFO: FmuInfo = FmuInfo::project(
     env!("CARGO_PKG_VERSION"),
     "fmu-sensor build.rs (model-description crate)",
     VARIABLES,
-);
+)
+.with_icon(Icon::Gauge);

@@ -4,7 +4,7 @@
 //! rev/s).
 
 use auv_devices::thruster::ThrusterParams;
-use model_description::{FmuInfo, Variable};
+use model_description::{FmuInfo, Icon, Variable};
 
 const D: ThrusterParams = ThrusterParams::REMUS;
 
@@ -15,7 +15,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::real_input("F_demand", 0.0, "Demanded propulsion force (the controller's F_P)").unit("N"),
     Variable::real_input("u", 0.0, "Vehicle forward speed, for the advance ratio (0: bollard)").unit("m/s"),
     // --- outputs, at the end of each step (no direct feedthrough) --------------
-    Variable::real_output("thrust", "Delivered thrust T = rho D^4 K_T(J) n|n| (to the plant's F_P)").unit("N").initially_from(&["rpm0", "ideal"]),
+    Variable::real_output("thrust", "Delivered thrust T = rho D^4 K_T(J) n|n| (to the plant's F_P)").unit("N").initially_from(&["u", "rho", "D_prop", "K_T0", "K_T1", "wake_fraction", "rpm0", "ideal"]),
     Variable::real_output("rpm", "Shaft speed n").unit("rpm").initially_from(&["rpm0"]),
     Variable::discrete_real_output("rpm_cmd", "Shaft-speed command of the rpm loop (inverse propeller law, limited)").unit("rpm").initially_from(&["rpm0"]),
     // --- propeller ------------------------------------------------------------
@@ -42,4 +42,5 @@ pub const INFO: FmuInfo = FmuInfo::project(
     env!("CARGO_PKG_VERSION"),
     "fmu-thruster build.rs (model-description crate)",
     VARIABLES,
-);
+)
+.with_icon(Icon::Propeller);

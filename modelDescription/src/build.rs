@@ -1,6 +1,6 @@
 //! The body of an FMU crate's `build.rs`: validate the variable table, write
-//! `modelDescription.xml`, `guid.txt` and `index.html` to `OUT_DIR`, and
-//! restrict the cdylib's exported symbols to `fmi2*`.
+//! `modelDescription.xml`, `guid.txt`, `index.html` and `model.png` to
+//! `OUT_DIR`, and restrict the cdylib's exported symbols to `fmi2*`.
 
 use std::path::PathBuf;
 
@@ -52,4 +52,6 @@ pub fn build_fmu(info: &FmuInfo, body_fragment: &str) {
     write("modelDescription.xml", &generated.xml);
     write("guid.txt", &generated.guid);
     write("index.html", &html_page(info, &generated.guid, &body));
+    let png = crate::icon::model_png(info.icon, info.model_name);
+    std::fs::write(out.join("model.png"), png).unwrap_or_else(|e| panic!("model.png: {e}"));
 }

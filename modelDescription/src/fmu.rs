@@ -1,6 +1,7 @@
 //! FMU-level metadata: identity, capabilities, default experiment and the
 //! log categories every FMU of the project declares.
 
+use crate::icon::Icon;
 use crate::variable::Variable;
 
 /// `<DefaultExperiment>` (§2.2.5). For Co-Simulation `step_size` is the
@@ -89,6 +90,8 @@ pub struct FmuInfo {
     pub default_experiment: DefaultExperiment,
     /// Capability flags.
     pub capabilities: Capabilities,
+    /// The glyph of `model.png`.
+    pub icon: Icon,
 }
 
 impl FmuInfo {
@@ -123,6 +126,13 @@ impl FmuInfo {
                 get_set_state: true,
                 serialize_state: true,
             },
+            icon: Icon::Name,
         }
+    }
+
+    /// The same FMU with `icon` as the glyph of its `model.png`.
+    pub const fn with_icon(mut self, icon: Icon) -> FmuInfo {
+        self.icon = icon;
+        self
     }
 }

@@ -25,6 +25,7 @@
 pub mod build;
 pub mod doc;
 pub mod fmu;
+pub mod icon;
 pub mod units;
 pub mod validate;
 pub mod variable;
@@ -32,6 +33,7 @@ pub mod xml;
 
 pub use doc::{html_variable_table, markdown_variable_table};
 pub use fmu::{Capabilities, DefaultExperiment, FmuInfo, LOG_CATEGORIES, LogCategory};
+pub use icon::Icon;
 pub use validate::validate;
 pub use variable::{
     BaseType, Causality, Initial, VarType, Variability, Variable, concat, count_of, index_of,

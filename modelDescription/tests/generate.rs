@@ -26,6 +26,7 @@ fn info(variables: &'static [Variable]) -> FmuInfo {
             get_set_state: false,
             serialize_state: false,
         },
+        icon: model_description::Icon::Name,
     }
 }
 

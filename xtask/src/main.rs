@@ -68,7 +68,7 @@ commands:
   package [--out DIR] [--profile release|dev]
         build the FMU crates and write DIR/<modelIdentifier>.fmu (default DIR = dist,
         profile release); each archive holds modelDescription.xml,
-        binaries/linux64/<modelIdentifier>.so and documentation/index.html
+        binaries/linux64/<modelIdentifier>.so, documentation/index.html and model.png
   docs  regenerate docs/generated/<model>-variables.md from the variable tables
   help  print this text";
 
@@ -184,6 +184,7 @@ fn package(args: &[String]) -> Result<(), String> {
         let guid =
             String::from_utf8(read(&out_dir.join("guid.txt"))?).map_err(|e| e.to_string())?;
         let doc = read(&out_dir.join("index.html"))?;
+        let icon = read(&out_dir.join("model.png"))?;
         let binary = read(so)?;
         if !binary.windows(guid.len()).any(|w| w == guid.as_bytes()) {
             return Err(format!(
@@ -199,6 +200,7 @@ fn package(args: &[String]) -> Result<(), String> {
                 ("modelDescription.xml", &xml, 0o644),
                 (&format!("binaries/linux64/{id}.so"), &binary, 0o755),
                 ("documentation/index.html", &doc, 0o644),
+                ("model.png", &icon, 0o644),
             ],
         )?;
         println!(

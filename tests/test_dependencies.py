@@ -1,0 +1,228 @@
+"""Declared dependencies against the code (issue #12), for every FMU the
+workspace builds (each `fmu-*` crate; a new one is picked up without
+touching this file).
+
+For every known (each input and each parameter that is not constant) the
+FMU is initialised once with that known perturbed through the FMI API, and
+every InitialUnknown read after `fmi2ExitInitializationMode` is compared
+with an unperturbed run: a value may change only where
+`ModelStructure/InitialUnknowns` lists the known (or lists no
+`dependencies` at all: "depends on every known", conservative by the
+standard's definition). Where an explicit list names a known, the change
+must be observed at one of the base points (the defaults, and the base
+points below where the defaults make a dependency vanish, e.g. a thruster
+at rest has no thrust whatever the propeller), or the declaration must be
+listed in CONSERVATIVE with its reason.
+
+Direct feedthrough (`ModelStructure/Outputs`): after 1 s of steps, each
+input is perturbed without stepping and every output read again; an output
+may change only if its `dependencies` list the input (all of today's FMUs
+declare none), and a listed input must change it.
+"""
+
+import math
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+from project_fmus import project_fmus
+
+#: Extra base points per model: where the defaults hide a declared
+#: dependency (the value is 0 or saturated whatever the known).
+BASE_POINTS = {
+    "AuvThruster": [{"rpm0": 1000.0, "u": 1.0}],
+    "AuvPlant": [{"u0": 1.5, "w0": 0.1, "q0": 0.05, "theta0": 0.1, "z0": 3.0, "x0": 2.0}],
+}
+
+#: Explicit declarations not observable through the initial values, with
+#: the reason (none today).
+CONSERVATIVE: dict[tuple[str, str, str], str] = {}
+
+
+FMUS = project_fmus()
+
+
+class Fmu:
+    """One extracted FMU and its declared structure."""
+
+    def __init__(self, path: Path):
+        self.md = read_model_description(str(path))
+        self.dir = tempfile.mkdtemp(prefix="deps-")
+        with zipfile.ZipFile(path) as z:
+            z.extractall(self.dir)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.knowns = [v for v in self.md.modelVariables
+                       if v.causality == "input" or (v.causality == "parameter"
+                                                     and v.variability != "constant")]
+        self.knowns = [v for v in self.knowns if v.type in ("Real", "Integer", "Boolean",
+                                                            "Enumeration")]
+
+    def close(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def instance(self, name="deps"):
+        s = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                      modelIdentifier=self.md.coSimulation.modelIdentifier,
+                      instanceName=name)
+        s.instantiate(loggingOn=False)
+        return s
+
+    @staticmethod
+    def set(s, v, value):
+        vr = [v.valueReference]
+        if v.type == "Real":
+            s.setReal(vr, [float(value)])
+        elif v.type == "Boolean":
+            s.setBoolean(vr, [bool(value)])
+        else:
+            s.setInteger(vr, [int(value)])
+
+    @staticmethod
+    def get(s, v):
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return s.getReal(vr)[0]
+        if v.type == "Boolean":
+            return s.getBoolean(vr)[0]
+        return s.getInteger(vr)[0]
+
+    def start(self, v):
+        if v.start is None:
+            return 0.0 if v.type == "Real" else 0
+        if v.type == "Real":
+            return float(v.start)
+        if v.type == "Boolean":
+            return v.start in (True, "true", "1", 1)
+        return int(v.start)
+
+    def perturbed(self, v, base):
+        """A value of `v` different from `base`, inside its range."""
+        if v.type == "Boolean":
+            return not base
+        lo = -math.inf if v.min is None else float(v.min)
+        hi = math.inf if v.max is None else float(v.max)
+        if v.type in ("Integer", "Enumeration"):
+            for c in (base + 1, base - 1):
+                if lo <= c <= hi and (v.type == "Integer" or any(
+                        int(i.value) == c for i in v.declaredType.items)):
+                    return c
+            return None
+        for c in (base * 1.1 + 0.05, base * 0.9 - 0.05, base * 1.01 + 1e-3,
+                  base * 0.99 - 1e-3):
+            if lo <= c <= hi and c != base:
+                return c
+        return None
+
+    def initial_values(self, settings: dict):
+        """InitialUnknowns after initialisation with `settings` applied;
+        None if the FMU refused them."""
+        s = self.instance()
+        try:
+            s.setupExperiment(startTime=0.0)
+            for name, value in settings.items():
+                self.set(s, self.vars[name], value)
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+            return {u.variable.name: self.get(s, u.variable)
+                    for u in self.md.initialUnknowns}
+        except Exception:
+            return None
+        finally:
+            try:
+                s.terminate()
+            except Exception:
+                pass
+            s.freeInstance()
+
+
+def _changed(a, b):
+    if isinstance(a, float) or isinstance(b, float):
+        return not (a == b or (math.isnan(a) and math.isnan(b)))
+    return a != b
+
+
+@pytest.fixture(params=FMUS, ids=[p.stem for p in FMUS], scope="module")
+def fmu(request):
+    f = Fmu(request.param)
+    yield f
+    f.close()
+
+
+def test_initial_unknowns_depend_only_on_what_the_xml_declares(fmu):
+    model = fmu.md.modelName
+    declared = {u.variable.name: (None if u.dependencies is None
+                                  else {d.name for d in u.dependencies})
+                for u in fmu.md.initialUnknowns}
+    assert declared, f"{model}: no InitialUnknowns"
+    observed = {name: set() for name in declared}
+    bases = [{}] + BASE_POINTS.get(model, [])
+    for base in bases:
+        ref = fmu.initial_values(base)
+        assert ref is not None, f"{model}: initialisation at {base} failed"
+        tried = 0
+        for k in fmu.knowns:
+            b = base.get(k.name, fmu.start(k))
+            p = fmu.perturbed(k, b)
+            if p is None:
+                continue
+            got = fmu.initial_values({**base, k.name: p})
+            if got is None:
+                continue  # the perturbed value was refused: no dependency measured
+            tried += 1
+            for name, value in got.items():
+                if _changed(value, ref[name]):
+                    observed[name].add(k.name)
+                    deps = declared[name]
+                    assert deps is None or k.name in deps, (
+                        f"{model}.{name}: initial value {ref[name]!r} -> {value!r} when "
+                        f"{k.name} {b!r} -> {p!r} (base {base}), but InitialUnknowns "
+                        f"declares only {sorted(deps)}")
+        assert tried >= len(fmu.knowns) // 2, f"{model}: too few knowns could be perturbed"
+    for name, deps in declared.items():
+        for d in deps or ():
+            assert d in observed[name] or (model, name, d) in CONSERVATIVE, (
+                f"{model}.{name}: declared to depend initially on {d}, but no change "
+                f"was observed at {bases}: fix the declaration or document it in "
+                "CONSERVATIVE")
+
+
+def test_outputs_have_only_the_declared_direct_feedthrough(fmu):
+    model = fmu.md.modelName
+    inputs = [v for v in fmu.md.modelVariables if v.causality == "input"]
+    outputs = fmu.md.outputs
+    assert outputs, f"{model}: no Outputs"
+    s = fmu.instance()
+    try:
+        s.setupExperiment(startTime=0.0)
+        for name, value in (BASE_POINTS.get(model) or [{}])[0].items():
+            fmu.set(s, fmu.vars[name], value)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        for k in range(100):
+            s.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+        ref = {o.variable.name: fmu.get(s, o.variable) for o in outputs}
+        for i in inputs:
+            b = fmu.get(s, i)
+            p = fmu.perturbed(i, b)
+            assert p is not None, f"{model}.{i.name}: cannot perturb"
+            fmu.set(s, i, p)
+            for o in outputs:
+                deps = {d.name for d in o.dependencies or ()}
+                value = fmu.get(s, o.variable)
+                if i.name in deps:
+                    assert _changed(value, ref[o.variable.name]), (
+                        f"{model}.{o.variable.name}: declared to depend directly on "
+                        f"{i.name}, but setting it ({b!r} -> {p!r}) changed nothing")
+                else:
+                    assert not _changed(value, ref[o.variable.name]), (
+                        f"{model}.{o.variable.name}: {ref[o.variable.name]!r} -> {value!r} "
+                        f"when {i.name} {b!r} -> {p!r} without a step: direct feedthrough "
+                        "that Outputs does not declare")
+            fmu.set(s, i, b)
+    finally:
+        s.terminate()
+        s.freeInstance()

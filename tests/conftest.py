@@ -27,6 +27,20 @@ def controller_fmu():
     return _fmu("AuvController")
 
 
+@pytest.fixture(scope="session")
+def exported(plant_fmu, controller_fmu, tmp_path_factory):
+    """What the documented `python -m auvsim export` writes (SSP archives,
+    OSP-IS directories, container, PythonFMUs), from the packaged FMUs."""
+    import subprocess
+    out = tmp_path_factory.mktemp("export")
+    run = subprocess.run([sys.executable, "-m", "auvsim", "export", "--dist",
+                          str(plant_fmu.parent), "--out", str(out)],
+                         capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
+    assert run.returncode == 0, run.stderr
+    return out
+
+
 @pytest.fixture
 def plant_host(plant_fmu):
     from fmi_host import Host

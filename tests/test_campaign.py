@@ -62,3 +62,26 @@ def test_replay_reproduces_a_draw(binary, plant_fmu):
                          env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout) == direct
+
+
+def test_set_reaches_the_controller_and_a_wrong_name_is_an_error(binary, plant_fmu):
+    """`campaign --set NAME=VALUE`: the value reaches AuvController in every
+    draw (the same draw with the realistic sensor differs with and without
+    it, and the command line's replay equals it); an unknown name fails
+    the run with its name."""
+    dist = str(plant_fmu.parent)
+    base = campaign.draw(2, 4, 20.0, realistic=True)
+    tuned = campaign.draw(2, 4, 20.0, realistic=True, controller={"model_uncertainty": 0.07})
+    assert all(r["controller"] == {"model_uncertainty": 0.07} for r in tuned)
+    a, b = (campaign.run_chunk(r, dist, str(binary)) for r in (base, tuned))
+    assert a[1]["delta_chatter_deg"] != b[1]["delta_chatter_deg"]
+    out = subprocess.run([sys.executable, "-m", "auvsim", "campaign", "--seed", "4", "--realistic",
+                          "--replay", "1", "--duration", "20", "--dist", dist,
+                          "--set", "model_uncertainty=0.07"],
+                         capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == b[1]
+    wrong = campaign.draw(1, 4, 20.0, controller={"no_such_parameter": 1.0})
+    assert campaign.run_chunk(wrong, dist, str(binary)) == [
+        {"index": 0, "failed": "no variable no_such_parameter"}]

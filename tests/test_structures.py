@@ -3,8 +3,6 @@ command `python -m auvsim export`, run in every master that reads them and
 reproduce the runs built from the same system description through each
 master's API."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -19,17 +17,6 @@ N = 9000
 
 
 @pytest.fixture(scope="module")
-def exported(plant_fmu, controller_fmu, tmp_path_factory):
-    out = tmp_path_factory.mktemp("export")
-    run = subprocess.run([sys.executable, "-m", "auvsim", "export", "--dist",
-                          str(plant_fmu.parent), "--out", str(out)],
-                         capture_output=True, text=True, cwd=ROOT,
-                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
-    assert run.returncode == 0, run.stderr
-    return out
-
-
-@pytest.fixture(scope="module")
 def reference(plant_fmu):
     """libcosim and Ecos runs built through their APIs (nominal; and
     hydrodynamics x0.8 without disturbances, as in the SSP's second set)."""
@@ -38,6 +25,7 @@ def reference(plant_fmu):
     hydro = SCENARIOS["hydro-0.8"].build(dist)
     hydro.signals.pop("plant")
     return {"libcosim": run_libcosim(nominal, 90.0, 0.01), "ecos": run_ecos(nominal, 90.0, 0.01),
+            "libcosim-hydro": run_libcosim(hydro, 90.0, 0.01),
             "ecos-hydro": run_ecos(hydro, 90.0, 0.01)}
 
 
@@ -52,12 +40,21 @@ def _libcosim(make):
     return plant_depth(make, N)
 
 
-def test_ssp_runs_in_libcosim(exported, reference):
+def test_ssp_runs_in_libcosim(exported, reference, tmp_path):
+    """The default system at the archive's own step (its annotation; no
+    step given) and with the step given; the `hydro-0.8` variant from its
+    .ssd path in the unpacked archive."""
     from libcosimpy.CosimExecution import CosimExecution
-    z = _libcosim(lambda: CosimExecution.from_ssp_file(str(exported / "AuvClosedLoop.ssp"),
-                                                       step_size=10_000_000))
-    assert np.max(np.abs(z - reference["libcosim"]["plant.z"])) <= 1e-9
-    assert abs(z[-1] - 20.0) <= 0.005
+    from auvsim.structure import variant_directory
+    ssp = str(exported / "AuvClosedLoop.ssp")
+    for make in (lambda: CosimExecution.from_ssp_file(ssp),
+                 lambda: CosimExecution.from_ssp_file(ssp, step_size=10_000_000)):
+        z = _libcosim(make)
+        assert np.max(np.abs(z - reference["libcosim"]["plant.z"])) <= 1e-9
+        assert abs(z[-1] - 20.0) <= 0.005
+    d = variant_directory(exported / "AuvClosedLoop.ssp", "hydro-0.8", tmp_path / "v")
+    z = _libcosim(lambda: CosimExecution.from_ssp_file(str(d / "hydro-0.8.ssd")))
+    assert np.max(np.abs(z - reference["libcosim-hydro"]["plant.z"])) <= 1e-9
 
 
 def test_osp_is_configuration_runs_in_libcosim(exported, reference):
@@ -71,10 +68,17 @@ def test_osp_is_configuration_runs_in_libcosim(exported, reference):
 
 
 @pytest.mark.parametrize("parameter_set, ref_key", [("nominal", "ecos"), ("hydro-0.8", "ecos-hydro")])
-def test_ssp_runs_in_ecos_with_a_named_parameter_set(exported, reference, parameter_set, ref_key):
+def test_ssp_runs_in_ecos_with_a_named_parameter_set(exported, reference, parameter_set, ref_key,
+                                                     tmp_path):
+    """Ecos applies a binding only when its set is named, and reads only
+    SystemStructure.ssd: the variant from a directory where it is that file."""
     from ecospy.EcosSimulation import EcosSimulation
+    from auvsim.structure import variant_directory
+    source = exported / "AuvClosedLoop.ssp"
+    if parameter_set != "nominal":
+        source = variant_directory(source, parameter_set, tmp_path / "v")
     z = np.empty(N)
-    with EcosSimulation(ssp_path=str(exported / "AuvClosedLoop.ssp"), step_size=0.01) as sim:
+    with EcosSimulation(ssp_path=str(source), step_size=0.01) as sim:
         assert sim.init(parameter_set=parameter_set)
         for k in range(N):
             sim.step()
@@ -85,17 +89,29 @@ def test_ssp_runs_in_ecos_with_a_named_parameter_set(exported, reference, parame
     assert np.max(np.abs(z - reference[ref_key]["plant.z"])) <= 1e-9
 
 
-def test_ssp_runs_in_fmpy_ssp(exported):
+@pytest.mark.parametrize("parameter_set", ["nominal", "hydro-0.8"])
+def test_ssp_runs_in_fmpy_ssp(exported, reference, parameter_set, tmp_path):
     """fmpy.ssp couples Jacobi-style but starts every connector at 0, so the
     controller sees u = 0 at the first step (depth control engages one step
-    later); it ignores ParameterBindings (the nominal values are the FMUs'
-    start values anyway)."""
+    later); it applies no ParameterBinding but takes a set as an argument:
+    the archive's `resources/<set>.ssv`. Within 1 mm of libcosim's run of
+    the same set after 60 s."""
+    import zipfile
     from fmpy.ssp.simulation import simulate_ssp
-    r = simulate_ssp(str(exported / "AuvClosedLoop.ssp"), stop_time=90.0, step_size=0.01)
+    from fmpy.ssp.ssd import read_ssv
+    with zipfile.ZipFile(exported / "AuvClosedLoop.ssp") as zf:
+        ssv = zf.extract(f"resources/{parameter_set}.ssv", tmp_path)
+    r = simulate_ssp(str(exported / "AuvClosedLoop.ssp"), stop_time=90.0, step_size=0.01,
+                     parameter_set=read_ssv(ssv))
     z = r["plant.z"]
     assert abs(z[-1] - 20.0) <= 0.005
-    assert np.max(z) - 20.0 <= 0.02
+    assert np.max(z) - 20.0 <= 0.03
     assert r["controller.funnel_breaches"][-1] == 0
+    # fmpy.ssp's row k is at k h (row 0: the initial values), libcosim's
+    # row k at (k + 1) h.
+    ref = reference["libcosim" if parameter_set == "nominal" else "libcosim-hydro"]
+    late = ref["time"][:-1] >= 60.0
+    assert np.max(np.abs(z[1:][late] - ref["plant.z"][:-1][late])) <= 1e-3
 
 
 def test_container_fmu_validates_and_reproduces_the_runner(exported, plant_fmu):

@@ -9,8 +9,6 @@ a function of seed and sample index only). Connected inputs are not
 compared: Ecos reports an input after the post-step transfer, i.e. the value
 for the next step."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -57,16 +55,6 @@ def test_master_agrees_with_fmpy_in_the_same_coupling(dist, scenario, master):
 
 
 @pytest.fixture(scope="module")
-def exported(dist, tmp_path_factory):
-    out = tmp_path_factory.mktemp("export-vehicle")
-    run = subprocess.run([sys.executable, "-m", "auvsim", "export", "--dist", str(dist),
-                          "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
-                         env={"PYTHONPATH": str(ROOT / "python"), "PATH": ""})
-    assert run.returncode == 0, run.stderr
-    return out
-
-
-@pytest.fixture(scope="module")
 def undisturbed(dist):
     """The SSP's scenario through the masters' APIs (SSP 1.0 has no signal
     sources: no disturbances)."""
@@ -78,6 +66,7 @@ def undisturbed(dist):
     off.start_values["sensor"] = dict(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["sensor"])
     off.start_values["controller"].update(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["controller"])
     return {"libcosim": run_libcosim(realistic, 90.0, 0.01),
+            "libcosim-sensor-off": run_libcosim(off, 90.0, 0.01),
             "ecos-realistic": run_ecos(realistic, 90.0, 0.01),
             "ecos-sensor-off": run_ecos(off, 90.0, 0.01)}
 
@@ -93,11 +82,16 @@ def test_vehicle_ssp_has_four_components(exported):
     assert len(ssd.system.connections) == 12
 
 
-def test_vehicle_ssp_runs_in_libcosim(exported, undisturbed):
+def test_vehicle_ssp_runs_in_libcosim_at_its_own_step(exported, undisturbed, tmp_path):
+    """The default system with the step from the archive's annotation (no
+    step given), and the `sensor-off` variant from its .ssd path."""
     from libcosimpy.CosimExecution import CosimExecution
-    z = _libcosim_z(lambda: CosimExecution.from_ssp_file(str(exported / "AuvVehicle.ssp"),
-                                                         step_size=10_000_000))
+    from auvsim.structure import variant_directory
+    z = _libcosim_z(lambda: CosimExecution.from_ssp_file(str(exported / "AuvVehicle.ssp")))
     assert np.max(np.abs(z - undisturbed["libcosim"]["plant.z"])) <= 1e-9
+    d = variant_directory(exported / "AuvVehicle.ssp", "sensor-off", tmp_path / "v")
+    z = _libcosim_z(lambda: CosimExecution.from_ssp_file(str(d / "sensor-off.ssd")))
+    assert np.max(np.abs(z - undisturbed["libcosim-sensor-off"]["plant.z"])) <= 1e-9
 
 
 def test_vehicle_osp_is_runs_in_libcosim(exported, undisturbed):
@@ -110,10 +104,16 @@ def test_vehicle_osp_is_runs_in_libcosim(exported, undisturbed):
 
 
 @pytest.mark.parametrize("parameter_set", ["realistic", "sensor-off"])
-def test_vehicle_ssp_runs_in_ecos(exported, undisturbed, parameter_set):
+def test_vehicle_ssp_runs_in_ecos(exported, undisturbed, parameter_set, tmp_path):
+    """Ecos reads only SystemStructure.ssd: the variant from a directory
+    where it is that file (auvsim.structure.variant_directory)."""
     from ecospy.EcosSimulation import EcosSimulation
+    from auvsim.structure import variant_directory
+    source = exported / "AuvVehicle.ssp"
+    if parameter_set != "realistic":
+        source = variant_directory(source, parameter_set, tmp_path / "v")
     z = np.empty(N)
-    with EcosSimulation(ssp_path=str(exported / "AuvVehicle.ssp"), step_size=0.01) as sim:
+    with EcosSimulation(ssp_path=str(source), step_size=0.01) as sim:
         assert sim.init(parameter_set=parameter_set)
         for k in range(N):
             sim.step()
@@ -124,14 +124,24 @@ def test_vehicle_ssp_runs_in_ecos(exported, undisturbed, parameter_set):
     assert np.max(np.abs(z - undisturbed[f"ecos-{parameter_set}"]["plant.z"])) <= 1e-9
 
 
-def test_vehicle_ssp_runs_in_fmpy_ssp(exported):
-    """fmpy.ssp ignores the parameter bindings (the defaults are the
-    realistic set) and starts every connector at 0."""
+@pytest.mark.parametrize("parameter_set", ["realistic", "sensor-off"])
+def test_vehicle_ssp_runs_in_fmpy_ssp(exported, parameter_set, tmp_path):
+    """fmpy.ssp applies no binding; it takes a parameter set as an
+    argument: the archive's `resources/<set>.ssv` (qualified names). It
+    starts every connector at 0."""
+    import zipfile
     from fmpy.ssp.simulation import simulate_ssp
-    r = simulate_ssp(str(exported / "AuvVehicle.ssp"), stop_time=90.0, step_size=0.01)
+    from fmpy.ssp.ssd import read_ssv
+    with zipfile.ZipFile(exported / "AuvVehicle.ssp") as zf:
+        ssv = zf.extract(f"resources/{parameter_set}.ssv", tmp_path)
+    r = simulate_ssp(str(exported / "AuvVehicle.ssp"), stop_time=90.0, step_size=0.01,
+                     parameter_set=read_ssv(ssv))
     z = r["plant.z"]
     assert np.isfinite(z).all()
-    assert np.max(np.abs(z[r["time"] >= 80.0] - 20.0)) <= 0.3
+    bound = 0.3 if parameter_set == "realistic" else 0.02
+    assert np.max(np.abs(z[r["time"] >= 80.0] - 20.0)) <= bound
+    if parameter_set == "sensor-off":
+        assert np.array_equal(r["sensor.z_meas"][1:], r["plant.z"][:-1])
 
 
 def test_ssp_default_set_matches_the_sensor_defaults(dist):

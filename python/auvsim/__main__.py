@@ -18,6 +18,17 @@ from .scenarios import SCENARIOS
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def _real_setting(text: str) -> tuple[str, float]:
+    """``NAME=VALUE`` of ``campaign --set``."""
+    name, sep, value = text.partition("=")
+    try:
+        if not sep or not name:
+            raise ValueError
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}")
+
+
 def write_csv(data, path: Path):
     names = list(data.dtype.names)
     np.savetxt(path, np.column_stack([data[n] for n in names]), delimiter=",",
@@ -57,7 +68,8 @@ def export(dist: Path, out: Path):
     from .scenarios import CONTAINER_INPUTS, CONTAINER_OUTPUTS, SSP_PARAMETER_SETS
     from .scenarios import SCENARIOS as S
     system = S["nominal"].build(dist)
-    ssp = write_ssp(system, out / "AuvClosedLoop.ssp", "AuvClosedLoop", SSP_PARAMETER_SETS, 90.0)
+    ssp = write_ssp(system, out / "AuvClosedLoop.ssp", "AuvClosedLoop", SSP_PARAMETER_SETS, 90.0,
+                    0.01)
     osp = write_osp(system, out / "osp", SSP_PARAMETER_SETS["nominal"], 0.01, 90.0)
     container = write_container(system, out / "AuvClosedLoop.fmu", CONTAINER_INPUTS,
                                 CONTAINER_OUTPUTS, 0.01)
@@ -66,7 +78,7 @@ def export(dist: Path, out: Path):
     from .scenarios import VEHICLE_SSP_PARAMETER_SETS
     four = S["vehicle-realistic"].build(dist)
     vehicle_ssp = write_ssp(four, out / "AuvVehicle.ssp", "AuvVehicle",
-                            VEHICLE_SSP_PARAMETER_SETS, 90.0)
+                            VEHICLE_SSP_PARAMETER_SETS, 90.0, 0.01)
     vehicle_osp = write_osp(four, out / "osp-vehicle", VEHICLE_SSP_PARAMETER_SETS["realistic"],
                             0.01, 90.0)
     return [ssp, osp, container, vehicle, baseline, vehicle_ssp, vehicle_osp]
@@ -123,6 +135,10 @@ def main(argv=None):
     c.add_argument("--ahrs", action="store_true",
                    help="with --realistic: the controller also uses the sensor's pitch and "
                         "pitch rate (use_attitude_sensor)")
+    c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   type=_real_setting,
+                   help="set an AuvController Real parameter in every draw (repeatable), "
+                        "e.g. --set model_uncertainty=0.07")
     c.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     c.add_argument("--out", type=Path, default=ROOT / "out" / "campaign", help="output folder")
     args = ap.parse_args(argv)
@@ -136,13 +152,14 @@ def main(argv=None):
         from . import campaign
         if args.replay is not None:
             print(json.dumps(campaign.replay(args.seed, args.replay, args.replay + 1, args.dist,
-                                             args.duration, args.realistic, args.ahrs),
+                                             args.duration, args.realistic, args.ahrs,
+                                             dict(args.set)),
                              indent=1))
             return 0
         draws, results, timing = campaign.run_campaign(
             args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
             args.chunk, progress=not args.no_progress, realistic=args.realistic,
-            ahrs=args.ahrs)
+            ahrs=args.ahrs, controller=dict(args.set))
         s = campaign.write_report(draws, results, args.out, args.duration, timing,
                                   args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())

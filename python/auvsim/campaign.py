@@ -50,9 +50,10 @@ METRICS = ["z_settle", "overshoot", "final_error", "last_error", "delta_peak_deg
 
 
 def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
-         ahrs: bool = False) -> list[dict]:
+         ahrs: bool = False, controller: dict | None = None) -> list[dict]:
     """The ``n`` runs of a campaign, each a pure function of (seed, index)
-    (the plant and disturbance draws do not depend on the mode)."""
+    (the plant and disturbance draws do not depend on the mode);
+    ``controller`` sets AuvController Real parameters by name in every run."""
     names = [k for k in ref.TABLE1 if k != "B"]
     runs = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
@@ -71,6 +72,8 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
                              "controller_flags": {"use_attitude_sensor": ahrs}})
         else:
             runs[-1]["controller_flags"] = {"ideal_sensors": True}
+        if controller:
+            runs[-1]["controller"] = {k: float(v) for k, v in controller.items()}
     return runs
 
 
@@ -94,7 +97,8 @@ def check_binary(binary: Path = BINARY) -> Path:
 def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
                  chunk: int = 25, progress: bool = True, realistic: bool = False,
-                 ahrs: bool = False) -> tuple[list[dict], list[dict], dict]:
+                 ahrs: bool = False,
+                 controller: dict | None = None) -> tuple[list[dict], list[dict], dict]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
     timing): ``timing`` holds ``wall_s`` (everything, cluster start and close
     included), ``startup_s`` (until the client is connected) and
@@ -102,7 +106,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     part that parallelises)."""
     from dask.distributed import Client, LocalCluster
     binary = str(check_binary())
-    runs = draw(n, seed, duration, realistic, ahrs)
+    runs = draw(n, seed, duration, realistic, ahrs, controller)
     chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
     t0 = time.perf_counter()
     if scheduler:
@@ -188,6 +192,11 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
             "per draw), controller defaults" + (" with the AHRS" if ahrs else ", depth only")
             if realistic else "two FMUs, exact measurements (ideal_sensors)")
     flags = (" --realistic" + (" --ahrs" if ahrs else "")) if realistic else ""
+    overrides = runs[0].get("controller", {}) if runs else {}
+    if overrides:
+        mode += "; controller parameters set: " + ", ".join(
+            f"{k} = {v:g}" for k, v in overrides.items())
+        flags += "".join(f" --set {k}={v:g}" for k, v in overrides.items())
     md = ["# Monte-Carlo campaign", "", f"Mode: {mode}.", "",
           f"{s['runs']} runs of {duration:g} s, seed {runs[0]['seed'] if runs else '-'}, "
           f"{workers} workers, {timing['wall_s']:.1f} s wall ({timing['startup_s']:.1f} s "
@@ -229,7 +238,8 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
 
 
 def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0,
-           realistic: bool = False, ahrs: bool = False) -> dict:
+           realistic: bool = False, ahrs: bool = False,
+           controller: dict | None = None) -> dict:
     """Rerun draw ``index`` of a campaign of ``n`` draws with ``seed``."""
-    runs = draw(n, seed, duration, realistic, ahrs)
+    runs = draw(n, seed, duration, realistic, ahrs, controller)
     return run_chunk([runs[index]], str(dist), str(check_binary()))[0]

@@ -4,9 +4,11 @@
   ``resources/``, every output and every connected input as a connector (an
   unconnected input is left out: fmpy.ssp would drive every input connector,
   0 when nothing is connected to it), the connections, the
-  units (read from the FMUs' own modelDescription.xml), and named parameter
-  sets as ParameterBindings (the first set is the one libcosim applies by
-  default; Ecos applies a set chosen by name; fmpy.ssp ignores them);
+  units (read from the FMUs' own modelDescription.xml), one ParameterBinding
+  per component (the default set), the communication step as the
+  annotations libcosim and OMSimulator read; every further parameter set as
+  a variant ``<set>.ssd`` beside it, and every set as a stand-alone
+  ``resources/<set>.ssv`` (docs/interoperability.md: how each tool picks one);
 * an OSP-IS configuration directory (``OspSystemStructure.xml``, the FMUs and
   one ``<model>_OspModelDescription.xml`` per FMU with variable groups) for
   OSP libcosim;
@@ -20,8 +22,8 @@ The XML is built with lxml's element API, never by string concatenation.
 
 from __future__ import annotations
 
-import shutil
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -58,14 +60,55 @@ def _base_unit_attributes(unit):
     return attrs
 
 
-def ssd_document(system, name: str, parameter_sets: dict[str, dict[str, dict]],
-                 stop_time: float, fmu_dir: str = "resources"):
-    """The SystemStructure.ssd element tree. ``parameter_sets`` maps a set
-    name to ``{instance: {variable: value}}``; only Real values are written
-    (Ecos' SSP reader mis-reads Integer and Boolean parameter values)."""
+#: Namespaces of the step-size annotations (the prefixes are part of the
+#: contract: libcosim, Ecos and OMSimulator 3.0 match the prefixed names
+#: literally, docs/interoperability.md).
+OSP_ANNOTATIONS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+OMS_ANNOTATIONS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+
+
+def _bindings(comp, md, inst: str, set_name: str, values: dict):
+    """The component's one ``ssd:ParameterBindings`` with one inline set."""
+    if not values:
+        return
+    variables = {v.name: v for v in md.modelVariables}
+    pb = etree.SubElement(comp, _q(SSD, "ParameterBindings"))
+    binding = etree.SubElement(pb, _q(SSD, "ParameterBinding"))
+    pv = etree.SubElement(binding, _q(SSD, "ParameterValues"))
+    ps = etree.SubElement(pv, _q(SSV, "ParameterSet"), version="1.0", name=set_name)
+    params = etree.SubElement(ps, _q(SSV, "Parameters"))
+    for var, value in values.items():
+        if variables[var].type != "Real":
+            raise ValueError(f"{inst}.{var}: only Real parameter values are written")
+        p = etree.SubElement(params, _q(SSV, "Parameter"), name=var)
+        etree.SubElement(p, _q(SSV, "Real"), value=_number(value))
+
+
+def _step_annotation(parent, annotation_type: str):
+    """``<ssd:Annotations><ssc:Annotation type=...>`` under ``parent``."""
+    annotations = etree.SubElement(parent, _q(SSD, "Annotations"))
+    return etree.SubElement(annotations, _q(SSC, "Annotation"), type=annotation_type)
+
+
+def ssd_document(system, name: str, set_name: str, values: dict[str, dict],
+                 stop_time: float, step: float, fmu_dir: str = "resources",
+                 variant: str | None = None):
+    """One SystemStructure description: ``values`` maps an instance to
+    ``{variable: value}`` and is written as each component's only
+    ParameterBinding (a set named ``set_name``), so that SSP 1.0's rule
+    (every binding applies, later ones take priority) and every tool's own
+    rule give the same values. Only Real values are written (Ecos' SSP
+    reader mis-reads Integer and Boolean parameter values). The
+    communication step travels as the annotations libcosim
+    (``osp:FixedStepAlgorithm``) and OMSimulator 3.0 (``oms:FixedStepMaster``)
+    read. ``variant`` names the description (OMSimulator selects variants
+    by it); the ``ssd:System`` is ``name`` in every variant."""
     mds = {n: read_model_description(str(p)) for n, p in system.fmus.items()}
-    root = etree.Element(_q(SSD, "SystemStructureDescription"), nsmap=NSMAP,
-                         version="1.0", name=name)
+    # The annotation namespaces are declared on the root: libcosim reads an
+    # xmlns attribute on osp:Algorithm as an algorithm named "<xmlattr>".
+    root = etree.Element(_q(SSD, "SystemStructureDescription"),
+                         nsmap={**NSMAP, "osp": OSP_ANNOTATIONS, "oms": OMS_ANNOTATIONS},
+                         version="1.0", name=variant or name)
     sysel = etree.SubElement(root, _q(SSD, "System"), name=name)
     elements = etree.SubElement(sysel, _q(SSD, "Elements"))
     used_units = {}
@@ -90,21 +133,7 @@ def ssd_document(system, name: str, parameter_sets: dict[str, dict[str, dict]],
             if v.type == "Real" and v.unit:
                 t.set("unit", v.unit)
                 used_units[v.unit] = next(u for u in md.unitDefinitions if u.name == v.unit)
-        bindings = [(set_name, values.get(inst, {})) for set_name, values in parameter_sets.items()]
-        bindings = [(n, vals) for n, vals in bindings if vals]
-        if bindings:
-            pb = etree.SubElement(comp, _q(SSD, "ParameterBindings"))
-            variables = {v.name: v for v in md.modelVariables}
-            for set_name, values in bindings:
-                binding = etree.SubElement(pb, _q(SSD, "ParameterBinding"))
-                pv = etree.SubElement(binding, _q(SSD, "ParameterValues"))
-                ps = etree.SubElement(pv, _q(SSV, "ParameterSet"), version="1.0", name=set_name)
-                params = etree.SubElement(ps, _q(SSV, "Parameters"))
-                for var, value in values.items():
-                    if variables[var].type != "Real":
-                        raise ValueError(f"{inst}.{var}: only Real parameter values are written")
-                    p = etree.SubElement(params, _q(SSV, "Parameter"), name=var)
-                    etree.SubElement(p, _q(SSV, "Real"), value=_number(value))
+        _bindings(comp, md, inst, set_name, values.get(inst, {}))
     conns = etree.SubElement(sysel, _q(SSD, "Connections"))
     for spec in system.connections:
         left, right = (x.strip() for x in spec.split("->"))
@@ -112,26 +141,81 @@ def ssd_document(system, name: str, parameter_sets: dict[str, dict[str, dict]],
         b, bv = right.split(".", 1)
         etree.SubElement(conns, _q(SSD, "Connection"), startElement=a, startConnector=av,
                          endElement=b, endConnector=bv)
+    oms = etree.SubElement(_step_annotation(sysel, "org.openmodelica"),
+                           f"{{{OMS_ANNOTATIONS}}}Annotations")
+    info = etree.SubElement(oms, f"{{{OMS_ANNOTATIONS}}}SimulationInformation")
+    etree.SubElement(info, f"{{{OMS_ANNOTATIONS}}}FixedStepMaster", description="oms-ma",
+                     stepSize=_number(step))
     if used_units:
         units = etree.SubElement(root, _q(SSD, "Units"))
         for uname in sorted(used_units):
             u = etree.SubElement(units, _q(SSC, "Unit"), name=uname)
             etree.SubElement(u, _q(SSC, "BaseUnit"), **_base_unit_attributes(used_units[uname]))
-    etree.SubElement(root, _q(SSD, "DefaultExperiment"), startTime="0.0",
-                     stopTime=_number(stop_time))
+    experiment = etree.SubElement(root, _q(SSD, "DefaultExperiment"), startTime="0.0",
+                                  stopTime=_number(stop_time))
+    algorithm = etree.SubElement(_step_annotation(experiment, "com.opensimulationplatform"),
+                                 f"{{{OSP_ANNOTATIONS}}}Algorithm")
+    etree.SubElement(algorithm, f"{{{OSP_ANNOTATIONS}}}FixedStepAlgorithm",
+                     baseStepSize=_number(step))
     return root
 
 
-def write_ssp(system, path: Path, name: str, parameter_sets: dict, stop_time: float) -> Path:
-    """Write the ``.ssp`` archive: SystemStructure.ssd and resources/*.fmu."""
-    root = ssd_document(system, name, parameter_sets, stop_time)
-    xml = etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+def variant_name(name: str, set_name: str) -> str:
+    """The name of a variant description: an identifier (OMSimulator uses
+    it as a model name, where ``.`` separates names)."""
+    return f"{name}_" + "".join(c if c.isalnum() else "_" for c in set_name)
+
+
+def ssv_document(set_name: str, values: dict[str, dict]):
+    """A stand-alone SSP 1.0 parameter set with the instance-qualified
+    names (``plant.Z_wdot``), as ``fmpy.ssp.simulate_ssp(parameter_set=)``
+    takes it; no SystemStructure description references it."""
+    ps = etree.Element(_q(SSV, "ParameterSet"), nsmap={"ssv": SSV}, version="1.0",
+                       name=set_name)
+    params = etree.SubElement(ps, _q(SSV, "Parameters"))
+    for inst, vals in values.items():
+        for var, value in vals.items():
+            p = etree.SubElement(params, _q(SSV, "Parameter"), name=f"{inst}.{var}")
+            etree.SubElement(p, _q(SSV, "Real"), value=_number(value))
+    return ps
+
+
+def _xml(root) -> bytes:
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def write_ssp(system, path: Path, name: str, parameter_sets: dict, stop_time: float,
+              step: float) -> Path:
+    """Write the ``.ssp`` archive: ``SystemStructure.ssd`` with the first of
+    ``parameter_sets`` (the default system), one variant ``<set>.ssd`` per
+    further set (the same system with that set), ``resources/<set>.ssv`` for
+    every set (instance-qualified names) and the FMUs under ``resources/``."""
+    sets = list(parameter_sets.items())
     path.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", xml)
+        for k, (set_name, values) in enumerate(sets):
+            ssd_name = "SystemStructure.ssd" if k == 0 else f"{set_name}.ssd"
+            variant = None if k == 0 else variant_name(name, set_name)
+            z.writestr(ssd_name, _xml(ssd_document(system, name, set_name, values, stop_time,
+                                                   step, variant=variant)))
+            z.writestr(f"resources/{set_name}.ssv", _xml(ssv_document(set_name, values)))
         for fmu in system.fmus.values():
             z.write(fmu, f"resources/{Path(fmu).name}")
     return path
+
+
+def variant_directory(ssp: Path, variant: str, directory: Path) -> Path:
+    """Unpack ``ssp`` into ``directory`` with the variant ``<variant>.ssd``
+    as its ``SystemStructure.ssd``: for tools that read only that file
+    (Ecos; libcosim takes the variant's path directly)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(directory)
+    chosen = directory / f"{variant}.ssd"
+    if not chosen.exists():
+        raise FileNotFoundError(f"{ssp} has no variant {variant}.ssd")
+    shutil.copyfile(chosen, directory / "SystemStructure.ssd")
+    return directory
 
 
 def copy_fmus(system, directory: Path):

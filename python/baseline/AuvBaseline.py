@@ -24,7 +24,7 @@ import math
 import uuid
 from xml.etree.ElementTree import SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, Fmi2Slave
+from pythonfmu import DefaultExperiment, Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, Fmi2Slave
 
 import baseline_control as bc
 
@@ -43,6 +43,9 @@ class AuvBaseline(Fmi2Slave):
     author = "AUV FMU project"
     description = ("Textbook AUV depth controllers for comparison: LQG (fin rate as input, "
                    "delayed-measurement Kalman filter), LQG with wave states, PID cascade")
+
+    #: The loop's 90 s at the 10 ms communication step it is designed for.
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=90.0, step_size=0.01)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -38,34 +38,47 @@ pub struct LogCategory {
     pub description: &'static str,
 }
 
-/// The categories every FMU of the project declares, in this order. The
-/// runtime's category enum indexes this slice.
-pub const LOG_CATEGORIES: &[LogCategory] = &[
-    LogCategory {
-        name: "logEvents",
-        description: "Life-cycle events: instantiation, initialisation, termination, reset",
-    },
-    LogCategory {
-        name: "logStatusWarning",
-        description: "Messages of calls that return fmi2Warning",
-    },
-    LogCategory {
-        name: "logStatusDiscard",
-        description: "Messages of calls that return fmi2Discard (e.g. a rejected step)",
-    },
-    LogCategory {
-        name: "logStatusError",
-        description: "Messages of calls that return fmi2Error",
-    },
-    LogCategory {
-        name: "logStatusFatal",
-        description: "Messages of calls that return fmi2Fatal",
-    },
-    LogCategory {
-        name: "logAll",
-        description: "Every category above",
-    },
-];
+/// The one list of the log categories every FMU of the project declares:
+/// the [`Category`] enum, its names and [`LOG_CATEGORIES`] (the XML's
+/// order) come from it, so an index can never point at another category.
+macro_rules! log_categories {
+    ($($(#[$doc:meta])* $variant:ident => $name:literal, $description:literal;)*) => {
+        /// A declared log category; its discriminant indexes [`LOG_CATEGORIES`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Category {
+            $($(#[$doc])* $variant),*
+        }
+
+        /// The categories every FMU of the project declares, in this order.
+        pub const LOG_CATEGORIES: &[LogCategory] =
+            &[$(LogCategory { name: $name, description: $description }),*];
+
+        impl Category {
+            /// Every category, in [`LOG_CATEGORIES`] order.
+            pub const ALL: &'static [Category] = &[$(Category::$variant),*];
+
+            /// The declared name.
+            pub const fn name(self) -> &'static str {
+                LOG_CATEGORIES[self as usize].name
+            }
+        }
+    };
+}
+
+log_categories! {
+    /// Life-cycle events.
+    Events => "logEvents", "Life-cycle events: instantiation, initialisation, termination, reset";
+    /// Messages of `fmi2Warning` calls.
+    StatusWarning => "logStatusWarning", "Messages of calls that return fmi2Warning";
+    /// Messages of `fmi2Discard` calls.
+    StatusDiscard => "logStatusDiscard", "Messages of calls that return fmi2Discard (e.g. a rejected step)";
+    /// Messages of `fmi2Error` calls.
+    StatusError => "logStatusError", "Messages of calls that return fmi2Error";
+    /// Messages of `fmi2Fatal` calls.
+    StatusFatal => "logStatusFatal", "Messages of calls that return fmi2Fatal";
+    /// The switch for every category above (`fmi2SetDebugLogging` only).
+    All => "logAll", "Every category above";
+}
 
 /// Everything `build.rs` needs to write one modelDescription.xml.
 #[derive(Clone, Copy, Debug)]

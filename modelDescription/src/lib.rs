@@ -32,7 +32,7 @@ pub mod variable;
 pub mod xml;
 
 pub use doc::{html_variable_table, markdown_variable_table};
-pub use fmu::{Capabilities, DefaultExperiment, FmuInfo, LOG_CATEGORIES, LogCategory};
+pub use fmu::{Capabilities, Category, DefaultExperiment, FmuInfo, LOG_CATEGORIES, LogCategory};
 pub use icon::Icon;
 pub use validate::validate;
 pub use variable::{

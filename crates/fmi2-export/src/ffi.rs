@@ -80,7 +80,11 @@ fn bad_array(null: bool, too_large: bool, n: usize, what: &str) -> FmiError {
 }
 
 /// A scalar output pointer.
-fn out_ptr<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, FmiError> {
+///
+/// # Safety
+/// If non-null and aligned, `ptr` must point to a writable `T` that nothing
+/// else accesses for `'a`.
+unsafe fn out_ptr<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, FmiError> {
     if ptr.is_null() || !ptr.is_aligned() {
         return Err(FmiError::error(format!("{what} is NULL or misaligned")));
     }
@@ -236,21 +240,22 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     n: usize,
     categories: *const sys::fmi2String,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetDebugLogging, |inst| {
-            let raw = input(categories, n, "categories")?;
-            // No allocation sized by the host's n before every entry is checked.
-            let mut names = Vec::new();
-            for (k, &p) in raw.iter().enumerate() {
-                match c_str(p) {
-                    Some(s) => names.push(s),
-                    None => return Err(FmiError::error(format!("categories[{k}] is NULL"))),
-                }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let raw = unsafe { input(categories, n, "categories") }?;
+        // No allocation sized by the host's n before every entry is checked.
+        let mut names = Vec::new();
+        for (k, &p) in raw.iter().enumerate() {
+            // SAFETY: the caller provides NULL or NUL-terminated strings.
+            match unsafe { c_str(p) } {
+                Some(s) => names.push(s),
+                None => return Err(FmiError::error(format!("categories[{k}] is NULL"))),
             }
-            inst.set_debug_logging(on != 0, &names)
-        })
-    }
+        }
+        inst.set_debug_logging(on != 0, &names)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetDebugLogging, body) }
 }
 
 /// `fmi2SetupExperiment`.
@@ -265,16 +270,15 @@ pub unsafe fn setup_experiment<M: FmuModel>(
     stop_time_defined: sys::fmi2Boolean,
     stop_time: f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetupExperiment, |inst| {
-            inst.setup_experiment(
-                (tolerance_defined != 0).then_some(tolerance),
-                start_time,
-                (stop_time_defined != 0).then_some(stop_time),
-            )
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.setup_experiment(
+            (tolerance_defined != 0).then_some(tolerance),
+            start_time,
+            (stop_time_defined != 0).then_some(stop_time),
+        )
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetupExperiment, body) }
 }
 
 macro_rules! simple_call {
@@ -313,14 +317,15 @@ pub unsafe fn get_real<M: FmuModel>(
     nvr: usize,
     value: *mut f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetReal, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let out = output(value, nvr, "value")?;
-            inst.get_real(vrs, out)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many writable elements or NULL (checked).
+        let out = unsafe { output(value, nvr, "value") }?;
+        inst.get_real(vrs, out)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetReal, body) }
 }
 
 /// `fmi2GetInteger`.
@@ -333,14 +338,15 @@ pub unsafe fn get_integer<M: FmuModel>(
     nvr: usize,
     value: *mut sys::fmi2Integer,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetInteger, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let out = output(value, nvr, "value")?;
-            inst.get_integer(vrs, out)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many writable elements or NULL (checked).
+        let out = unsafe { output(value, nvr, "value") }?;
+        inst.get_integer(vrs, out)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetInteger, body) }
 }
 
 /// `fmi2GetBoolean`: writes 1 or 0.
@@ -353,14 +359,15 @@ pub unsafe fn get_boolean<M: FmuModel>(
     nvr: usize,
     value: *mut sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetBoolean, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let out = output(value, nvr, "value")?;
-            inst.get_boolean(vrs, out)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many writable elements or NULL (checked).
+        let out = unsafe { output(value, nvr, "value") }?;
+        inst.get_boolean(vrs, out)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetBoolean, body) }
 }
 
 /// `fmi2GetString`.
@@ -373,14 +380,15 @@ pub unsafe fn get_string<M: FmuModel>(
     nvr: usize,
     value: *mut sys::fmi2String,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetString, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            output(value, nvr, "value")?;
-            inst.get_string(vrs)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many writable elements or NULL (checked).
+        unsafe { output(value, nvr, "value") }?;
+        inst.get_string(vrs)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetString, body) }
 }
 
 /// `fmi2SetReal`.
@@ -393,14 +401,15 @@ pub unsafe fn set_real<M: FmuModel>(
     nvr: usize,
     value: *const f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetReal, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let values = input(value, nvr, "value")?;
-            inst.set_real(vrs, values)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let values = unsafe { input(value, nvr, "value") }?;
+        inst.set_real(vrs, values)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetReal, body) }
 }
 
 /// `fmi2SetInteger`.
@@ -413,14 +422,15 @@ pub unsafe fn set_integer<M: FmuModel>(
     nvr: usize,
     value: *const sys::fmi2Integer,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetInteger, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let values = input(value, nvr, "value")?;
-            inst.set_integer(vrs, values)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let values = unsafe { input(value, nvr, "value") }?;
+        inst.set_integer(vrs, values)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetInteger, body) }
 }
 
 /// `fmi2SetBoolean`: any nonzero value is true.
@@ -433,14 +443,15 @@ pub unsafe fn set_boolean<M: FmuModel>(
     nvr: usize,
     value: *const sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetBoolean, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            let values = input(value, nvr, "value")?;
-            inst.set_boolean(vrs, values)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let values = unsafe { input(value, nvr, "value") }?;
+        inst.set_boolean(vrs, values)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetBoolean, body) }
 }
 
 /// `fmi2SetString`.
@@ -453,14 +464,15 @@ pub unsafe fn set_string<M: FmuModel>(
     nvr: usize,
     value: *const sys::fmi2String,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetString, |inst| {
-            let vrs = input(vr, nvr, "vr")?;
-            input(value, nvr, "value")?;
-            inst.set_string(vrs)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let vrs = unsafe { input(vr, nvr, "vr") }?;
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        unsafe { input(value, nvr, "value") }?;
+        inst.set_string(vrs)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetString, body) }
 }
 
 /// The state handle behind `state`, if it is one of this FMU's.
@@ -470,17 +482,25 @@ pub unsafe fn set_string<M: FmuModel>(
 unsafe fn handle<'a, M: FmuModel>(
     state: sys::fmi2FMUstate,
 ) -> Result<&'a mut StateHandle<M>, FmiError> {
-    if state.is_null() || !(state as *const StateHandle<M>).is_aligned() {
+    if state.is_null() {
         return Err(FmiError::error("FMUstate is NULL"));
     }
-    // SAFETY: per the contract, a live handle from Box::into_raw.
-    let h = unsafe { &mut *(state as *mut StateHandle<M>) };
-    if h.magic != const { handle_magic(M::GUID) } {
+    if !(state as *const StateHandle<M>).is_aligned() {
+        return Err(FmiError::error(format!(
+            "FMUstate {state:p} is misaligned (not a state this FMU returned)"
+        )));
+    }
+    // SAFETY: non-null and aligned; per the contract it points to at least
+    // the `u64` marker that `StateHandle` (`repr(C)`) holds first. Only the
+    // marker is read; no reference is formed yet.
+    let marker = unsafe { (state as *const u64).read() };
+    if marker != const { handle_magic(M::GUID) } {
         return Err(FmiError::error(
             "FMUstate was not created by this FMU (or was already freed)",
         ));
     }
-    Ok(h)
+    // SAFETY: the marker is this FMU's: a live handle from Box::into_raw.
+    Ok(unsafe { &mut *(state as *mut StateHandle<M>) })
 }
 
 fn new_handle<M: FmuModel>(snapshot: Snapshot<M>) -> sys::fmi2FMUstate {
@@ -499,19 +519,20 @@ pub unsafe fn get_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
     state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetFMUstate, |inst| {
-            let slot = out_ptr(state, "FMUstate")?;
-            let snapshot = inst.snapshot();
-            if slot.is_null() {
-                *slot = new_handle(snapshot);
-            } else {
-                handle::<M>(*slot)?.snapshot = snapshot;
-            }
-            Ok(Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let slot = unsafe { out_ptr(state, "FMUstate") }?;
+        let snapshot = inst.snapshot();
+        if slot.is_null() {
+            *slot = new_handle(snapshot);
+        } else {
+            // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+            unsafe { handle::<M>(*slot) }?.snapshot = snapshot;
+        }
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetFMUstate, body) }
 }
 
 /// `fmi2SetFMUstate`.
@@ -522,13 +543,13 @@ pub unsafe fn set_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
     state: sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetFMUstate, |inst| {
-            let snapshot = handle::<M>(state)?.snapshot.clone();
-            inst.restore(&snapshot)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+        let snapshot = unsafe { handle::<M>(state) }?.snapshot.clone();
+        inst.restore(&snapshot)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetFMUstate, body) }
 }
 
 /// `fmi2FreeFMUstate`: NULL or `*state == NULL` is a no-op; sets `*state =
@@ -540,23 +561,25 @@ pub unsafe fn free_fmu_state<M: FmuModel>(
     c: sys::fmi2Component,
     state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::FreeFMUstate, |_inst| {
-            if state.is_null() {
-                return Ok(Status::Ok);
-            }
-            let slot = out_ptr(state, "FMUstate")?;
-            if slot.is_null() {
-                return Ok(Status::Ok);
-            }
-            let h = handle::<M>(*slot)?;
-            h.magic = 0;
-            drop(Box::from_raw(h as *mut StateHandle<M>));
-            *slot = std::ptr::null_mut();
-            Ok(Status::Ok)
-        })
-    }
+    let body = |_inst: &mut Instance<M>| {
+        if state.is_null() {
+            return Ok(Status::Ok);
+        }
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let slot = unsafe { out_ptr(state, "FMUstate") }?;
+        if slot.is_null() {
+            return Ok(Status::Ok);
+        }
+        // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+        let h = unsafe { handle::<M>(*slot) }?;
+        h.magic = 0;
+        // SAFETY: the handle passed its marker check: it came from Box::into_raw in new_handle.
+        drop(unsafe { Box::from_raw(h as *mut StateHandle<M>) });
+        *slot = std::ptr::null_mut();
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::FreeFMUstate, body) }
 }
 
 /// `fmi2SerializedFMUstateSize`.
@@ -568,15 +591,17 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
     state: sys::fmi2FMUstate,
     size: *mut usize,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SerializedFMUstateSize, |_inst| {
-            let out = out_ptr(size, "size")?;
-            let blob = encode(M::GUID, &handle::<M>(state)?.snapshot).map_err(FmiError::error)?;
-            *out = blob.len();
-            Ok(Status::Ok)
-        })
-    }
+    let body = |_inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let out = unsafe { out_ptr(size, "size") }?;
+        // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+        let blob =
+            encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot).map_err(FmiError::error)?;
+        *out = blob.len();
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SerializedFMUstateSize, body) }
 }
 
 /// `fmi2SerializeFMUstate`: writes the blob into a buffer of at least
@@ -590,23 +615,25 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
     bytes: *mut sys::fmi2Byte,
     size: usize,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SerializeFMUstate, |_inst| {
-            let blob = encode(M::GUID, &handle::<M>(state)?.snapshot).map_err(FmiError::error)?;
-            if size < blob.len() {
-                return Err(FmiError::error(format!(
-                    "buffer of {size} bytes is smaller than the serialized FMU state ({} bytes)",
-                    blob.len()
-                )));
-            }
-            let out = output(bytes, blob.len(), "serializedState")?;
-            for (o, b) in out.iter_mut().zip(&blob) {
-                *o = *b as sys::fmi2Byte;
-            }
-            Ok(Status::Ok)
-        })
-    }
+    let body = |_inst: &mut Instance<M>| {
+        // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+        let blob =
+            encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot).map_err(FmiError::error)?;
+        if size < blob.len() {
+            return Err(FmiError::error(format!(
+                "buffer of {size} bytes is smaller than the serialized FMU state ({} bytes)",
+                blob.len()
+            )));
+        }
+        // SAFETY: the caller provides that many writable elements or NULL (checked).
+        let out = unsafe { output(bytes, blob.len(), "serializedState") }?;
+        for (o, b) in out.iter_mut().zip(&blob) {
+            *o = *b as sys::fmi2Byte;
+        }
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SerializeFMUstate, body) }
 }
 
 /// `fmi2DeSerializeFMUstate`: checks the blob completely, then creates a
@@ -621,26 +648,27 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     size: usize,
     state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
-            let slot = out_ptr(state, "FMUstate")?;
-            let raw = input(bytes, size, "serializedState")?;
-            // Read in place (no copy sized by the host's `size`): the header
-            // is checked before anything else is read.
-            // SAFETY: `raw` is `size` readable fmi2Byte (= c_char) values;
-            // u8 has the same size and alignment.
-            let blob = std::slice::from_raw_parts(raw.as_ptr().cast::<u8>(), raw.len());
-            let snapshot: Snapshot<M> = decode(M::GUID, blob).map_err(FmiError::error)?;
-            inst.check_snapshot(&snapshot)?;
-            if slot.is_null() {
-                *slot = new_handle(snapshot);
-            } else {
-                handle::<M>(*slot)?.snapshot = snapshot;
-            }
-            Ok(Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let slot = unsafe { out_ptr(state, "FMUstate") }?;
+        // SAFETY: the caller provides that many readable elements or NULL (checked).
+        let raw = unsafe { input(bytes, size, "serializedState") }?;
+        // Read in place (no copy sized by the host's `size`): the header
+        // is checked before anything else is read.
+        // SAFETY: `raw` is `size` readable fmi2Byte (= c_char) values; u8 has the same size and alignment.
+        let blob = unsafe { std::slice::from_raw_parts(raw.as_ptr().cast::<u8>(), raw.len()) };
+        let snapshot: Snapshot<M> = decode(M::GUID, blob).map_err(FmiError::error)?;
+        inst.check_snapshot(&snapshot)?;
+        if slot.is_null() {
+            *slot = new_handle(snapshot);
+        } else {
+            // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
+            unsafe { handle::<M>(*slot) }?.snapshot = snapshot;
+        }
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::DeSerializeFMUstate, body) }
 }
 
 /// `fmi2GetDirectionalDerivative`: not provided.
@@ -656,12 +684,11 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     _dv_known: *const f64,
     _dv_unknown: *mut f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetDirectionalDerivative, |inst| {
-            inst.unsupported("directional derivatives (providesDirectionalDerivative is false)")
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.unsupported("directional derivatives (providesDirectionalDerivative is false)")
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetDirectionalDerivative, body) }
 }
 
 /// `fmi2SetRealInputDerivatives`: inputs are not interpolated.
@@ -675,12 +702,11 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
     _order: *const sys::fmi2Integer,
     _value: *const f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::SetRealInputDerivatives, |inst| {
-            inst.unsupported("input derivatives (canInterpolateInputs is false)")
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.unsupported("input derivatives (canInterpolateInputs is false)")
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::SetRealInputDerivatives, body) }
 }
 
 /// `fmi2GetRealOutputDerivatives`: maxOutputDerivativeOrder is 0.
@@ -694,12 +720,11 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
     _order: *const sys::fmi2Integer,
     _value: *mut f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetRealOutputDerivatives, |inst| {
-            inst.unsupported("output derivatives (maxOutputDerivativeOrder is 0)")
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.unsupported("output derivatives (maxOutputDerivativeOrder is 0)")
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetRealOutputDerivatives, body) }
 }
 
 /// `fmi2DoStep`.
@@ -712,12 +737,10 @@ pub unsafe fn do_step<M: FmuModel>(
     communication_step_size: f64,
     _no_set_fmu_state_prior: sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::DoStep, |inst| {
-            inst.do_step(current_communication_point, communication_step_size)
-        })
-    }
+    let body =
+        |inst: &mut Instance<M>| inst.do_step(current_communication_point, communication_step_size);
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::DoStep, body) }
 }
 
 /// `fmi2CancelStep`: only legal in StepInProgress, which this synchronous
@@ -726,12 +749,9 @@ pub unsafe fn do_step<M: FmuModel>(
 /// # Safety
 /// `c` is NULL or a live instance.
 pub unsafe fn cancel_step<M: FmuModel>(c: sys::fmi2Component) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::CancelStep, |inst| {
-            inst.unsupported("fmi2CancelStep (the FMU is synchronous)")
-        })
-    }
+    let body = |inst: &mut Instance<M>| inst.unsupported("fmi2CancelStep (the FMU is synchronous)");
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::CancelStep, body) }
 }
 
 /// `fmi2GetStatus`.
@@ -743,15 +763,15 @@ pub unsafe fn get_status<M: FmuModel>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2Status,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetStatus, |inst| {
-            let out = out_ptr(value, "value")?;
-            let (call_status, reported) = inst.get_status(kind)?;
-            *out = reported.to_c();
-            Ok(call_status)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let out = unsafe { out_ptr(value, "value") }?;
+        let (call_status, reported) = inst.get_status(kind)?;
+        *out = reported.to_c();
+        Ok(call_status)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetStatus, body) }
 }
 
 /// `fmi2GetRealStatus`.
@@ -763,14 +783,14 @@ pub unsafe fn get_real_status<M: FmuModel>(
     kind: sys::fmi2StatusKind,
     value: *mut f64,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetRealStatus, |inst| {
-            let out = out_ptr(value, "value")?;
-            *out = inst.get_real_status(kind)?;
-            Ok(Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let out = unsafe { out_ptr(value, "value") }?;
+        *out = inst.get_real_status(kind)?;
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetRealStatus, body) }
 }
 
 /// `fmi2GetIntegerStatus`.
@@ -782,13 +802,13 @@ pub unsafe fn get_integer_status<M: FmuModel>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2Integer,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetIntegerStatus, |inst| {
-            out_ptr(value, "value")?;
-            inst.get_integer_status(kind)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        unsafe { out_ptr(value, "value") }?;
+        inst.get_integer_status(kind)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetIntegerStatus, body) }
 }
 
 /// `fmi2GetBooleanStatus`.
@@ -800,14 +820,14 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetBooleanStatus, |inst| {
-            let out = out_ptr(value, "value")?;
-            *out = sys::fmi2Boolean::from(inst.get_boolean_status(kind)?);
-            Ok(Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let out = unsafe { out_ptr(value, "value") }?;
+        *out = sys::fmi2Boolean::from(inst.get_boolean_status(kind)?);
+        Ok(Status::Ok)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetBooleanStatus, body) }
 }
 
 /// `fmi2GetStringStatus`: writes "" for fmi2PendingStatus.
@@ -819,13 +839,13 @@ pub unsafe fn get_string_status<M: FmuModel>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2String,
 ) -> sys::fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, Func::GetStringStatus, |inst| {
-            let out = out_ptr(value, "value")?;
-            let status = inst.get_string_status(kind)?;
-            *out = c"".as_ptr();
-            Ok(status)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: the caller provides a writable slot or NULL (checked).
+        let out = unsafe { out_ptr(value, "value") }?;
+        let status = inst.get_string_status(kind)?;
+        *out = c"".as_ptr();
+        Ok(status)
+    };
+    // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
+    unsafe { guard::<M>(c, Func::GetStringStatus, body) }
 }

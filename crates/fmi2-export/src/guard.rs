@@ -10,7 +10,7 @@ use fmi_sys::fmi2 as sys;
 use crate::instance::{CallResult, Instance, instance_magic};
 use crate::logger::Status;
 use crate::model::FmuModel;
-use crate::state::{Func, ModelState};
+use crate::state::{Func, Mode};
 
 /// The instance behind `c`, if `c` is non-null and points to a live
 /// instance of this FMU.
@@ -25,10 +25,17 @@ pub(crate) unsafe fn instance_mut<'a, M: FmuModel>(
     if c.is_null() || !(c as *const Instance<M>).is_aligned() {
         return None;
     }
-    // SAFETY: per the contract above, `c` came from `Box::into_raw` of an
-    // `Instance<M>` in fmi2Instantiate.
-    let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    (inst.magic == const { instance_magic(M::GUID) }).then_some(inst)
+    // SAFETY: per the contract above, `c` points to at least the 8 bytes of
+    // an instance's marker (`Instance` is `repr(C)` with the `u64` marker
+    // first, and `c` is aligned for it); only those are read, no reference
+    // is formed yet.
+    let marker = unsafe { (c as *const u64).read() };
+    if marker != const { instance_magic(M::GUID) } {
+        return None;
+    }
+    // SAFETY: the marker is this FMU's, so per the contract `c` came from
+    // `Box::into_raw` of an `Instance<M>` in fmi2Instantiate and is live.
+    Some(unsafe { &mut *(c as *mut Instance<M>) })
 }
 
 /// Text of a panic payload.
@@ -63,15 +70,15 @@ pub(crate) unsafe fn guard<M: FmuModel>(
     let Some(inst) = (unsafe { instance_mut::<M>(c) }) else {
         return Status::Error.to_c();
     };
-    if !func.allowed_in(inst.state) {
+    if !func.allowed_in(inst.mode) {
         let message = format!(
             "{}: illegal call sequence: not allowed in state {}",
             func.name(),
-            inst.state
+            inst.mode
         );
         inst.logger.status(Status::Error, &message);
-        if inst.state != ModelState::Fatal {
-            inst.state = ModelState::Error;
+        if inst.mode != Mode::Fatal {
+            inst.mode = Mode::Error;
         }
         return Status::Error.to_c();
     }
@@ -84,10 +91,10 @@ pub(crate) unsafe fn guard<M: FmuModel>(
         Ok(Err(e)) => {
             inst.logger
                 .status(e.status, &format!("{}: {}", func.name(), e.message));
-            inst.state = if e.status == Status::Fatal {
-                ModelState::Fatal
+            inst.mode = if e.status == Status::Fatal {
+                Mode::Fatal
             } else {
-                ModelState::Error
+                Mode::Error
             };
             e.status.to_c()
         }
@@ -101,7 +108,7 @@ pub(crate) unsafe fn guard<M: FmuModel>(
                     panic_text(payload.as_ref())
                 ),
             );
-            inst.state = ModelState::Error;
+            inst.mode = Mode::Error;
             Status::Error.to_c()
         }
     }

@@ -11,7 +11,7 @@ use model_description::{BaseType, Causality, VarType, Variability};
 use crate::logger::{Logger, Status};
 use crate::model::{FmuModel, StepFailure};
 use crate::snapshot::Snapshot;
-use crate::state::ModelState;
+use crate::state::Mode;
 use crate::values::{Layout, Values, check_integer, check_real, check_settable};
 
 /// The marker at the head of a live instance of the FMU with GUID `guid`,
@@ -74,7 +74,7 @@ impl Default for Experiment {
 #[repr(C)]
 pub struct Instance<M: FmuModel> {
     pub(crate) magic: u64,
-    pub(crate) state: ModelState,
+    pub(crate) mode: Mode,
     pub(crate) logger: Logger,
     layout: Layout,
     values: Values,
@@ -133,12 +133,13 @@ impl<M: FmuModel> Instance<M> {
         #[cfg(feature = "fault-injection")]
         let inject_panic_in = logger.instance_name().strip_prefix("panic@").and_then(|f| {
             crate::state::Func::ALL
-                .into_iter()
+                .iter()
+                .copied()
                 .find(|func| func.name() == f)
         });
         Instance {
             magic: const { instance_magic(M::GUID) },
-            state: ModelState::Instantiated,
+            mode: Mode::Instantiated,
             logger,
             layout: Layout::new(table),
             start_values: values.clone(),
@@ -158,8 +159,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// Current state.
-    pub fn state(&self) -> ModelState {
-        self.state
+    pub fn state(&self) -> Mode {
+        self.mode
     }
 
     /// The logger (for the guard and tests).
@@ -231,7 +232,7 @@ impl<M: FmuModel> Instance<M> {
         self.time = self.experiment.start_time;
         self.last_successful_time = self.time;
         self.outputs_current = false;
-        self.state = ModelState::InitializationMode;
+        self.mode = Mode::InitializationMode;
         Ok(Status::Ok)
     }
 
@@ -242,7 +243,7 @@ impl<M: FmuModel> Instance<M> {
         model.write_outputs(&mut self.values);
         self.model = Some(model);
         self.outputs_current = true;
-        self.state = ModelState::StepComplete;
+        self.mode = Mode::StepComplete;
         self.logger.event(&format!(
             "fmi2ExitInitializationMode: initialised at t = {}",
             self.time
@@ -252,7 +253,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> CallResult {
-        self.state = ModelState::Terminated;
+        self.mode = Mode::Terminated;
         self.logger
             .event(&format!("fmi2Terminate: terminated at t = {}", self.time));
         Ok(Status::Ok)
@@ -268,7 +269,7 @@ impl<M: FmuModel> Instance<M> {
         self.last_successful_time = 0.0;
         self.outputs_current = false;
         self.terminate_requested = false;
-        self.state = ModelState::Instantiated;
+        self.mode = Mode::Instantiated;
         self.logger.event("fmi2Reset: start values restored");
         Ok(Status::Ok)
     }
@@ -278,7 +279,7 @@ impl<M: FmuModel> Instance<M> {
     /// Recompute outputs in Initialization Mode if a parameter or input
     /// changed since they were last computed.
     fn refresh_initial_outputs(&mut self) -> Result<(), FmiError> {
-        if self.state == ModelState::InitializationMode && !self.outputs_current {
+        if self.mode == Mode::InitializationMode && !self.outputs_current {
             let model = M::initialize(&self.values, self.experiment.start_time).map_err(|e| {
                 FmiError::error(format!(
                     "cannot evaluate outputs in Initialization Mode: {}",
@@ -311,7 +312,7 @@ impl<M: FmuModel> Instance<M> {
         // The common case (outputs current, every value reference known)
         // needs no per-variable lookup; anything else takes the checks, which
         // give the same values or the message.
-        let plain = (self.outputs_current || self.state != ModelState::InitializationMode)
+        let plain = (self.outputs_current || self.mode != Mode::InitializationMode)
             && vrs.iter().all(|&vr| (vr as usize) < self.values.real.len());
         if !plain && self.check_known(BaseType::Real, vrs)? {
             self.refresh_initial_outputs()?;
@@ -373,7 +374,7 @@ impl<M: FmuModel> Instance<M> {
                     var.name
                 )));
             }
-            check_settable(var, self.state)
+            check_settable(var, self.mode)
                 .map_err(|m| FmiError::error(format!("{m} (vr {vr}); nothing stored")))?;
             check_value(var, value)
                 .map_err(|m| FmiError::error(format!("{m} (vr {vr}); nothing stored")))?;
@@ -386,7 +387,7 @@ impl<M: FmuModel> Instance<M> {
     fn after_set(&mut self, tunable_touched: bool, previous: Values) -> CallResult {
         self.outputs_current = false;
         if tunable_touched
-            && self.state == ModelState::StepComplete
+            && self.mode == Mode::StepComplete
             && let Some(model) = self.model.as_mut()
             && let Err(e) = model.tunables_changed(&self.values)
         {
@@ -520,7 +521,7 @@ impl<M: FmuModel> Instance<M> {
                          state kept at t = {tc}"
                     ),
                 );
-                self.state = ModelState::StepFailed;
+                self.mode = Mode::StepFailed;
                 self.terminate_requested = true;
                 self.last_successful_time = tc;
                 Ok(Status::Discard)
@@ -600,7 +601,7 @@ impl<M: FmuModel> Instance<M> {
     /// A snapshot of everything that determines the instance's future.
     pub fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
-            state: self.state,
+            mode: self.mode,
             time: self.time,
             last_successful_time: self.last_successful_time,
             outputs_current: self.outputs_current,
@@ -639,19 +640,19 @@ impl<M: FmuModel> Instance<M> {
             return Err(FmiError::error("FMU state: time is not finite"));
         }
         let needs_model = matches!(
-            s.state,
-            ModelState::StepComplete | ModelState::StepFailed | ModelState::Terminated
+            s.mode,
+            Mode::StepComplete | Mode::StepFailed | Mode::Terminated
         );
         if needs_model && s.model.is_none() {
             return Err(FmiError::error(format!(
                 "FMU state in mode {} carries no model",
-                s.state
+                s.mode
             )));
         }
-        if matches!(s.state, ModelState::StepInProgress | ModelState::Fatal) {
+        if matches!(s.mode, Mode::StepInProgress | Mode::Fatal) {
             return Err(FmiError::error(format!(
                 "FMU state in mode {} cannot be restored",
-                s.state
+                s.mode
             )));
         }
         if let Some(m) = &s.model {
@@ -664,7 +665,7 @@ impl<M: FmuModel> Instance<M> {
     /// Continue from `s` (checked first): `fmi2SetFMUstate`.
     pub fn restore(&mut self, s: &Snapshot<M>) -> CallResult {
         self.check_snapshot(s)?;
-        self.state = s.state;
+        self.mode = s.mode;
         self.time = s.time;
         self.last_successful_time = s.last_successful_time;
         self.outputs_current = s.outputs_current;
@@ -674,7 +675,7 @@ impl<M: FmuModel> Instance<M> {
         self.model = s.model.clone();
         self.logger.event(&format!(
             "fmi2SetFMUstate: restored mode {} at t = {}",
-            self.state, self.time
+            self.mode, self.time
         ));
         Ok(Status::Ok)
     }

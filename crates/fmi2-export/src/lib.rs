@@ -23,6 +23,11 @@
         clippy::unreachable
     )
 )]
+// Every unsafe operation in its own block, each with its `// SAFETY:` line.
+#![deny(
+    clippy::undocumented_unsafe_blocks,
+    clippy::multiple_unsafe_ops_per_block
+)]
 
 pub mod ffi;
 mod guard;
@@ -38,7 +43,7 @@ pub use fmi_sys::fmi2 as sys;
 pub use instance::{Experiment, FmiError, Instance, TIME_TOLERANCE, model_step};
 pub use logger::{Category, Logger, Status};
 pub use model::{FmuModel, ModelError, StepFailure};
-pub use state::{Func, ModelState};
+pub use state::{Func, Mode};
 pub use values::Values;
 
 /// Define `GUID` and `MODEL_DESCRIPTION` in an FMU crate from the files its

@@ -48,33 +48,12 @@ impl Status {
     }
 }
 
-/// Log categories; the discriminant indexes
-/// [`model_description::LOG_CATEGORIES`], which the XML declares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Category {
-    /// logEvents
-    Events = 0,
-    /// logStatusWarning
-    StatusWarning = 1,
-    /// logStatusDiscard
-    StatusDiscard = 2,
-    /// logStatusError
-    StatusError = 3,
-    /// logStatusFatal
-    StatusFatal = 4,
-}
+pub use model_description::Category;
 
 /// Number of real categories (`logAll` is a switch, not a category).
-const N: usize = 5;
+const N: usize = Category::All as usize;
 /// Index of `logAll` in [`LOG_CATEGORIES`].
-const LOG_ALL: usize = 5;
-
-impl Category {
-    /// The declared name.
-    pub fn name(self) -> &'static str {
-        LOG_CATEGORIES[self as usize].name
-    }
-}
+const LOG_ALL: usize = Category::All as usize;
 
 /// The host's logger, the host's environment pointer and this instance's own
 /// copy of its name, plus the per-category switches of `fmi2SetDebugLogging`.
@@ -124,7 +103,12 @@ impl Logger {
 
     /// Whether messages of `category` are passed on.
     pub fn is_enabled(&self, category: Category) -> bool {
-        self.enabled[category as usize]
+        match category {
+            // `logAll` is a switch; a message filed under it shows if any
+            // category is on.
+            Category::All => self.enabled.iter().any(|&on| on),
+            c => self.enabled[c as usize],
+        }
     }
 
     /// `fmi2SetDebugLogging`: with no names every category is switched to

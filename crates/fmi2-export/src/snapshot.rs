@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::instance::Experiment;
-use crate::state::ModelState;
+use crate::state::Mode;
 use crate::values::Values;
 
 /// Marks a serialised FMU state.
@@ -36,7 +36,7 @@ const MAX_GUID: usize = 256;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot<M> {
     /// State-machine mode at the save.
-    pub state: ModelState,
+    pub mode: Mode,
     /// Simulation time.
     pub time: f64,
     /// `fmi2LastSuccessfulTime`.

@@ -6,7 +6,7 @@ use std::fmt;
 /// Instance states. `S` (no instance) is not a state of an instance: an
 /// instance exists from `fmi2Instantiate` to `fmi2FreeInstance`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-pub enum ModelState {
+pub enum Mode {
     /// After `fmi2Instantiate` or `fmi2Reset` (I).
     Instantiated,
     /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode` (N).
@@ -27,18 +27,18 @@ pub enum ModelState {
     Fatal,
 }
 
-impl ModelState {
+impl Mode {
     /// All states, for exhaustive tests.
-    pub const ALL: [ModelState; 9] = [
-        ModelState::Instantiated,
-        ModelState::InitializationMode,
-        ModelState::StepComplete,
-        ModelState::StepInProgress,
-        ModelState::StepFailed,
-        ModelState::StepCanceled,
-        ModelState::Terminated,
-        ModelState::Error,
-        ModelState::Fatal,
+    pub const ALL: [Mode; 9] = [
+        Mode::Instantiated,
+        Mode::InitializationMode,
+        Mode::StepComplete,
+        Mode::StepInProgress,
+        Mode::StepFailed,
+        Mode::StepCanceled,
+        Mode::Terminated,
+        Mode::Error,
+        Mode::Fatal,
     ];
 
     #[inline]
@@ -49,28 +49,28 @@ impl ModelState {
     /// Name used in messages.
     pub const fn name(self) -> &'static str {
         match self {
-            ModelState::Instantiated => "Instantiated",
-            ModelState::InitializationMode => "InitializationMode",
-            ModelState::StepComplete => "StepComplete",
-            ModelState::StepInProgress => "StepInProgress",
-            ModelState::StepFailed => "StepFailed",
-            ModelState::StepCanceled => "StepCanceled",
-            ModelState::Terminated => "Terminated",
-            ModelState::Error => "Error",
-            ModelState::Fatal => "Fatal",
+            Mode::Instantiated => "Instantiated",
+            Mode::InitializationMode => "InitializationMode",
+            Mode::StepComplete => "StepComplete",
+            Mode::StepInProgress => "StepInProgress",
+            Mode::StepFailed => "StepFailed",
+            Mode::StepCanceled => "StepCanceled",
+            Mode::Terminated => "Terminated",
+            Mode::Error => "Error",
+            Mode::Fatal => "Fatal",
         }
     }
 }
 
-impl fmt::Display for ModelState {
+impl fmt::Display for Mode {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
 }
 
-use ModelState as S;
+use Mode as S;
 
-const fn mask(states: &[ModelState]) -> u16 {
+const fn mask(states: &[Mode]) -> u16 {
     let mut m = 0;
     let mut i = 0;
     while i < states.len() {
@@ -80,10 +80,33 @@ const fn mask(states: &[ModelState]) -> u16 {
     m
 }
 
-/// Every FMI 2.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum Func {
+/// The one list of the FMI 2.0 functions that take an instance: the enum,
+/// [`Func::ALL`] and each function's exported name (`fmi2` + the variant)
+/// come from it.
+macro_rules! functions {
+    ($($variant:ident),* $(,)?) => {
+        /// Every FMI 2.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum Func {
+            $($variant),*
+        }
+
+        impl Func {
+            /// Every function, for exhaustive tests.
+            pub const ALL: &'static [Func] = &[$(Func::$variant),*];
+
+            /// The exported C name.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(Func::$variant => concat!("fmi2", stringify!($variant))),*
+                }
+            }
+        }
+    };
+}
+
+functions!(
     SetDebugLogging,
     FreeInstance,
     SetupExperiment,
@@ -115,7 +138,7 @@ pub enum Func {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
-}
+);
 
 const GET: u16 = mask(&[
     S::InitializationMode,
@@ -143,78 +166,6 @@ const STATUS: u16 = mask(&[
 ]);
 
 impl Func {
-    /// Every function, for exhaustive tests.
-    pub const ALL: [Func; 31] = [
-        Func::SetDebugLogging,
-        Func::FreeInstance,
-        Func::SetupExperiment,
-        Func::EnterInitializationMode,
-        Func::ExitInitializationMode,
-        Func::Terminate,
-        Func::Reset,
-        Func::GetReal,
-        Func::GetInteger,
-        Func::GetBoolean,
-        Func::GetString,
-        Func::SetReal,
-        Func::SetInteger,
-        Func::SetBoolean,
-        Func::SetString,
-        Func::GetFMUstate,
-        Func::SetFMUstate,
-        Func::FreeFMUstate,
-        Func::SerializedFMUstateSize,
-        Func::SerializeFMUstate,
-        Func::DeSerializeFMUstate,
-        Func::GetDirectionalDerivative,
-        Func::SetRealInputDerivatives,
-        Func::GetRealOutputDerivatives,
-        Func::DoStep,
-        Func::CancelStep,
-        Func::GetStatus,
-        Func::GetRealStatus,
-        Func::GetIntegerStatus,
-        Func::GetBooleanStatus,
-        Func::GetStringStatus,
-    ];
-
-    /// The exported C name.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Func::SetDebugLogging => "fmi2SetDebugLogging",
-            Func::FreeInstance => "fmi2FreeInstance",
-            Func::SetupExperiment => "fmi2SetupExperiment",
-            Func::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Func::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Func::Terminate => "fmi2Terminate",
-            Func::Reset => "fmi2Reset",
-            Func::GetReal => "fmi2GetReal",
-            Func::GetInteger => "fmi2GetInteger",
-            Func::GetBoolean => "fmi2GetBoolean",
-            Func::GetString => "fmi2GetString",
-            Func::SetReal => "fmi2SetReal",
-            Func::SetInteger => "fmi2SetInteger",
-            Func::SetBoolean => "fmi2SetBoolean",
-            Func::SetString => "fmi2SetString",
-            Func::GetFMUstate => "fmi2GetFMUstate",
-            Func::SetFMUstate => "fmi2SetFMUstate",
-            Func::FreeFMUstate => "fmi2FreeFMUstate",
-            Func::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            Func::SerializeFMUstate => "fmi2SerializeFMUstate",
-            Func::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            Func::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Func::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Func::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Func::DoStep => "fmi2DoStep",
-            Func::CancelStep => "fmi2CancelStep",
-            Func::GetStatus => "fmi2GetStatus",
-            Func::GetRealStatus => "fmi2GetRealStatus",
-            Func::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Func::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Func::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
     /// The set of states in which the function may be called (§4.2.4).
     #[inline]
     const fn allowed_mask(self) -> u16 {
@@ -274,7 +225,7 @@ impl Func {
 
     /// Whether the function may be called in `state`.
     #[inline]
-    pub const fn allowed_in(self, state: ModelState) -> bool {
+    pub const fn allowed_in(self, state: Mode) -> bool {
         self.allowed_mask() & state.bit() != 0
     }
 }

@@ -3,7 +3,7 @@
 
 use model_description::{BaseType, Causality, VarType, Variability, Variable};
 
-use crate::state::ModelState;
+use crate::state::Mode;
 
 /// Current values of all variables, indexed by value reference within each
 /// base type.
@@ -185,11 +185,8 @@ impl Layout {
 
 /// Whether `var` may be set in `state`, or why not (FMI 2.0 §4.2.4,
 /// footnotes 1, 3 and 6).
-pub fn check_settable(var: &Variable, state: ModelState) -> Result<(), String> {
-    let before_init_end = matches!(
-        state,
-        ModelState::Instantiated | ModelState::InitializationMode
-    );
+pub fn check_settable(var: &Variable, state: Mode) -> Result<(), String> {
+    let before_init_end = matches!(state, Mode::Instantiated | Mode::InitializationMode);
     let ok = match (var.causality, var.variability) {
         (_, Variability::Constant) => false,
         (Causality::Input, _) => true,
@@ -272,11 +269,11 @@ mod tests {
         Variable::discrete_real_input("d", 0.0, "discrete input").min(0.0),
     ];
 
-    const STATES: [ModelState; 4] = [
-        ModelState::Instantiated,
-        ModelState::InitializationMode,
-        ModelState::StepComplete,
-        ModelState::StepFailed,
+    const STATES: [Mode; 4] = [
+        Mode::Instantiated,
+        Mode::InitializationMode,
+        Mode::StepComplete,
+        Mode::StepFailed,
     ];
 
     /// What the full checks of `Instance::set_real` say: every value

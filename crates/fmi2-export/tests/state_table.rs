@@ -2,28 +2,28 @@
 //! transcription of FMI 2.0 §4.2.4 in `fmi2_testkit::table` (checklist
 //! section C).
 
-use fmi2_export::{Func, ModelState};
+use fmi2_export::{Func, Mode};
 use fmi2_testkit::table::{LEGAL, is_legal};
 
-fn letter(s: ModelState) -> char {
+fn letter(s: Mode) -> char {
     match s {
-        ModelState::Instantiated => 'I',
-        ModelState::InitializationMode => 'N',
-        ModelState::StepComplete => 'C',
-        ModelState::StepInProgress => 'P',
-        ModelState::StepFailed => 'F',
-        ModelState::StepCanceled => 'X',
-        ModelState::Terminated => 'T',
-        ModelState::Error => 'E',
-        ModelState::Fatal => 'Z',
+        Mode::Instantiated => 'I',
+        Mode::InitializationMode => 'N',
+        Mode::StepComplete => 'C',
+        Mode::StepInProgress => 'P',
+        Mode::StepFailed => 'F',
+        Mode::StepCanceled => 'X',
+        Mode::Terminated => 'T',
+        Mode::Error => 'E',
+        Mode::Fatal => 'Z',
     }
 }
 
 #[test]
 fn allowed_states_match_the_standard() {
     let mut checked = 0;
-    for func in Func::ALL {
-        for state in ModelState::ALL {
+    for &func in Func::ALL {
+        for state in Mode::ALL {
             let want = is_legal(func.name(), letter(state));
             assert_eq!(func.allowed_in(state), want, "{} in {state}", func.name());
             checked += 1;
@@ -43,9 +43,9 @@ fn both_tables_name_the_same_functions() {
 
 #[test]
 fn nothing_but_free_is_allowed_in_fatal() {
-    for func in Func::ALL {
+    for &func in Func::ALL {
         assert_eq!(
-            func.allowed_in(ModelState::Fatal),
+            func.allowed_in(Mode::Fatal),
             func == Func::FreeInstance,
             "{}",
             func.name()

@@ -595,8 +595,7 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
         // SAFETY: the caller provides a writable slot or NULL (checked).
         let out = unsafe { out_ptr(size, "size") }?;
         // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
-        let blob =
-            encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot).map_err(FmiError::error)?;
+        let blob = encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot)?;
         *out = blob.len();
         Ok(Status::Ok)
     };
@@ -617,8 +616,7 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
 ) -> sys::fmi2Status {
     let body = |_inst: &mut Instance<M>| {
         // SAFETY: the caller provides NULL or a handle of this FMU (marker checked).
-        let blob =
-            encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot).map_err(FmiError::error)?;
+        let blob = encode(M::GUID, &unsafe { handle::<M>(state) }?.snapshot)?;
         if size < blob.len() {
             return Err(FmiError::error(format!(
                 "buffer of {size} bytes is smaller than the serialized FMU state ({} bytes)",
@@ -657,7 +655,7 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
         // is checked before anything else is read.
         // SAFETY: `raw` is `size` readable fmi2Byte (= c_char) values; u8 has the same size and alignment.
         let blob = unsafe { std::slice::from_raw_parts(raw.as_ptr().cast::<u8>(), raw.len()) };
-        let snapshot: Snapshot<M> = decode(M::GUID, blob).map_err(FmiError::error)?;
+        let snapshot: Snapshot<M> = decode(M::GUID, blob)?;
         inst.check_snapshot(&snapshot)?;
         if slot.is_null() {
             *slot = new_handle(snapshot);

@@ -12,7 +12,7 @@ use crate::logger::{Logger, Status};
 use crate::model::{FmuModel, StepFailure};
 use crate::snapshot::Snapshot;
 use crate::state::Mode;
-use crate::values::{Layout, Values, check_integer, check_real, check_settable};
+use crate::values::{Layout, ValueError, Values, check_integer, check_real, check_settable};
 
 /// The marker at the head of a live instance of the FMU with GUID `guid`,
 /// checked on every call: the state-handle marker (FNV-1a of the GUID) mixed
@@ -33,6 +33,20 @@ pub struct FmiError {
     pub status: Status,
     /// What went wrong, naming the variable and the value.
     pub message: String,
+}
+
+/// A refused serialized FMU state is an `fmi2Error` with its text.
+impl From<crate::snapshot::SnapshotError> for FmiError {
+    fn from(e: crate::snapshot::SnapshotError) -> FmiError {
+        FmiError::error(e.to_string())
+    }
+}
+
+/// A refused value reference or value is an `fmi2Error` with its text.
+impl From<ValueError> for FmiError {
+    fn from(e: ValueError) -> FmiError {
+        FmiError::error(e.to_string())
+    }
 }
 
 impl FmiError {
@@ -190,7 +204,7 @@ impl<M: FmuModel> Instance<M> {
         self.logger
             .set_debug_logging(on, names)
             .map(|()| Status::Ok)
-            .map_err(FmiError::error)
+            .map_err(|e| FmiError::error(e.to_string()))
     }
 
     /// `fmi2SetupExperiment`.
@@ -298,7 +312,7 @@ impl<M: FmuModel> Instance<M> {
     fn check_known(&self, ty: BaseType, vrs: &[u32]) -> Result<bool, FmiError> {
         let mut computed = false;
         for &vr in vrs {
-            let variable = self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+            let variable = self.layout.lookup(ty, vr)?;
             computed |= matches!(
                 variable.causality,
                 Causality::Output | Causality::Local | Causality::CalculatedParameter
@@ -363,11 +377,11 @@ impl<M: FmuModel> Instance<M> {
         ty: BaseType,
         vrs: &[u32],
         values: &[T],
-        check_value: impl Fn(&model_description::Variable, T) -> Result<(), String>,
+        check_value: impl Fn(&model_description::Variable, T) -> Result<(), ValueError>,
     ) -> Result<bool, FmiError> {
         let mut tunable_touched = false;
         for (k, (&vr, &value)) in vrs.iter().zip(values).enumerate() {
-            let var = self.layout.lookup(ty, vr).map_err(FmiError::error)?;
+            let var = self.layout.lookup(ty, vr)?;
             if vrs[..k].contains(&vr) {
                 return Err(FmiError::error(format!(
                     "value reference {vr} ('{}') is listed more than once; nothing stored",

@@ -55,6 +55,24 @@ const N: usize = Category::All as usize;
 /// Index of `logAll` in [`LOG_CATEGORIES`].
 const LOG_ALL: usize = Category::All as usize;
 
+/// A category name `fmi2SetDebugLogging` was given that no FMU declares.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownCategory(pub String);
+
+impl std::fmt::Display for UnknownCategory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let declared: Vec<&str> = LOG_CATEGORIES.iter().map(|c| c.name).collect();
+        write!(
+            f,
+            "unknown log category '{}'; declared: {}",
+            self.0,
+            declared.join(", ")
+        )
+    }
+}
+
+impl std::error::Error for UnknownCategory {}
+
 /// The host's logger, the host's environment pointer and this instance's own
 /// copy of its name, plus the per-category switches of `fmi2SetDebugLogging`.
 pub struct Logger {
@@ -114,7 +132,7 @@ impl Logger {
     /// `fmi2SetDebugLogging`: with no names every category is switched to
     /// `on`; otherwise each name must be a declared category (`logAll`
     /// switches all). On an unknown name nothing is changed.
-    pub fn set_debug_logging(&mut self, on: bool, names: &[&CStr]) -> Result<(), String> {
+    pub fn set_debug_logging(&mut self, on: bool, names: &[&CStr]) -> Result<(), UnknownCategory> {
         if names.is_empty() {
             self.enabled = [on; N];
             return Ok(());
@@ -125,13 +143,7 @@ impl Logger {
             match LOG_CATEGORIES.iter().position(|c| c.name == text) {
                 Some(LOG_ALL) => next = [on; N],
                 Some(i) if i < N => next[i] = on,
-                _ => {
-                    let declared: Vec<&str> = LOG_CATEGORIES.iter().map(|c| c.name).collect();
-                    return Err(format!(
-                        "unknown log category '{text}'; declared: {}",
-                        declared.join(", ")
-                    ));
-                }
+                _ => return Err(UnknownCategory(text.into_owned())),
             }
         }
         self.enabled = next;

@@ -60,11 +60,80 @@ fn codec() -> impl Options {
         .reject_trailing_bytes()
 }
 
+/// Why a serialized FMU state was refused (or could not be written).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SnapshotError {
+    /// The model could not be serialised.
+    Encode(String),
+    /// The blob ends before `what`.
+    Truncated(&'static str),
+    /// Not this project's layout.
+    WrongMagic,
+    /// Another layout version.
+    Version(u32),
+    /// A GUID length no FMU has.
+    GuidLength(usize),
+    /// The state of another FMU.
+    OtherFmu {
+        /// The GUID in the blob.
+        stored: String,
+        /// This FMU's GUID.
+        own: String,
+    },
+    /// The length after the header does not match the payload length.
+    Length {
+        /// Bytes after the header.
+        found: usize,
+        /// The payload length the header gives.
+        payload: u64,
+    },
+    /// The SHA-256 checksum does not match.
+    Checksum,
+    /// The payload does not decode.
+    Decode(String),
+}
+
+impl std::fmt::Display for SnapshotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SnapshotError::Encode(e) => write!(f, "cannot serialise the FMU state: {e}"),
+            SnapshotError::Truncated(what) => {
+                write!(f, "truncated serialized FMU state: {what} missing")
+            }
+            SnapshotError::WrongMagic => {
+                f.write_str("not a serialized FMU state of this project (wrong magic)")
+            }
+            SnapshotError::Version(v) => write!(
+                f,
+                "serialized FMU state has layout version {v}, this FMU reads {VERSION}"
+            ),
+            SnapshotError::GuidLength(n) => {
+                write!(f, "serialized FMU state: GUID length {n} is implausible")
+            }
+            SnapshotError::OtherFmu { stored, own } => write!(
+                f,
+                "serialized FMU state belongs to GUID '{stored}', this FMU is '{own}'"
+            ),
+            SnapshotError::Length { found, payload } => write!(
+                f,
+                "serialized FMU state has {found} bytes after the header, expected payload \
+                 {payload} + 32"
+            ),
+            SnapshotError::Checksum => {
+                f.write_str("serialized FMU state is corrupted (checksum mismatch)")
+            }
+            SnapshotError::Decode(e) => write!(f, "serialized FMU state does not decode: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SnapshotError {}
+
 /// Serialise `snapshot` for an FMU with `guid`.
-pub fn encode<M: Serialize>(guid: &str, snapshot: &Snapshot<M>) -> Result<Vec<u8>, String> {
+pub fn encode<M: Serialize>(guid: &str, snapshot: &Snapshot<M>) -> Result<Vec<u8>, SnapshotError> {
     let payload = codec()
         .serialize(snapshot)
-        .map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
+        .map_err(|e| SnapshotError::Encode(e.to_string()))?;
     let mut out = Vec::with_capacity(8 + 4 + 4 + guid.len() + 8 + payload.len() + 32);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -77,9 +146,9 @@ pub fn encode<M: Serialize>(guid: &str, snapshot: &Snapshot<M>) -> Result<Vec<u8
     Ok(out)
 }
 
-fn take<'a>(bytes: &mut &'a [u8], n: usize, what: &str) -> Result<&'a [u8], String> {
+fn take<'a>(bytes: &mut &'a [u8], n: usize, what: &'static str) -> Result<&'a [u8], SnapshotError> {
     if bytes.len() < n {
-        return Err(format!("truncated serialized FMU state: {what} missing"));
+        return Err(SnapshotError::Truncated(what));
     }
     let (head, rest) = bytes.split_at(n);
     *bytes = rest;
@@ -99,48 +168,44 @@ fn u64_le(b: &[u8]) -> u64 {
 }
 
 /// Decode a blob produced by [`encode`] for the same `guid`.
-pub fn decode<M: DeserializeOwned>(guid: &str, blob: &[u8]) -> Result<Snapshot<M>, String> {
+pub fn decode<M: DeserializeOwned>(guid: &str, blob: &[u8]) -> Result<Snapshot<M>, SnapshotError> {
     let mut rest = blob;
     if take(&mut rest, 8, "magic")? != MAGIC {
-        return Err("not a serialized FMU state of this project (wrong magic)".into());
+        return Err(SnapshotError::WrongMagic);
     }
     let version = u32_le(take(&mut rest, 4, "version")?);
     if version != VERSION {
-        return Err(format!(
-            "serialized FMU state has layout version {version}, this FMU reads {VERSION}"
-        ));
+        return Err(SnapshotError::Version(version));
     }
     let guid_len = u32_le(take(&mut rest, 4, "GUID length")?) as usize;
     if guid_len > MAX_GUID {
-        return Err(format!(
-            "serialized FMU state: GUID length {guid_len} is implausible"
-        ));
+        return Err(SnapshotError::GuidLength(guid_len));
     }
     let stored = take(&mut rest, guid_len, "GUID")?;
     if stored != guid.as_bytes() {
-        return Err(format!(
-            "serialized FMU state belongs to GUID '{}', this FMU is '{guid}'",
-            String::from_utf8_lossy(stored)
-        ));
+        return Err(SnapshotError::OtherFmu {
+            stored: String::from_utf8_lossy(stored).into_owned(),
+            own: guid.to_owned(),
+        });
     }
     let payload_len = u64_le(take(&mut rest, 8, "payload length")?);
     let expected = payload_len.checked_add(32);
     if expected != Some(rest.len() as u64) {
-        return Err(format!(
-            "serialized FMU state has {} bytes after the header, expected payload {payload_len} + 32",
-            rest.len()
-        ));
+        return Err(SnapshotError::Length {
+            found: rest.len(),
+            payload: payload_len,
+        });
     }
     let payload_len = payload_len as usize;
     let (payload, checksum) = rest.split_at(payload_len);
     let header_and_payload = &blob[..blob.len() - 32];
     if Sha256::digest(header_and_payload).as_slice() != checksum {
-        return Err("serialized FMU state is corrupted (checksum mismatch)".into());
+        return Err(SnapshotError::Checksum);
     }
     codec()
         .with_limit(payload_len as u64)
         .deserialize(payload)
-        .map_err(|e| format!("serialized FMU state does not decode: {e}"))
+        .map_err(|e| SnapshotError::Decode(e.to_string()))
 }
 
 /// An in-memory FMU state handed to the host as `fmi2FMUstate`; `repr(C)`

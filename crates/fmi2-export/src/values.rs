@@ -158,35 +158,154 @@ impl Layout {
         }
     }
 
-    /// The variable for `vr`, or a message saying why there is none (naming
-    /// a variable of another type with that value reference, if any).
-    pub fn lookup(&self, ty: BaseType, vr: u32) -> Result<&'static Variable, String> {
-        self.variable(ty, vr).ok_or_else(|| {
-            let others: Vec<String> = [BaseType::Real, BaseType::Integer, BaseType::Boolean]
-                .into_iter()
-                .filter(|t| *t != ty)
-                .filter_map(|t| {
-                    self.variable(t, vr)
-                        .map(|v| format!("{} '{}'", t.as_str(), v.name))
-                })
-                .collect();
-            if others.is_empty() {
-                format!("unknown {} value reference {vr}", ty.as_str())
-            } else {
-                format!(
-                    "unknown {} value reference {vr} (that value reference is {})",
-                    ty.as_str(),
-                    others.join(", ")
-                )
-            }
-        })
+    /// The variable for `vr`, or why there is none (naming a variable of
+    /// another type with that value reference, if any).
+    pub fn lookup(&self, ty: BaseType, vr: u32) -> Result<&'static Variable, ValueError> {
+        self.variable(ty, vr)
+            .ok_or_else(|| ValueError::UnknownReference {
+                ty,
+                vr,
+                others: [BaseType::Real, BaseType::Integer, BaseType::Boolean]
+                    .into_iter()
+                    .filter(|t| *t != ty)
+                    .filter_map(|t| self.variable(t, vr).map(|v| (t, v.name)))
+                    .collect(),
+            })
     }
 }
 
-/// Whether `var` may be set in `state`, or why not (FMI 2.0 §4.2.4,
+/// Why a value reference or a value was refused by `fmi2Get*`/`fmi2Set*`
+/// (the export layer logs its text as `fmi2Error`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ValueError {
+    /// No variable of this base type has the value reference; `others` are
+    /// the variables of other types that do.
+    UnknownReference {
+        /// The base type asked for.
+        ty: BaseType,
+        /// The value reference.
+        vr: u32,
+        /// Variables of other base types with the same value reference.
+        others: Vec<(BaseType, &'static str)>,
+    },
+    /// A fixed parameter set after initialisation.
+    FixedAfterInit {
+        /// The variable.
+        name: &'static str,
+        /// The instance's mode.
+        mode: Mode,
+    },
+    /// A variable that can never be set (outputs, constants, ...).
+    NotSettable {
+        /// The variable.
+        name: &'static str,
+        /// Its causality.
+        causality: Causality,
+        /// Its variability.
+        variability: Variability,
+    },
+    /// A non-finite Real.
+    NotFinite {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A Real below its `min`.
+    BelowMin {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: f64,
+        /// Its minimum.
+        min: f64,
+    },
+    /// A Real above its `max`.
+    AboveMax {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: f64,
+        /// Its maximum.
+        max: f64,
+    },
+    /// An Integer outside `[min, max]`.
+    IntegerOutOfRange {
+        /// The variable.
+        name: &'static str,
+        /// The value.
+        value: i32,
+        /// Its minimum, if any.
+        min: Option<i32>,
+        /// Its maximum, if any.
+        max: Option<i32>,
+    },
+}
+
+impl std::fmt::Display for ValueError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ValueError::UnknownReference { ty, vr, others } if others.is_empty() => {
+                write!(f, "unknown {} value reference {vr}", ty.as_str())
+            }
+            ValueError::UnknownReference { ty, vr, others } => {
+                let names: Vec<String> = others
+                    .iter()
+                    .map(|(t, name)| format!("{} '{name}'", t.as_str()))
+                    .collect();
+                write!(
+                    f,
+                    "unknown {} value reference {vr} (that value reference is {})",
+                    ty.as_str(),
+                    names.join(", ")
+                )
+            }
+            ValueError::FixedAfterInit { name, mode } => write!(
+                f,
+                "variable '{name}' is a fixed parameter and cannot be set in state {mode}"
+            ),
+            ValueError::NotSettable {
+                name,
+                causality,
+                variability,
+            } => write!(
+                f,
+                "variable '{name}' has causality {} and variability {} and cannot be set",
+                causality.as_str(),
+                variability.as_str()
+            ),
+            ValueError::NotFinite { name, value } => {
+                write!(f, "variable '{name}': value {value} is not finite")
+            }
+            ValueError::BelowMin { name, value, min } => write!(
+                f,
+                "variable '{name}': value {value:e} is below its minimum {min:e}; not stored"
+            ),
+            ValueError::AboveMax { name, value, max } => write!(
+                f,
+                "variable '{name}': value {value:e} is above its maximum {max:e}; not stored"
+            ),
+            ValueError::IntegerOutOfRange {
+                name,
+                value,
+                min,
+                max,
+            } => write!(
+                f,
+                "variable '{name}': value {value} is outside [{}, {}]; not stored",
+                min.map_or("-inf".into(), |x| x.to_string()),
+                max.map_or("inf".into(), |x| x.to_string())
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ValueError {}
+
+/// Whether `var` may be set in `mode`, or why not (FMI 2.0 §4.2.4,
 /// footnotes 1, 3 and 6).
-pub fn check_settable(var: &Variable, state: Mode) -> Result<(), String> {
-    let before_init_end = matches!(state, Mode::Instantiated | Mode::InitializationMode);
+pub fn check_settable(var: &Variable, mode: Mode) -> Result<(), ValueError> {
+    let before_init_end = matches!(mode, Mode::Instantiated | Mode::InitializationMode);
     let ok = match (var.causality, var.variability) {
         (_, Variability::Constant) => false,
         (Causality::Input, _) => true,
@@ -198,60 +317,51 @@ pub fn check_settable(var: &Variable, state: Mode) -> Result<(), String> {
         return Ok(());
     }
     Err(match (var.causality, var.variability) {
-        (Causality::Parameter, Variability::Fixed) => format!(
-            "variable '{}' is a fixed parameter and cannot be set in state {state}",
-            var.name
-        ),
-        (c, v) => format!(
-            "variable '{}' has causality {} and variability {} and cannot be set",
-            var.name,
-            c.as_str(),
-            v.as_str()
-        ),
+        (Causality::Parameter, Variability::Fixed) => ValueError::FixedAfterInit {
+            name: var.name,
+            mode,
+        },
+        (causality, variability) => ValueError::NotSettable {
+            name: var.name,
+            causality,
+            variability,
+        },
     })
 }
 
 /// Check a Real value against the variable's rules: finite, within
 /// `[min, max]`.
-pub fn check_real(var: &Variable, value: f64) -> Result<(), String> {
+pub fn check_real(var: &Variable, value: f64) -> Result<(), ValueError> {
+    let name = var.name;
     if !value.is_finite() {
-        return Err(format!(
-            "variable '{}': value {value} is not finite",
-            var.name
-        ));
+        return Err(ValueError::NotFinite { name, value });
     }
     if let VarType::Real { min, max, .. } = var.ty {
-        if let Some(lo) = min
-            && value < lo
+        if let Some(min) = min
+            && value < min
         {
-            return Err(format!(
-                "variable '{}': value {value:e} is below its minimum {lo:e}; not stored",
-                var.name
-            ));
+            return Err(ValueError::BelowMin { name, value, min });
         }
-        if let Some(hi) = max
-            && value > hi
+        if let Some(max) = max
+            && value > max
         {
-            return Err(format!(
-                "variable '{}': value {value:e} is above its maximum {hi:e}; not stored",
-                var.name
-            ));
+            return Err(ValueError::AboveMax { name, value, max });
         }
     }
     Ok(())
 }
 
 /// Check an Integer value against `[min, max]`.
-pub fn check_integer(var: &Variable, value: i32) -> Result<(), String> {
+pub fn check_integer(var: &Variable, value: i32) -> Result<(), ValueError> {
     if let VarType::Integer { min, max, .. } = var.ty
         && (min.is_some_and(|lo| value < lo) || max.is_some_and(|hi| value > hi))
     {
-        return Err(format!(
-            "variable '{}': value {value} is outside [{}, {}]; not stored",
-            var.name,
-            min.map_or("-inf".into(), |x| x.to_string()),
-            max.map_or("inf".into(), |x| x.to_string())
-        ));
+        return Err(ValueError::IntegerOutOfRange {
+            name: var.name,
+            value,
+            min,
+            max,
+        });
     }
     Ok(())
 }

@@ -174,3 +174,78 @@ def test_below_the_depth_threshold_the_fin_stays_at_zero(plant_fmu, controller_f
     commands_sane(data)
     assert (data["controller.delta"] == 0.0).all()
     assert (data["plant.u"] < 0.5).all()
+
+
+def _recovery_run(controller_fmu, name, setup, during, steps=300, u0=1.0):
+    """The controller alone through fmpy with a recording logger: `setup`
+    Real parameters, `during(fmu, k)` before step k; returns the host's
+    messages, the `recoveries` output and the commands of every step."""
+    host = Host(controller_fmu)
+    try:
+        fmu = host.slave(name, logging_on=True)
+        fmu.setupExperiment(startTime=0.0)
+        for k, v in setup.items():
+            fmu.setReal([host.vr[k]], [v])
+        fmu.setReal([host.vr["u"]], [u0])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        commands = []
+        for k in range(steps):
+            during(fmu, host.vr, k)
+            fmu.doStep(k * STEP, STEP)
+            commands.append(fmu.getReal([host.vr["F_P"], host.vr["delta"]]))
+        recoveries = fmu.getInteger([host.vr["recoveries"]])[0]
+        fmu.terminate()
+        fmu.freeInstance()
+        return host.messages, recoveries, np.array(commands)
+    finally:
+        host.close()
+
+
+WARNING, OK = 1, 0
+
+
+def test_a_model_without_trim_is_a_warning_and_counted(controller_fmu):
+    """An internal model with no level-flight trim (W = 3000 N against
+    B = 306 N): the estimator is designed at rest instead, which the user is
+    told (issue #13: this fallback used to be silent)."""
+    messages, recoveries, commands = _recovery_run(
+        controller_fmu, "no-trim", {"W": 3000.0}, lambda f, vr, k: None)
+    assert messages.has(WARNING, "fmi2DoStep", "no level-flight trim", "u = 2 m/s")
+    assert all(m[3] == "logStatusWarning" for m in messages if m[1] == WARNING)
+    assert recoveries == 1
+    assert np.isfinite(commands).all()
+
+
+@pytest.mark.parametrize("signal, value, fragments", [
+    ("z", 1e300, ["estimate was not finite after the measurement update",
+                  "fin command was not finite; delta = 0 commanded"]),
+    ("u", 1e300, ["estimate was not finite", "thrust command was not finite; F_P = 0"]),
+])
+def test_an_absurd_sample_is_recovered_from_with_warnings(controller_fmu, signal, value,
+                                                          fragments):
+    """One absurd (finite) sample at step 100: the estimate and the command
+    it spoils are replaced, each with an fmi2Warning naming what happened,
+    counted in `recoveries`; within 0.2 s the controller commands finite
+    values again and warns no more (before issue #13 the fin stayed at a
+    silent 0 for the rest of the run)."""
+    normal = {"z": 0.0, "u": 1.0}[signal]
+    messages, recoveries, commands = _recovery_run(
+        controller_fmu, f"absurd-{signal}", {},
+        lambda f, vr, k: f.setReal([vr[signal]], [value if k == 100 else normal]))
+    for fragment in fragments:
+        assert messages.has(WARNING, "fmi2DoStep", fragment), fragment
+    warned = [m for m in messages if m[1] == WARNING]
+    assert recoveries == len(warned) > 0
+    assert np.isfinite(commands).all()
+    assert max(float(m[2].split("t = ")[1].split(":")[0]) for m in warned) <= 1.2
+    assert not any("t = 2" in m[2] for m in warned)
+
+
+def test_depth_engaging_is_logged_as_an_event_not_a_warning(controller_fmu):
+    messages, recoveries, _ = _recovery_run(
+        controller_fmu, "engage", {},
+        lambda f, vr, k: f.setReal([vr["u"]], [0.2 if k < 50 else 1.0]), steps=100, u0=0.2)
+    assert messages.has(OK, "fmi2DoStep", "depth control engaged")
+    assert not [m for m in messages if m[1] == WARNING]
+    assert recoveries == 0

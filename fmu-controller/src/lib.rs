@@ -33,7 +33,7 @@ use auv_control::{
     Controller, ControllerParams, DepthParams, Limits, Measurements, Output, ReachingLaw,
     References, Resolution, ShaperParams, SpeedParams,
 };
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -71,6 +71,7 @@ pub mod vr {
     pub const funnel_z: u32 = vr_of(T, "funnel_z", Real);
     pub const depth_active: u32 = vr_of(T, "depth_active", Boolean);
     pub const funnel_breaches: u32 = vr_of(T, "funnel_breaches", Integer);
+    pub const recoveries: u32 = vr_of(T, "recoveries", Integer);
     pub const k_u: u32 = vr_of(T, "k_u", Real);
     pub const rho_u: u32 = vr_of(T, "rho_u", Real);
     pub const gamma0_u: u32 = vr_of(T, "gamma0_u", Real);
@@ -357,6 +358,10 @@ impl FmuModel for ControllerFmu {
             vr::funnel_breaches,
             i32::try_from(o.breaches).unwrap_or(i32::MAX),
         );
+        v.set_integer(
+            vr::recoveries,
+            i32::try_from(o.recoveries).unwrap_or(i32::MAX),
+        );
     }
 
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
@@ -371,7 +376,13 @@ impl FmuModel for ControllerFmu {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(
+        &mut self,
+        v: &Values,
+        _t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<StepReport, StepFailure> {
         if h.to_bits() != self.checked_step.to_bits() {
             self.controller
                 .check_step(h)
@@ -382,7 +393,16 @@ impl FmuModel for ControllerFmu {
         let r = references(v);
         self.out = self.controller.step(self.clock, h, &m, &r);
         self.clock += h;
-        Ok(())
+        let mut report = StepReport::plain();
+        for e in self.controller.take_events() {
+            let text = e.to_string();
+            if e.is_recovery() {
+                report.warnings.push(text);
+            } else {
+                report.events.push(text);
+            }
+        }
+        Ok(report)
     }
 }
 

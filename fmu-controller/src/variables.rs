@@ -4,8 +4,8 @@
 
 use auv_control::estimator::{Channel, DisturbanceModel, Sensor};
 use auv_control::{ControllerParams, ReachingLaw, ShaperParams};
-use model_description::{FmuInfo, Icon, Variable, concat};
-use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
+use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use vehicle_params::VEHICLE_PARAMETERS;
 
 const D: ControllerParams = ControllerParams::DEFAULT;
 const DM: DisturbanceModel = D.estimator.disturbance;
@@ -13,7 +13,6 @@ const Z: Channel = D.estimator.channels[Sensor::Depth as usize];
 const U: Channel = D.estimator.channels[Sensor::Speed as usize];
 const TH: Channel = D.estimator.channels[Sensor::Pitch as usize];
 const Q: Channel = D.estimator.channels[Sensor::PitchRate as usize];
-const TAIL_LEN: usize = 63;
 
 const SHAPER: ShaperParams = match D.shaper {
     Some(s) => s,
@@ -27,7 +26,7 @@ const LAW: i32 = match D.law {
 
 /// Inputs and outputs.
 #[rustfmt::skip]
-const HEAD: [Variable; 26] = [
+const HEAD: &[Variable] = &[
     // --- inputs, sampled at each communication point -----------------------
     Variable::real_input("u", 1.0, "Measured forward speed (eq. 7, y1)").unit("m/s"),
     Variable::real_input("z", 0.0, "Measured depth, positive down (eq. 7, y2)").unit("m"),
@@ -56,11 +55,12 @@ const HEAD: [Variable; 26] = [
     Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from_all(),
     Variable::discrete_boolean_output("depth_active", "Depth control engaged (u >= u_min)").initially_from_all(),
     Variable::discrete_integer_output("funnel_breaches", "Times an error reached its funnel boundary (each re-arms the funnel)").initially_from_all(),
+    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from_all(),
 ];
 
 /// Gains, funnels, observer, limits.
 #[rustfmt::skip]
-const TAIL: [Variable; TAIL_LEN] = [
+const TAIL: &[Variable] = &[
     // --- speed loop (eq. 25-40) ----------------------------------------------
     Variable::real_parameter("k_u", D.speed.k, "Speed reaching gain k = 1/beta (eq. 39)").min(0.0),
     Variable::real_parameter("rho_u", D.speed.rho, "Speed reaching exponent p/q (eq. 39; < 1 for finite time, the paper prints q/p)").range(0.01, 5.0),
@@ -134,13 +134,12 @@ const TAIL: [Variable; TAIL_LEN] = [
     Variable::real_parameter("u_min", D.u_min, "Depth control engages at u >= u_min (fin authority ~ u^2)").unit("m/s").min(1e-3),
 ];
 
+/// The table's parts in modelDescription order; no length is written by hand.
+const PARTS: &[&[Variable]] = &[HEAD, &VEHICLE_PARAMETERS, TAIL];
 // A const, not a static: the value references are resolved from it at
 // compile time (`vr_of`), which reads its elements.
 #[allow(clippy::large_const_arrays)]
-const ALL: [Variable; 26 + COUNT + TAIL_LEN] = concat(
-    concat::<26, COUNT, { 26 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
-    TAIL,
-);
+const ALL: [Variable; total_len(PARTS)] = join(PARTS);
 
 /// Every variable of the FMU, in modelDescription order: inputs,
 /// outputs, the internal vehicle model (Table 1, `vehicle-params`), gains,

@@ -23,7 +23,7 @@
 pub mod variables;
 
 use auv_dynamics::{ActuatorLimits, Inputs, Integrator, State, StepError, Vehicle};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -135,7 +135,13 @@ impl FmuModel for Plant {
         }
     }
 
-    fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(
+        &mut self,
+        v: &Values,
+        _t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<StepReport, StepFailure> {
         let inputs = self.limits.apply(&Inputs {
             f_p: v.real(vr::F_P),
             delta: v.real(vr::delta),
@@ -145,7 +151,7 @@ impl FmuModel for Plant {
         match self.integrator.step(&self.vehicle, &self.state, &inputs, h) {
             Ok(next) => {
                 self.state = next;
-                Ok(())
+                Ok(StepReport::plain())
             }
             Err(e @ (StepError::Runaway { .. } | StepError::TooManySubsteps { .. })) => {
                 Err(StepFailure::Discard(e.to_string()))

@@ -3,14 +3,14 @@
 //! documentation tables. Units are SI; angles in rad (displayed in deg).
 
 use auv_dynamics::Integrator;
-use model_description::{FmuInfo, Icon, Variable, concat};
-use vehicle_params::{COUNT, VEHICLE_PARAMETERS};
+use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use vehicle_params::VEHICLE_PARAMETERS;
 
 /// Default fin-angle limit: 25 deg.
 const DELTA_MAX_DEFAULT: f64 = 25.0f64.to_radians();
 
 /// Inputs and outputs.
-const HEAD: [Variable; 10] = [
+const HEAD: &[Variable] = &[
     // --- inputs (zero-order held over a communication step) -----------------
     Variable::real_input("F_P", 0.0, "Propulsion force along body x (eq. 1, 3)").unit("N"),
     Variable::real_input("delta", 0.0, "Fin (stern plane) angle (eq. 1, 3)")
@@ -55,7 +55,7 @@ const HEAD: [Variable; 10] = [
 ];
 
 /// Initial state, actuator limits, integrator settings.
-const TAIL: [Variable; 11] = [
+const TAIL: &[Variable] = &[
     // --- initial state ------------------------------------------------------
     Variable::real_parameter(
         "u0",
@@ -107,10 +107,9 @@ const TAIL: [Variable; 11] = [
     .range(1e-6, 1.0),
 ];
 
-const ALL: [Variable; 10 + COUNT + 11] = concat(
-    concat::<10, COUNT, { 10 + COUNT }>(HEAD, VEHICLE_PARAMETERS),
-    TAIL,
-);
+/// The table's parts in modelDescription order; no length is written by hand.
+const PARTS: &[&[Variable]] = &[HEAD, &VEHICLE_PARAMETERS, TAIL];
+const ALL: [Variable; total_len(PARTS)] = join(PARTS);
 
 /// Every variable of the FMU, in modelDescription order: inputs,
 /// outputs, the Table 1 parameters (`vehicle-params`), initial state,

@@ -27,7 +27,7 @@
 pub mod variables;
 
 use auv_devices::sensor::{Channel, ChannelParams};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -225,7 +225,13 @@ impl FmuModel for SensorFmu {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(
+        &mut self,
+        v: &Values,
+        _t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<StepReport, StepFailure> {
         let t_end = self.clock + h;
         if self.ideal {
             for (y, c) in self.out.iter_mut().zip(&CHANNELS) {
@@ -244,7 +250,7 @@ impl FmuModel for SensorFmu {
             }
         }
         self.clock = t_end;
-        Ok(())
+        Ok(StepReport::plain())
     }
 }
 

@@ -25,7 +25,7 @@
 pub mod variables;
 
 use auv_devices::thruster::{Thruster, ThrusterParams};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -116,11 +116,17 @@ impl FmuModel for ThrusterFmu {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, _t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(
+        &mut self,
+        v: &Values,
+        _t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<StepReport, StepFailure> {
         let (demand, u) = (v.real(vr::F_demand), v.real(vr::u));
         if self.ideal {
             self.thruster.thrust = demand;
-            return Ok(());
+            return Ok(StepReport::plain());
         }
         let mut next = self.thruster;
         next.step(&self.params, demand, u, h);
@@ -132,7 +138,7 @@ impl FmuModel for ThrusterFmu {
             )));
         }
         self.thruster = next;
-        Ok(())
+        Ok(StepReport::plain())
     }
 }
 

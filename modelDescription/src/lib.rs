@@ -36,8 +36,8 @@ pub use fmu::{Capabilities, Category, DefaultExperiment, FmuInfo, LOG_CATEGORIES
 pub use icon::Icon;
 pub use validate::validate;
 pub use variable::{
-    BaseType, Causality, Initial, VarType, Variability, Variable, concat, count_of, index_of,
-    value_reference, vr_of,
+    BaseType, Causality, Initial, VarType, Variability, Variable, concat, count_of, index_of, join,
+    total_len, value_reference, vr_of,
 };
 
 use sha2::{Digest, Sha256};

@@ -574,6 +574,39 @@ pub const fn count_of(table: &[Variable], ty: BaseType) -> usize {
     n
 }
 
+/// The number of variables in `parts` (the length of [`join`]'s result).
+pub const fn total_len(parts: &[&[Variable]]) -> usize {
+    let mut n = 0;
+    let mut i = 0;
+    while i < parts.len() {
+        n += parts[i].len();
+        i += 1;
+    }
+    n
+}
+
+/// Join table parts at compile time, with no length written by hand:
+/// `const ALL: [Variable; total_len(PARTS)] = join(PARTS);`.
+pub const fn join<const N: usize>(parts: &[&[Variable]]) -> [Variable; N] {
+    assert!(total_len(parts) == N, "join: N must be total_len(parts)");
+    assert!(
+        N > 0 && !parts[0].is_empty(),
+        "join: the first part must not be empty"
+    );
+    let mut out = [parts[0][0]; N];
+    let (mut k, mut i) = (0, 0);
+    while i < parts.len() {
+        let mut j = 0;
+        while j < parts[i].len() {
+            out[k] = parts[i][j];
+            k += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    out
+}
+
 /// Concatenate two tables at compile time:
 /// `const T: [Variable; A + B] = concat(FIRST, SECOND);` (`C` must be `A + B`).
 pub const fn concat<const A: usize, const B: usize, const C: usize>(

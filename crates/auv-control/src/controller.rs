@@ -13,6 +13,7 @@ use crate::estimator::{
     Channel, Commands, DesignPoint, DisturbanceModel, Estimator, EstimatorError, EstimatorParams,
     Ix, Start, Vector,
 };
+use crate::events::ControllerEvent;
 use crate::funnel::{Funnel, FunnelShape, Transformed, transform};
 use crate::model::{InternalModel, z_ddot};
 use crate::reaching::{ReachingLaw, reach_with_layer};
@@ -318,6 +319,8 @@ pub struct Output {
     pub depth_active: bool,
     /// Times an error reached its funnel boundary (each re-arms the funnel).
     pub breaches: u32,
+    /// Recoveries so far ([`ControllerEvent::is_recovery`]).
+    pub recoveries: u32,
 }
 
 /// Why a controller cannot be built.
@@ -371,12 +374,19 @@ pub struct Controller {
     rearm_speed: bool,
     rearm_depth: bool,
     out: Output,
+    /// Events since the last [`Controller::take_events`].
+    events: Vec<ControllerEvent>,
+    recoveries: u32,
 }
 
 /// The level-flight trim at `u_ref` (at least `u_min`) as the estimator's
-/// design point and commands, and its pitch angle; level and at rest when
-/// no trim exists (e.g. `u` below the depth-control threshold).
-fn operating_point(model: &InternalModel, u: f64, u_min: f64) -> (Vector, Commands, f64) {
+/// design point and commands, and its pitch angle; level and at rest, with
+/// [`ControllerEvent::NoTrim`], when no trim exists.
+fn operating_point(
+    model: &InternalModel,
+    u: f64,
+    u_min: f64,
+) -> (Vector, Commands, f64, Option<ControllerEvent>) {
     let u_design = u.max(u_min);
     let mut x = Vector::zeros();
     x[Ix::U as usize] = u_design;
@@ -388,9 +398,14 @@ fn operating_point(model: &InternalModel, u: f64, u_min: f64) -> (Vector, Comman
                 delta: t.delta,
                 f_p: t.f_p,
             };
-            (x, c, t.theta)
+            (x, c, t.theta, None)
         }
-        _ => (x, Commands::default(), 0.0),
+        _ => (
+            x,
+            Commands::default(),
+            0.0,
+            Some(ControllerEvent::NoTrim { u: u_design }),
+        ),
     }
 }
 
@@ -443,7 +458,7 @@ impl Controller {
         t0: f64,
     ) -> Result<Controller, ControlError> {
         let model = InternalModel::new(p.vehicle).map_err(ControlError::Model)?;
-        let (op, c, theta_trim) = operating_point(&model, r.u, p.u_min);
+        let (op, c, theta_trim, no_trim) = operating_point(&model, r.u, p.u_min);
         let design = DesignPoint { x: op, commands: c };
         let start = Start { t0, z: m.z, u: m.u };
         let estimator = Estimator::new(p.estimator, &model, design, p.design_step, start)
@@ -478,6 +493,8 @@ impl Controller {
             rearm_depth: false,
             last_measurements: *m,
             out: Output::default(),
+            events: no_trim.into_iter().collect(),
+            recoveries: u32::from(no_trim.is_some()),
             model,
             estimator,
             p,
@@ -588,6 +605,9 @@ impl Controller {
             // As in `propagate`: restart at the measurements.
             self.restart_at(*m);
             self.estimator.update(&self.model, t, m.values());
+            self.record(ControllerEvent::EstimatorRestarted {
+                after_prediction: false,
+            });
         }
         // Depth control engaging (the speed reached `u_min` after the first
         // command): below `u_min` the fin has no authority and the pitch
@@ -598,6 +618,7 @@ impl Controller {
         if self.armed && !self.depth_active && self.estimator.state()[Ix::U as usize] >= p.u_min {
             self.restart_at(*m);
             self.estimator.update(&self.model, t, m.values());
+            self.record(ControllerEvent::DepthEngaged);
         }
 
         // Speed-reference steps: re-arm, re-trim, re-linearise the estimator.
@@ -609,8 +630,11 @@ impl Controller {
         }
         self.rearm_speed = false;
         if u_jump {
-            let (op, c, theta_trim) = operating_point(&self.model, r.u, p.u_min);
+            let (op, c, theta_trim, no_trim) = operating_point(&self.model, r.u, p.u_min);
             self.theta_trim = theta_trim;
+            if let Some(e) = no_trim {
+                self.record(e);
+            }
             self.estimator.redesign(&self.model, &op, c);
         }
         let z_jump = (r.z - self.last_refs.z - 0.5 * h * (r.z_dot + self.last_refs.z_dot)).abs()
@@ -712,7 +736,17 @@ impl Controller {
         } else {
             0.0
         };
-        let delta = if delta.is_finite() { delta } else { 0.0 };
+        let delta = if delta.is_finite() {
+            delta
+        } else {
+            self.record(ControllerEvent::NonFiniteFin);
+            // What made it (an error far outside any funnel, e.g. after an
+            // absurd sample) must not make the next one: the depth funnel
+            // and the integral start again at the next command.
+            self.rearm_depth = true;
+            self.zeta = 0.0;
+            0.0
+        };
         let delta = fin_filter(self.out.delta, delta, p.fin_bandwidth, h);
 
         // ---- speed law (eq. 25-40, corrected) -------------------------------
@@ -736,7 +770,13 @@ impl Controller {
         // eq. (40) with + u_d' (printed with the wrong sign)
         let f_p = ((sigma_dot_cmd + r.u_dot - f_u) / self.model.g_u())
             .clamp(p.limits.f_p_min, p.limits.f_p_max);
-        let f_p = if f_p.is_finite() { f_p } else { 0.0 };
+        let f_p = if f_p.is_finite() {
+            f_p
+        } else {
+            self.record(ControllerEvent::NonFiniteThrust);
+            self.rearm_speed = true;
+            0.0
+        };
 
         self.out = Output {
             f_p,
@@ -754,8 +794,22 @@ impl Controller {
             funnel_z: fz,
             depth_active: active,
             breaches: self.breaches,
+            recoveries: self.recoveries,
         };
         self.out
+    }
+
+    /// Note `event` for [`Controller::take_events`] (and count a recovery).
+    fn record(&mut self, event: ControllerEvent) {
+        if event.is_recovery() {
+            self.recoveries = self.recoveries.saturating_add(1);
+        }
+        self.events.push(event);
+    }
+
+    /// The events since the last call, oldest first.
+    pub fn take_events(&mut self) -> Vec<ControllerEvent> {
+        std::mem::take(&mut self.events)
     }
 
     /// Restart the estimate at the measurements (or the old estimate where
@@ -788,6 +842,10 @@ impl Controller {
             // (a finite model cannot otherwise overflow in a step): never
             // let a NaN reach the outputs; restart at the last measurements.
             self.restart_at(self.last_measurements);
+            self.record(ControllerEvent::EstimatorRestarted {
+                after_prediction: true,
+            });
+            self.out.recoveries = self.recoveries;
         }
         let limit = self.p.depth.integral_limit;
         self.zeta = (self.zeta + h * self.zeta_rate).clamp(-limit, limit);

@@ -24,6 +24,7 @@
 
 pub mod controller;
 pub mod estimator;
+pub mod events;
 pub mod funnel;
 pub mod model;
 pub mod reaching;
@@ -34,6 +35,7 @@ pub use controller::{
     References, Resolution, SpeedParams,
 };
 pub use estimator::{Channel, DisturbanceModel, Estimator, EstimatorParams, Sensor};
+pub use events::ControllerEvent;
 pub use funnel::{Funnel, FunnelShape, FunnelValue, Transformed, transform};
 pub use model::{HeavePitch, InternalModel, z_ddot, z_dot};
 pub use reaching::{ReachingLaw, implicit_magnitude, reach, reach_with_layer};

@@ -521,11 +521,25 @@ impl<M: FmuModel> Instance<M> {
             model.do_step(&self.values, tc, self.step_grid.1, &self.logger)
         };
         match outcome {
-            Ok(()) => {
+            Ok(report) => {
                 model.write_outputs(&mut self.values);
                 self.time = t_end;
                 self.last_successful_time = t_end;
-                Ok(Status::Ok)
+                for text in &report.events {
+                    self.logger
+                        .event(&format!("fmi2DoStep: step from t = {tc}: {text}"));
+                }
+                for text in &report.warnings {
+                    self.logger.status(
+                        Status::Warning,
+                        &format!("fmi2DoStep: step from t = {tc}: {text}"),
+                    );
+                }
+                Ok(if report.warnings.is_empty() {
+                    Status::Ok
+                } else {
+                    Status::Warning
+                })
             }
             Err(StepFailure::Discard(message)) => {
                 self.logger.status(

@@ -19,6 +19,27 @@ impl std::fmt::Display for ModelError {
 
 impl std::error::Error for ModelError {}
 
+/// A completed step and what the user should know of it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// Recoveries (each logged as `fmi2Warning` in category
+    /// `logStatusWarning`, prefixed with the function and the time; the
+    /// call then returns `fmi2Warning`).
+    pub warnings: Vec<String>,
+    /// Designed events worth a line in the log (category `logEvents`).
+    pub events: Vec<String>,
+}
+
+impl StepReport {
+    /// A step with nothing to report.
+    pub const fn plain() -> StepReport {
+        StepReport {
+            warnings: Vec::new(),
+            events: Vec::new(),
+        }
+    }
+}
+
 /// How a step failed.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum StepFailure {
@@ -58,8 +79,13 @@ pub trait FmuModel:
     /// the previous step; `h` is the master's step rounded to whole
     /// nanoseconds ([`crate::model_step`]). On failure the model must keep its
     /// state from before the call.
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Logger)
-    -> Result<(), StepFailure>;
+    fn do_step(
+        &mut self,
+        values: &Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<StepReport, StepFailure>;
 
     /// A tunable parameter was set in Step Mode; `values` holds the new
     /// values. On error the export layer restores the previous values.

@@ -379,6 +379,52 @@ pub struct Controller {
     recoveries: u32,
 }
 
+/// What [`Controller::reference_step`] found at this command.
+struct ReferenceStep {
+    /// The depth reference the loop tracks (shaped, or `z_ref`).
+    reference: ShapedReference,
+    /// `u_ref` jumped.
+    u_jump: bool,
+    /// `z_ref` jumped.
+    z_jump: bool,
+    /// The first command (nothing armed yet).
+    first: bool,
+}
+
+/// The estimate the laws act on.
+struct Estimate {
+    u: f64,
+    w: f64,
+    q: f64,
+    theta: f64,
+    z: f64,
+    z_dot: f64,
+    /// Lumped accelerations fed forward (0 without `compensate_drift`).
+    d_u: f64,
+    d_w: f64,
+    d_q: f64,
+}
+
+/// The depth law's result.
+struct DepthCommand {
+    /// Applied (filtered) fin [rad].
+    delta: f64,
+    /// Look-ahead error [m] and its funnel width [m].
+    e_z: f64,
+    funnel: f64,
+    /// Depth control engaged.
+    active: bool,
+}
+
+/// The speed law's result.
+struct SpeedCommand {
+    /// Thrust [N].
+    f_p: f64,
+    /// Speed error [m/s] and its funnel width [m/s].
+    e_u: f64,
+    funnel: f64,
+}
+
 /// The level-flight trim at `u_ref` (at least `u_min`) as the estimator's
 /// design point and commands, and its pitch angle; level and at rest, with
 /// [`ControllerEvent::NoTrim`], when no trim exists.
@@ -586,12 +632,44 @@ impl Controller {
     }
 
     /// The commands for `[t, t + h]` from the measurements and references at
-    /// `t`: the estimator takes the samples that are new at `t`, then the
-    /// depth law (eq. 54-67) and the speed law (eq. 25-40) act on the
-    /// estimate. Does not advance the estimator (see
-    /// [`Controller::propagate`]).
+    /// `t`: the estimator takes the samples that are new at `t`
+    /// ([`Controller::take_measurements`]), the references' steps re-arm
+    /// what they must ([`Controller::reference_step`]), then the depth law
+    /// (eq. 54-67, [`Controller::depth_law`]) and the speed law (eq. 25-40,
+    /// [`Controller::speed_law`]) act on the estimate. Does not advance the
+    /// estimator (see [`Controller::propagate`]).
     pub fn command(&mut self, t: f64, h: f64, m: &Measurements, r: &References) -> Output {
-        let p = self.p;
+        self.take_measurements(t, m);
+        let step = self.reference_step(t, h, r);
+        let est = self.estimate();
+        let depth = self.depth_law(t, h, &est, &step);
+        let speed = self.speed_law(t, h, &est, r, depth.delta);
+        self.out = Output {
+            f_p: speed.f_p,
+            delta: depth.delta,
+            w_hat: est.w,
+            q_hat: est.q,
+            theta_hat: est.theta,
+            z_dot_hat: est.z_dot,
+            u_hat: est.u,
+            z_hat: est.z,
+            z_d: step.reference.z,
+            e_u: speed.e_u,
+            funnel_u: speed.funnel,
+            e_z: depth.e_z,
+            funnel_z: depth.funnel,
+            depth_active: depth.active,
+            breaches: self.breaches,
+            recoveries: self.recoveries,
+        };
+        self.out
+    }
+
+    /// The samples new at `t` into the estimator (eq. 10-17, rebuilt: §3),
+    /// with the funnels of a loop without its measurement marked for
+    /// re-arming (§9.1), the restart of a non-finite estimate, and the
+    /// restart when depth control engages (§3).
+    fn take_measurements(&mut self, t: f64, m: &Measurements) {
         // A loop without its measurement has no error it could promise to
         // keep in a funnel: its funnel is re-armed at every step of the
         // dropout and when the measurement returns (no breach is counted).
@@ -615,16 +693,22 @@ impl Controller {
         // there (e.g. after a master's zero inputs before its first
         // exchange) is not trusted; it starts again, level, at the measured
         // depth and speed (docs/controller.md §3).
-        if self.armed && !self.depth_active && self.estimator.state()[Ix::U as usize] >= p.u_min {
+        let u_min = self.p.u_min;
+        if self.armed && !self.depth_active && self.estimator.state()[Ix::U as usize] >= u_min {
             self.restart_at(*m);
             self.estimator.update(&self.model, t, m.values());
             self.record(ControllerEvent::DepthEngaged);
         }
+    }
 
-        // Speed-reference steps: re-arm, re-trim, re-linearise the estimator.
+    /// The reference at `t` and what its steps re-arm (§7, §9.1): a jump of
+    /// `u_ref` re-arms the speed funnel, re-trims and re-linearises the
+    /// estimator; the first command and a measurement back from a dropout
+    /// arm the speed funnel.
+    fn reference_step(&mut self, t: f64, h: f64, r: &References) -> ReferenceStep {
+        let p = self.p;
         let u_jump = (r.u - self.last_refs.u - h * r.u_dot).abs() > p.rearm_threshold_u;
-        let x = *self.estimator.state();
-        let (u, w, q, theta, z) = (x[0], x[1], x[2], x[3], x[4]);
+        let u = self.estimator.state()[Ix::U as usize];
         if u_jump || self.rearm_speed {
             self.speed_funnel.arm(t, u - r.u, p.arm_margin);
         }
@@ -640,16 +724,6 @@ impl Controller {
         let z_jump = (r.z - self.last_refs.z - 0.5 * h * (r.z_dot + self.last_refs.z_dot)).abs()
             > p.rearm_threshold_z;
         self.last_refs = *r;
-
-        let z_dot_hat = self.estimator.z_dot();
-        let (s_th, c_th) = theta.sin_cos();
-        let (d_u, d_w, d_q) = if p.compensate_drift {
-            self.estimator.disturbance()
-        } else {
-            (0.0, 0.0, 0.0)
-        };
-
-        // ---- reference ------------------------------------------------------
         let reference = match &self.shaper {
             Some(s) => s.value(),
             None => ShapedReference {
@@ -659,8 +733,47 @@ impl Controller {
                 z_dddot: 0.0,
             },
         };
+        ReferenceStep {
+            reference,
+            u_jump,
+            z_jump,
+            first: !self.armed,
+        }
+    }
 
-        // ---- depth law (eq. 54-67, corrected) -------------------------------
+    /// The estimate the laws act on, with the lumped disturbances as
+    /// feed-forward (`compensate_drift`).
+    fn estimate(&self) -> Estimate {
+        let x = *self.estimator.state();
+        let (d_u, d_w, d_q) = if self.p.compensate_drift {
+            self.estimator.disturbance()
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Estimate {
+            u: x[0],
+            w: x[1],
+            q: x[2],
+            theta: x[3],
+            z: x[4],
+            z_dot: self.estimator.z_dot(),
+            d_u,
+            d_w,
+            d_q,
+        }
+    }
+
+    /// The depth law (eq. 54-67, corrected; docs/controller.md §4-§6): the
+    /// look-ahead output `y = z - l (sin θ - sin θ_trim) - ζ` (§4), its funnel
+    /// transformation (eq. 56-61), the reaching law on `s_2` (eq. 66, §5) and
+    /// the fin from `y'' = f_y + g_y δ` (eq. 54-55, 62-67), filtered (§8).
+    fn depth_law(&mut self, t: f64, h: f64, est: &Estimate, step: &ReferenceStep) -> DepthCommand {
+        let p = self.p;
+        let &Estimate {
+            u, w, q, theta, z, ..
+        } = est;
+        let reference = step.reference;
+        let (s_th, c_th) = theta.sin_cos();
         let d = p.depth;
         let l = d.lookahead;
         let u_eff = u.max(p.u_min);
@@ -671,13 +784,13 @@ impl Controller {
             0.0
         };
         let zeta_acc = if in_band {
-            -d.integral_gain * (z_dot_hat - reference.z_dot)
+            -d.integral_gain * (est.z_dot - reference.z_dot)
         } else {
             0.0
         };
         // Look-ahead output with trim feed-forward and integral correction.
         let y = z - l * (s_th - self.theta_trim.sin()) - self.zeta;
-        let y_dot = z_dot_hat - l * c_th * q - self.zeta_rate;
+        let y_dot = est.z_dot - l * c_th * q - self.zeta_rate;
         // Its reference: the point l ahead on the reference path.
         let y_d = reference.z + l / u_eff * reference.z_dot;
         let y_d_dot = reference.z_dot + l / u_eff * reference.z_ddot;
@@ -691,17 +804,17 @@ impl Controller {
         // unshaped reference step, a speed-reference step (the trim
         // feed-forward `theta_trim` in `y` changes), a depth measurement
         // returning after a dropout.
-        if !self.armed
+        if step.first
             || (active && !self.depth_active)
-            || (z_jump && self.shaper.is_none())
-            || u_jump
+            || (step.z_jump && self.shaper.is_none())
+            || step.u_jump
             || self.rearm_depth
         {
             self.depth_funnel.arm(t, e_z, p.arm_margin);
         }
         self.rearm_depth = false;
-        if !self.armed {
-            self.speed_funnel.arm(t, u - r.u, p.arm_margin);
+        if step.first {
+            self.speed_funnel.arm(t, u - self.last_refs.u, p.arm_margin);
             self.armed = true;
         }
         self.depth_active = active;
@@ -724,10 +837,11 @@ impl Controller {
         // s2' = F Phi (y'' - y_d'') + Gamma + alpha sigma'  (eq. 62-63)
         let y_ddot_cmd = y_d_ddot + (s2_dot - tz.gamma - d.alpha * tz.sigma_dot) / tz.f_phi;
         let hp = self.model.heave_pitch(u, w, q, theta);
-        let f_q = hp.f_q + d_q;
-        let u_dot =
-            self.model.f_u(u, w, q, theta, self.out.delta) + self.model.g_u() * self.out.f_p + d_u;
-        let z_ddot_free = z_ddot(u, u_dot, w, hp.f_w + d_w, q, theta);
+        let f_q = hp.f_q + est.d_q;
+        let u_dot = self.model.f_u(u, w, q, theta, self.out.delta)
+            + self.model.g_u() * self.out.f_p
+            + est.d_u;
+        let z_ddot_free = z_ddot(u, u_dot, w, hp.f_w + est.d_w, q, theta);
         // y'' = f_y + g_y delta (eq. 54-55 for the look-ahead output)
         let f_y = z_ddot_free - l * (c_th * f_q - s_th * q * q) - zeta_acc;
         let g_y = c_th * (hp.g_w - l * hp.g_q);
@@ -747,11 +861,29 @@ impl Controller {
             self.zeta = 0.0;
             0.0
         };
-        let delta = fin_filter(self.out.delta, delta, p.fin_bandwidth, h);
+        DepthCommand {
+            delta: fin_filter(self.out.delta, delta, p.fin_bandwidth, h),
+            e_z,
+            funnel: fz,
+            active,
+        }
+    }
 
-        // ---- speed law (eq. 25-40, corrected) -------------------------------
+    /// The speed law (eq. 25-40, corrected; docs/controller.md §5-§6): the
+    /// funnel transformation of `σ = u - u_ref` (eq. 33-38), the reaching law
+    /// on `S_0` (eq. 39, §5) and the thrust of eq. (40) with `+ u_ref'` and
+    /// the fin `delta` this command gives.
+    fn speed_law(
+        &mut self,
+        t: f64,
+        h: f64,
+        est: &Estimate,
+        r: &References,
+        delta: f64,
+    ) -> SpeedCommand {
+        let p = self.p;
         let sp = p.speed;
-        let e_u = u - r.u;
+        let e_u = est.u - r.u;
         let tu = Self::transformed(
             &mut self.speed_funnel,
             &mut self.breaches,
@@ -766,7 +898,7 @@ impl Controller {
         let s0_dot = reach_with_layer(s0, c1, sp.rho, h, p.kappa, self.layer_u / fu.f);
         // S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd
         let sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi;
-        let f_u = self.model.f_u(u, w, q, theta, delta) + d_u;
+        let f_u = self.model.f_u(est.u, est.w, est.q, est.theta, delta) + est.d_u;
         // eq. (40) with + u_d' (printed with the wrong sign)
         let f_p = ((sigma_dot_cmd + r.u_dot - f_u) / self.model.g_u())
             .clamp(p.limits.f_p_min, p.limits.f_p_max);
@@ -777,26 +909,11 @@ impl Controller {
             self.rearm_speed = true;
             0.0
         };
-
-        self.out = Output {
+        SpeedCommand {
             f_p,
-            delta,
-            w_hat: w,
-            q_hat: q,
-            theta_hat: theta,
-            z_dot_hat,
-            u_hat: u,
-            z_hat: z,
-            z_d: reference.z,
             e_u,
-            funnel_u: fu.f,
-            e_z,
-            funnel_z: fz,
-            depth_active: active,
-            breaches: self.breaches,
-            recoveries: self.recoveries,
-        };
-        self.out
+            funnel: fu.f,
+        }
     }
 
     /// Note `event` for [`Controller::take_events`] (and count a recovery).

@@ -16,7 +16,10 @@ an independent cross-check of the packaged FMUs. It mirrors:
   :func:`reach`, :func:`reach_with_layer`;
 * ``crates/auv-control/src/reference.rs``  -> :class:`Shaper`;
 * ``crates/auv-control/src/controller.rs`` -> :class:`Controller` (``command``, ``propagate``,
-  ``step``, dropouts, re-arming, the fin filter), :func:`operating_point`;
+  ``step``, dropouts, re-arming, the restart when depth control engages, the fin filter),
+  :func:`operating_point`; not ported: the recording of recoveries
+  (``events.rs``: the FMU's warnings and its ``recoveries`` output) and the
+  funnel re-arm after a non-finite command, which only absurd inputs reach;
 * ``fmu-controller/src/lib.rs``            -> the controller's clock (start time plus the sum of
   the step sizes) and its initial outputs (a command on a copy);
 * ``fmu-controller/src/variables.rs``      -> :func:`controller_defaults`, read from the packaged
@@ -815,6 +818,11 @@ class Controller:
         est.update(model, t, values)
         self.last_measurements = m
         if not est.is_finite():
+            self._restart_at(m)
+            est.update(model, t, values)
+        # depth control engaging after the first command: restart (controller.rs
+        # Controller::take_measurements)
+        if self.armed and not self.depth_active and est.x[U] >= p["u_min"]:
             self._restart_at(m)
             est.update(model, t, values)
 

@@ -180,3 +180,12 @@ fn below_the_speed_threshold_the_fin_is_held_and_outputs_stay_finite() {
     }
     assert_eq!(fmu.get_boolean(&[vr::depth_active]), (OK, vec![0]));
 }
+
+/// Every input and parameter lands in its own field of the model (issue
+/// #13): a swapped or dropped mapping in the reader fails here.
+#[test]
+fn every_parameter_reaches_its_own_field() {
+    let findings =
+        fmi2_testkit::mapping::parameter_mapping::<auv_controller::ControllerFmu>(&[], &[]);
+    assert!(findings.is_empty(), "{findings:#?}");
+}

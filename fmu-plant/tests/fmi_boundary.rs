@@ -206,3 +206,14 @@ fn variable_steps_match_fixed_steps() {
         );
     }
 }
+
+/// Every input and parameter lands in its own field of the model (issue
+/// #13): a swapped or dropped mapping in the reader fails here.
+#[test]
+fn every_parameter_reaches_its_own_field() {
+    let findings = fmi2_testkit::mapping::parameter_mapping::<auv_plant::Plant>(
+        &[("limit_actuators", true)],
+        &[],
+    );
+    assert!(findings.is_empty(), "{findings:#?}");
+}

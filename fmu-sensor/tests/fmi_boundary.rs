@@ -119,3 +119,12 @@ fn noise_is_reproducible_across_step_sizes_and_seeds() {
     assert_ne!(a, run(0.01, 8));
     assert!(a.iter().any(|z| (z - 5.0).abs() > 0.005), "noise present");
 }
+
+/// Every input and parameter lands in its own field of the model (issue
+/// #13): a swapped or dropped mapping in the reader fails here.
+#[test]
+fn every_parameter_reaches_its_own_field() {
+    let findings =
+        fmi2_testkit::mapping::parameter_mapping::<auv_depth_sensor::SensorFmu>(&[], &[]);
+    assert!(findings.is_empty(), "{findings:#?}");
+}

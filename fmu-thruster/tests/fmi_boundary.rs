@@ -73,3 +73,11 @@ fn invalid_settings_are_refused_with_their_names() {
     // rpm limits [0, 0] are legal (a stopped motor); K_T0 at its minimum too.
     assert_eq!(f.exit_init(), OK, "{}", host.dump());
 }
+
+/// Every input and parameter lands in its own field of the model (issue
+/// #13): a swapped or dropped mapping in the reader fails here.
+#[test]
+fn every_parameter_reaches_its_own_field() {
+    let findings = fmi2_testkit::mapping::parameter_mapping::<auv_thruster::ThrusterFmu>(&[], &[]);
+    assert!(findings.is_empty(), "{findings:#?}");
+}

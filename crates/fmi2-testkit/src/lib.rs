@@ -14,6 +14,7 @@ pub mod battery;
 pub mod conformance;
 pub mod fuzz;
 mod loaded;
+pub mod mapping;
 pub mod state_machine;
 pub mod table;
 pub use api::{Api, DISCARD, ERROR, Instance, OK, State, WARNING};

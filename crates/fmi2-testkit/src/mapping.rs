@@ -69,7 +69,7 @@ fn candidates(v: &Variable) -> Vec<f64> {
         s * 1.011 + 1.234e-5,
     ];
     if lo.is_finite() && hi.is_finite() {
-        c.push(lo + (hi - lo) * 0.318_309_886);
+        c.push(lo + (hi - lo) * 0.318_37);
     }
     c.into_iter()
         .filter(|x| (lo..=hi).contains(x) && *x != s)

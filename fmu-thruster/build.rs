@@ -1,11 +1,8 @@
-//! Generates `modelDescription.xml`, the GUID and `documentation/index.html`
-//! from the variable table in `src/variables.rs` (the same file the runtime
-//! compiles), and restricts the exported symbols to `fmi2*`.
-
-#[path = "src/variables.rs"]
-#[allow(dead_code, missing_docs)]
-mod variables;
+//! Generates `modelDescription.xml`, the GUID, `documentation/index.html`
+//! and `model.png` from the FMU's variable table (`fmu_tables::thruster`, the
+//! same table the runtime uses), and restricts the exported symbols to
+//! `fmi2*`.
 
 fn main() {
-    model_description::build::build_fmu(&variables::INFO, "doc/body.html");
+    model_description::build::build_fmu(&fmu_tables::thruster::INFO, "doc/body.html");
 }

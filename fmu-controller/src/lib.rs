@@ -25,7 +25,7 @@
     )
 )]
 
-pub mod variables;
+pub use fmu_tables::controller as variables;
 
 use auv_control::estimator::{Channel, DisturbanceModel, EstimatorParams};
 use auv_control::funnel::FunnelShape;

@@ -20,7 +20,7 @@
     )
 )]
 
-pub mod variables;
+pub use fmu_tables::plant as variables;
 
 use auv_dynamics::{ActuatorLimits, Inputs, Integrator, State, StepError, Vehicle};
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};

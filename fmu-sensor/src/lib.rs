@@ -24,7 +24,7 @@
     )
 )]
 
-pub mod variables;
+pub use fmu_tables::sensor as variables;
 
 use auv_devices::sensor::{Channel, ChannelParams};
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};

@@ -22,7 +22,7 @@
     )
 )]
 
-pub mod variables;
+pub use fmu_tables::thruster as variables;
 
 use auv_devices::thruster::{Thruster, ThrusterParams};
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};

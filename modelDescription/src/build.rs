@@ -34,7 +34,6 @@ pub fn html_page(info: &FmuInfo, guid: &str, body: &str) -> String {
 /// documentation body fragment (relative to the crate). Panics (failing the
 /// build) on an invalid table or an I/O error: this runs at build time only.
 pub fn build_fmu(info: &FmuInfo, body_fragment: &str) {
-    println!("cargo:rerun-if-changed=src/variables.rs");
     println!("cargo:rerun-if-changed={body_fragment}");
     // Hide every symbol that comes from a dependency's archive (e.g. the
     // `callback_log` helper of fmi-sys): the FMU exports only fmi2*.

@@ -22,7 +22,7 @@ an independent cross-check of the packaged FMUs. It mirrors:
   funnel re-arm after a non-finite command, which only absurd inputs reach;
 * ``fmu-controller/src/lib.rs``            -> the controller's clock (start time plus the sum of
   the step sizes) and its initial outputs (a command on a copy);
-* ``fmu-controller/src/variables.rs``      -> :func:`controller_defaults`, read from the packaged
+* ``crates/fmu-tables/src/controller.rs``      -> :func:`controller_defaults`, read from the packaged
   FMU's generated ``modelDescription.xml`` (the one table), not copied.
 
 The plant is the independent NumPy model of :mod:`auvsim.reference`
@@ -59,7 +59,7 @@ from . import reference as ref
 # ---------------------------------------------------------------------------
 
 #: The packaged controller whose generated modelDescription.xml holds the
-#: parameters' start values (fmu-controller/src/variables.rs, the one table).
+#: parameters' start values (crates/fmu-tables/src/controller.rs, the one table).
 CONTROLLER_FMU = Path(__file__).resolve().parents[2] / "dist" / "AuvController.fmu"
 
 _DEFAULTS: dict = {}
@@ -86,7 +86,7 @@ def controller_defaults(fmu=CONTROLLER_FMU) -> dict:
     return dict(_DEFAULTS[key])
 
 
-#: The plant FMU's initial state (u0 = 1 m/s at the surface, fmu-plant/src/variables.rs).
+#: The plant FMU's initial state (u0 = 1 m/s at the surface, crates/fmu-tables/src/plant.rs).
 PLANT_START = {"u0": 1.0, "w0": 0.0, "q0": 0.0, "theta0": 0.0, "z0": 0.0, "x0": 0.0}
 
 #: AuvPlant's default RK4 substep [s] (auv_dynamics::Integrator::DEFAULT_MAX_SUBSTEP).

@@ -11,23 +11,12 @@ use std::process::{Command, Stdio};
 
 use model_description::FmuInfo;
 
-// The FMU crates' variable tables, compiled here as in their build.rs (the
-// FMU crates themselves are not linked: both export the fmi2* symbols).
-#[path = "../../fmu-plant/src/variables.rs"]
-#[allow(dead_code, missing_docs)]
-mod plant_variables;
-
-#[path = "../../fmu-controller/src/variables.rs"]
-#[allow(dead_code, missing_docs)]
-mod controller_variables;
-
-#[path = "../../fmu-thruster/src/variables.rs"]
-#[allow(dead_code, missing_docs)]
-mod thruster_variables;
-
-#[path = "../../fmu-sensor/src/variables.rs"]
-#[allow(dead_code, missing_docs)]
-mod sensor_variables;
+// The FMU crates' variable tables (the FMU crates themselves are not
+// linked: each exports the fmi2* symbols).
+use fmu_tables::{
+    controller as controller_variables, plant as plant_variables, sensor as sensor_variables,
+    thruster as thruster_variables,
+};
 
 /// An FMU crate of the workspace.
 struct FmuCrate {

@@ -5,6 +5,11 @@
 #
 #   scripts/memcheck.sh [CYCLES]        # default 10000 (or $MEMCHECK_CYCLES)
 #
+#   AuvController runs min(CYCLES, 1000) cycles (or
+#   $MEMCHECK_CONTROLLER_CYCLES): each of its initialisations designs the
+#   estimator (a 30 s covariance run-in, about 2 ms natively, 0.2 s under
+#   memcheck), so 10,000 of its cycles alone would take 73 minutes.
+#
 #   1. `cycles` under valgrind memcheck, CYCLES times for each of the four
 #      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor): Instantiate,
 #      SetupExperiment, Enter/ExitInitializationMode, 10 DoStep, GetReal of
@@ -43,6 +48,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 cycles="${1:-${MEMCHECK_CYCLES:-10000}}"
 helgrind_steps="${MEMCHECK_HELGRIND_STEPS:-500}"
+controller_cycles="${MEMCHECK_CONTROLLER_CYCLES:-$((cycles < 1000 ? cycles : 1000))}"
 case "$cycles" in '' | *[!0-9]* | 0) echo "memcheck: CYCLES must be a positive integer, got '$cycles'" >&2; exit 2 ;; esac
 
 for tool in gcc valgrind; do
@@ -158,8 +164,9 @@ run() { # <label> <count> <valgrind tool: memcheck|helgrind|none> <fmi_host args
 
 run "cycles AuvPlant" "$cycles" memcheck \
     cycles "$plant_so" "$plant_guid" "$cycles" "$plant_outs" "$plant_in=1.5"
-run "cycles AuvController" "$cycles" memcheck \
-    cycles "$controller_so" "$controller_guid" "$cycles" "$controller_outs" "$controller_in=1.5"
+run "cycles AuvController" "$controller_cycles" memcheck \
+    cycles "$controller_so" "$controller_guid" "$controller_cycles" "$controller_outs" \
+    "$controller_in=1.5"
 run "cycles AuvThruster" "$cycles" memcheck \
     cycles "$thruster_so" "$thruster_guid" "$cycles" "$thruster_outs" "$thruster_in=12.0"
 run "cycles AuvDepthSensor" "$cycles" memcheck \

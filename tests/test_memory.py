@@ -9,8 +9,9 @@ dlopen/dlsym, compiled here with gcc -Wall -Wextra -Werror):
   communication point (fmi2Error, one error message), Reset, the run again
   (bit-identical), Terminate, FreeInstance, dlclose; zero memcheck errors and
   zero definitely/indirectly/possibly lost bytes. FMI_MEMCHECK_CYCLES sets
-  the count (default 500 per FMU, about 8 s together); scripts/memcheck.sh
-  runs 10,000;
+  the count (default 500 for the plant, a tenth of it for the controller,
+  whose initialisation designs the estimator); scripts/memcheck.sh runs
+  10,000 (the controller 1000);
 * ``threads`` natively: 8 instances stepped concurrently in 8 pthreads give
   every output after every step bit-identical to the same runs done one
   after another, and distinct inputs give distinct trajectories; AuvPlant
@@ -40,6 +41,9 @@ from fmpy import read_model_description
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS_SRC = ROOT / "tests" / "c" / "fmi_host.c"
 CYCLES = int(os.environ.get("FMI_MEMCHECK_CYCLES", "500"))
+#: AuvController's initialisation designs its estimator (0.2 s per cycle under
+#: memcheck): a tenth of the cycles (scripts/memcheck.sh runs 1000).
+CYCLES_BY_FMU = {"plant": CYCLES, "controller": max(1, CYCLES // 10)}
 THREADS, THREAD_STEPS = 8, 2000
 PAIR_STEPS = 3000  # 30 s of the nominal closed loop
 MEMCHECK = ["valgrind", "--tool=memcheck", "--leak-check=full",
@@ -124,17 +128,18 @@ def _thread_values():
 def test_cycles_under_memcheck_leak_nothing_and_touch_no_invalid_memory(
         harness, libs, which, tmp_path):
     lib = libs[which]
+    cycles = CYCLES_BY_FMU[which]
     log = tmp_path / "memcheck.log"
     proc, keys = _run(MEMCHECK + [f"--log-file={log}", harness, "cycles", lib.so, lib.guid,
-                                  CYCLES, _csv(lib.outputs), f"{lib.first_input}=1.5"],
+                                  cycles, _csv(lib.outputs), f"{lib.first_input}=1.5"],
                       timeout=900)
     report = log.read_text()
     context = f"{lib.name}: exit {proc.returncode}\n{proc.stderr}\n{report}"
     assert proc.returncode == 0, context
-    assert keys.get("result") == "ok" and keys.get("cycles") == str(CYCLES), context
+    assert keys.get("result") == "ok" and keys.get("cycles") == str(cycles), context
     assert int(keys["outputs"]) == len(lib.outputs) > 0
     # one refused step per cycle at least went through the logger
-    assert int(keys["messages_logged"]) >= CYCLES
+    assert int(keys["messages_logged"]) >= cycles
     assert "ERROR SUMMARY: 0 errors" in report, context
     assert ("All heap blocks were freed" in report
             or "definitely lost: 0 bytes" in report), context

@@ -197,6 +197,23 @@ fn params(latency: f64) -> EstimatorParams {
     p
 }
 
+/// An estimator with `p`, designed at the trim for 10 ms steps, started at
+/// depth `z` and 2 m/s with its sample clocks at `t0`.
+fn estimator_at_trim(p: EstimatorParams, t0: f64, z: f64) -> Estimator {
+    let (op, c0) = trim();
+    Estimator::new(
+        p,
+        &model(),
+        DesignPoint {
+            x: op,
+            commands: c0,
+        },
+        0.01,
+        Start { t0, z, u: 2.0 },
+    )
+    .expect("estimator")
+}
+
 /// A delayed sample applied at the step it belongs to and re-predicted
 /// gives the estimate of a filter that had the same sample on time, once
 /// both have seen it (the re-filtering repeats the same operations).
@@ -236,38 +253,10 @@ fn latency_compensation_equals_the_filter_that_got_the_sample_on_time() {
     }
     let noise = |k: usize| 0.004 * ((k as f64 * 1.7).sin() + (k as f64 * 0.31).cos());
     // Delayed: samples at t_k = 0.1 k carry the depth at t_k - 0.05.
-    let mut late = Estimator::new(
-        params(latency),
-        &m,
-        DesignPoint {
-            x: op,
-            commands: c0,
-        },
-        h,
-        Start {
-            t0: 0.0,
-            z: 10.0,
-            u: 2.0,
-        },
-    )
-    .expect("e");
+    let mut late = estimator_at_trim(params(latency), 0.0, 10.0);
     // On time: samples at 0.1 k - 0.05 (sample clock started at -0.05)
     // carry the depth at that instant.
-    let mut on_time = Estimator::new(
-        params(0.0),
-        &m,
-        DesignPoint {
-            x: op,
-            commands: c0,
-        },
-        h,
-        Start {
-            t0: -latency,
-            z: 10.0,
-            u: 2.0,
-        },
-    )
-    .expect("e");
+    let mut on_time = estimator_at_trim(params(0.0), -latency, 10.0);
     let lag = (latency / h).round() as usize;
     let mut compared = 0;
     for k in 0..truth.len() {
@@ -322,24 +311,10 @@ fn measurement_variance_is_noise_plus_quantisation() {
 #[test]
 fn stationary_resolution_is_the_running_filters_covariance() {
     let m = model();
-    let (op, c0) = trim();
+    let (_, c0) = trim();
     let h = 0.01;
     let p = params(0.0);
-    let mut e = Estimator::new(
-        p,
-        &m,
-        DesignPoint {
-            x: op,
-            commands: c0,
-        },
-        h,
-        Start {
-            t0: 0.0,
-            z: 0.0,
-            u: 2.0,
-        },
-    )
-    .expect("e");
+    let mut e = estimator_at_trim(p, 0.0, 0.0);
     let mut row = Vector::zeros();
     row[Ix::Z as usize] = 1.0;
     let [std_z] = e.stationary_std(&[row], h, 30.0);
@@ -366,23 +341,9 @@ fn stationary_resolution_is_the_running_filters_covariance() {
 #[test]
 fn samples_are_taken_on_the_sensors_clock() {
     let m = model();
-    let (op, c0) = trim();
+    let (_, c0) = trim();
     let h = 0.01;
-    let mut e = Estimator::new(
-        params(0.0),
-        &m,
-        DesignPoint {
-            x: op,
-            commands: c0,
-        },
-        h,
-        Start {
-            t0: 0.0,
-            z: 0.0,
-            u: 2.0,
-        },
-    )
-    .expect("e");
+    let mut e = estimator_at_trim(params(0.0), 0.0, 0.0);
     let mut updated = Vec::new();
     for k in 0..50 {
         let t = k as f64 * h;

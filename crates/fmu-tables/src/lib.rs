@@ -6,6 +6,20 @@
 //! three times. The tables hold no FMI types beyond the descriptions of
 //! `model-description`.
 
+// Linked into the FMUs: no explicit panics (a const-evaluated check fails
+// the build, not a call).
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::unreachable
+    )
+)]
+
 #[cfg(feature = "controller")]
 pub mod controller;
 #[cfg(feature = "plant")]

@@ -164,7 +164,8 @@ fn not_checked() -> f64 {
 
 fn params(v: &Values) -> Result<ControllerParams, ModelError> {
     let r = |vr| v.real(vr);
-    let vehicle = vehicle_params::vehicle_params(variables::VARIABLES, r).map_err(ModelError)?;
+    let vehicle =
+        vehicle_params::vehicle_params(variables::VARIABLES, r).map_err(ModelError::model)?;
     let law = match v.integer(vr::reaching_law) {
         0 => ReachingLaw::Paper,
         _ => ReachingLaw::Robust,
@@ -248,10 +249,10 @@ fn params(v: &Values) -> Result<ControllerParams, ModelError> {
         u_min: r(vr::u_min),
     };
     if p.limits.f_p_min > p.limits.f_p_max {
-        return Err(ModelError(format!(
-            "F_P_min = {} is greater than F_P_max = {}",
-            p.limits.f_p_min, p.limits.f_p_max
-        )));
+        return Err(ModelError::Order {
+            lower: ("F_P_min", p.limits.f_p_min),
+            upper: ("F_P_max", p.limits.f_p_max),
+        });
     }
     Ok(p)
 }
@@ -313,16 +314,18 @@ impl FmuModel for ControllerFmu {
     fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
         for (name, vr) in [("u_valid", vr::u_valid), ("z_valid", vr::z_valid)] {
             if !v.boolean(vr) {
-                return Err(ModelError(format!(
-                    "{name} = false at initialization: the observer starts from a first \
-                     measurement of u and z"
-                )));
+                return Err(ModelError::MissingAtStart {
+                    name,
+                    why: "the observer starts from a first measurement of u and z",
+                });
             }
         }
         let p = params(v)?;
         let (m, r) = (measurements(v), references(v));
-        let controller = Controller::new(p, &m, &r, start_time)
-            .map_err(|e| ModelError(format!("{e}{}", changed_parameters(v))))?;
+        let controller = Controller::new(p, &m, &r, start_time).map_err(|e| ModelError::Model {
+            source: Box::new(e),
+            context: changed_parameters(v),
+        })?;
         // The outputs at the start: the command the controller would apply at
         // t0 with these inputs, computed on a copy so that the first
         // fmi2DoStep arms the funnels with the inputs it actually gets (a
@@ -366,12 +369,10 @@ impl FmuModel for ControllerFmu {
 
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
         if self.controller.params() != &params(v)? {
-            return Err(ModelError(
-                "controller does not match its parameter values".into(),
-            ));
+            return Err(ModelError::Mismatch("controller"));
         }
         if !self.controller.estimator().is_finite() {
-            return Err(ModelError("estimator state is not finite".into()));
+            return Err(ModelError::NotFinite("estimator state"));
         }
         Ok(())
     }
@@ -386,7 +387,7 @@ impl FmuModel for ControllerFmu {
         if h.to_bits() != self.checked_step.to_bits() {
             self.controller
                 .check_step(h)
-                .map_err(StepFailure::Discard)?;
+                .map_err(|e| StepFailure::Discard(e.to_string()))?;
             self.checked_step = h;
         }
         let m = measurements(v);

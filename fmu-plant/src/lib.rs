@@ -75,14 +75,15 @@ impl FmuModel for Plant {
 
     fn initialize(v: &Values, _start_time: f64) -> Result<Self, ModelError> {
         let params = vehicle_params::vehicle_params(variables::VARIABLES, |vr| v.real(vr))
-            .map_err(ModelError)?;
-        let vehicle = Vehicle::new(params).map_err(|e| ModelError(e.to_string()))?;
+            .map_err(ModelError::model)?;
+        let vehicle = Vehicle::new(params).map_err(ModelError::model)?;
         let limits = if v.boolean(vr::limit_actuators) {
             let (lo, hi) = (v.real(vr::F_P_min), v.real(vr::F_P_max));
             if lo > hi {
-                return Err(ModelError(format!(
-                    "F_P_min = {lo} is greater than F_P_max = {hi}"
-                )));
+                return Err(ModelError::Order {
+                    lower: ("F_P_min", lo),
+                    upper: ("F_P_max", hi),
+                });
             }
             ActuatorLimits {
                 delta_max: Some(v.real(vr::delta_max)),
@@ -123,14 +124,10 @@ impl FmuModel for Plant {
             || rebuilt.limits != self.limits
             || rebuilt.integrator != self.integrator
         {
-            return Err(ModelError(
-                "model does not match its parameter values".into(),
-            ));
+            return Err(ModelError::Mismatch("model"));
         }
         match self.integrator.bounds.violation(&self.state) {
-            Some((name, value, bound)) => Err(ModelError(format!(
-                "state {name} = {value:e} is outside |{name}| <= {bound:e}"
-            ))),
+            Some((name, value, bound)) => Err(ModelError::StateOutOfBounds { name, value, bound }),
             None => Ok(()),
         }
     }

@@ -168,7 +168,7 @@ fn channel_params(v: &Values, c: &ChannelVars) -> Result<ChannelParams, ModelErr
         rate,
         latency,
     };
-    p.validate(c.name).map_err(ModelError)?;
+    p.validate(c.name).map_err(ModelError::model)?;
     Ok(p)
 }
 
@@ -218,9 +218,7 @@ impl FmuModel for SensorFmu {
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
         let rebuilt = Self::initialize(v, self.clock)?;
         if rebuilt.ideal != self.ideal || !self.clock.is_finite() {
-            return Err(ModelError(
-                "sensor does not match its parameter values".into(),
-            ));
+            return Err(ModelError::Mismatch("sensor"));
         }
         Ok(())
     }
@@ -241,11 +239,12 @@ impl FmuModel for SensorFmu {
             // Every check before any channel changes: a refused step keeps
             // the sensor as it was.
             for ch in &self.channels {
-                ch.check_step(t_end).map_err(StepFailure::Discard)?;
+                ch.check_step(t_end)
+                    .map_err(|e| StepFailure::Discard(e.to_string()))?;
             }
             for ((ch, c), y) in self.channels.iter_mut().zip(&CHANNELS).zip(&mut self.out) {
                 ch.step(t_end, v.real(c.input))
-                    .map_err(StepFailure::Discard)?;
+                    .map_err(|e| StepFailure::Discard(e.to_string()))?;
                 *y = ch.output();
             }
         }

@@ -78,7 +78,7 @@ fn params(v: &Values) -> Result<ThrusterParams, ModelError> {
         thrust_min: r(vr::thrust_min),
         thrust_max: r(vr::thrust_max),
     };
-    p.validate().map_err(ModelError)?;
+    p.validate().map_err(ModelError::model)?;
     Ok(p)
 }
 
@@ -109,9 +109,7 @@ impl FmuModel for ThrusterFmu {
 
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
         if params(v)? != self.params || v.boolean(vr::ideal) != self.ideal {
-            return Err(ModelError(
-                "thruster does not match its parameter values".into(),
-            ));
+            return Err(ModelError::Mismatch("thruster"));
         }
         Ok(())
     }

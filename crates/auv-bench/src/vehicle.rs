@@ -177,7 +177,7 @@ pub fn simulate(case: &VehicleCase) -> Trace {
         let x = truth(&s);
         for (ch, xi) in channels.iter_mut().zip(x) {
             if let Some(Err(e)) = ch.as_mut().map(|ch| ch.step(t + h, xi)) {
-                tr.failed = Some(e);
+                tr.failed = Some(e.to_string());
                 return tr;
             }
         }

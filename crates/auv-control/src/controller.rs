@@ -323,6 +323,50 @@ pub struct Output {
     pub recoveries: u32,
 }
 
+/// Why a communication step cannot be taken (checked before anything
+/// changes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepSizeError {
+    /// The estimator's prediction would need too many substeps.
+    EstimatorSubsteps {
+        /// The step [s].
+        h: f64,
+        /// Substeps it needs.
+        needed: f64,
+    },
+    /// The estimator's history cannot hold the latency at this step.
+    Estimator(EstimatorError),
+    /// The reference shaper would need too many substeps.
+    ShaperSubsteps {
+        /// The step [s].
+        h: f64,
+        /// Substeps it needs.
+        needed: f64,
+        /// The shaper's bandwidth [rad/s].
+        omega: f64,
+    },
+}
+
+impl std::fmt::Display for StepSizeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let max = Controller::MAX_SUBSTEPS;
+        match self {
+            StepSizeError::EstimatorSubsteps { h, needed } => write!(
+                f,
+                "step size {h:e} s needs {needed:e} estimator substeps, more than {max:e}"
+            ),
+            StepSizeError::Estimator(e) => write!(f, "{e}"),
+            StepSizeError::ShaperSubsteps { h, needed, omega } => write!(
+                f,
+                "step size {h:e} s needs {needed:e} reference-shaper substeps \
+                 (shaper_bandwidth {omega:e} rad/s), more than {max:e}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for StepSizeError {}
+
 /// Why a controller cannot be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControlError {
@@ -554,24 +598,22 @@ impl Controller {
     /// substeps and latency history, the reference shaper's substeps);
     /// checked before anything changes, so a refused step leaves the
     /// controller as it was.
-    pub fn check_step(&self, h: f64) -> Result<(), String> {
+    pub fn check_step(&self, h: f64) -> Result<(), StepSizeError> {
         let needed = (h / self.p.estimator.max_substep).ceil();
         if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
-            return Err(format!(
-                "step size {h:e} s needs {needed:e} estimator substeps, more than {:e}",
-                Self::MAX_SUBSTEPS
-            ));
+            return Err(StepSizeError::EstimatorSubsteps { h, needed });
         }
-        self.estimator.check_step(h).map_err(|e| e.to_string())?;
+        self.estimator
+            .check_step(h)
+            .map_err(StepSizeError::Estimator)?;
         if let Some(shaper) = &self.shaper {
             let needed = shaper.substeps(h);
             if needed.is_nan() || needed > Self::MAX_SUBSTEPS {
-                return Err(format!(
-                    "step size {h:e} s needs {needed:e} reference-shaper substeps \
-                     (shaper_bandwidth {:e} rad/s), more than {:e}",
-                    self.p.shaper.map_or(f64::NAN, |s| s.omega),
-                    Self::MAX_SUBSTEPS
-                ));
+                return Err(StepSizeError::ShaperSubsteps {
+                    h,
+                    needed,
+                    omega: self.p.shaper.map_or(f64::NAN, |s| s.omega),
+                });
             }
         }
         Ok(())

@@ -32,7 +32,7 @@ pub mod reference;
 
 pub use controller::{
     ControlError, Controller, ControllerParams, DepthParams, Limits, Measurements, Output,
-    References, Resolution, SpeedParams,
+    References, Resolution, SpeedParams, StepSizeError,
 };
 pub use estimator::{Channel, DisturbanceModel, Estimator, EstimatorParams, Sensor};
 pub use events::ControllerEvent;

@@ -19,6 +19,9 @@
     )
 )]
 
+pub mod error;
 pub mod noise;
 pub mod sensor;
 pub mod thruster;
+
+pub use error::DeviceError;

@@ -18,6 +18,7 @@
 
 use std::collections::VecDeque;
 
+use crate::DeviceError;
 use crate::noise::gaussian;
 
 /// Channel settings.
@@ -86,7 +87,7 @@ impl ChannelParams {
     };
 
     /// Check the settings; `name` prefixes the parameter names in messages.
-    pub fn validate(&self, name: &str) -> Result<(), String> {
+    pub fn validate(&self, name: &str) -> Result<(), DeviceError> {
         let values = [
             ("sigma", self.sigma),
             ("bias", self.bias),
@@ -96,10 +97,16 @@ impl ChannelParams {
         ];
         for (what, v) in values {
             if !v.is_finite() {
-                return Err(format!("{what}_{name} = {v} is not finite"));
+                return Err(DeviceError::NotFinite {
+                    name: format!("{what}_{name}"),
+                    value: v,
+                });
             }
             if what != "bias" && v < 0.0 {
-                return Err(format!("{what}_{name} = {v} must be >= 0"));
+                return Err(DeviceError::Negative {
+                    name: format!("{what}_{name}"),
+                    value: v,
+                });
             }
         }
         Ok(())
@@ -184,26 +191,28 @@ impl Channel {
 
     /// Whether a step ending at `t_end` can be taken; checked before
     /// anything changes, so that a refused step leaves the channel as it was.
-    pub fn check_step(&self, t_end: f64) -> Result<(), String> {
+    pub fn check_step(&self, t_end: f64) -> Result<(), DeviceError> {
         if self.history.len() >= MAX_HISTORY {
-            return Err(format!(
-                "latency {} s needs more than {MAX_HISTORY} buffered values at this step size",
-                self.p.latency
-            ));
+            return Err(DeviceError::HistoryFull {
+                latency: self.p.latency,
+                capacity: MAX_HISTORY,
+            });
         }
         let index = (t_end - self.t0) * self.p.rate;
         if index.is_nan() || index >= MAX_SAMPLE_INDEX {
-            return Err(format!(
-                "t = {t_end} s is sample {index:e} at {} Hz, beyond {MAX_SAMPLE_INDEX:e}",
-                self.p.rate
-            ));
+            return Err(DeviceError::SampleIndex {
+                t_end,
+                index,
+                rate: self.p.rate,
+                max: MAX_SAMPLE_INDEX,
+            });
         }
         Ok(())
     }
 
     /// The step ending at `t_end` delivered the true value `x_end`
     /// ([`Channel::check_step`] first; nothing changes when it refuses).
-    pub fn step(&mut self, t_end: f64, x_end: f64) -> Result<(), String> {
+    pub fn step(&mut self, t_end: f64, x_end: f64) -> Result<(), DeviceError> {
         self.check_step(t_end)?;
         let index = (t_end - self.t0) * self.p.rate;
         self.history.push_back((t_end, x_end));
@@ -318,9 +327,14 @@ mod tests {
     fn bad_settings_are_named() {
         let mut p = ChannelParams::PRESSURE_DEPTH;
         p.sigma = -1.0;
-        assert!(p.validate("z").unwrap_err().contains("sigma_z"));
+        assert!(p.validate("z").unwrap_err().to_string().contains("sigma_z"));
         p.sigma = f64::INFINITY;
-        assert!(p.validate("z").unwrap_err().contains("not finite"));
+        assert!(
+            p.validate("z")
+                .unwrap_err()
+                .to_string()
+                .contains("not finite")
+        );
         let mut p = ChannelParams::DVL_SPEED;
         p.bias = -0.1;
         p.validate("u").expect("a negative bias is fine");

@@ -19,6 +19,8 @@
 //! exactly over the step (`n_cmd` held), and the delivered thrust is the
 //! propeller law at the new `n`.
 
+use crate::DeviceError;
+
 /// Thruster settings (SI units, `n` in rev/s).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ThrusterParams {
@@ -64,7 +66,7 @@ impl ThrusterParams {
 
     /// Check the settings: positive geometry and `K_T(0)`, non-negative
     /// slope, lag and wake fraction below 1, ordered limits.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), DeviceError> {
         let finite = [
             ("rho", self.rho),
             ("D_prop", self.diameter),
@@ -78,29 +80,30 @@ impl ThrusterParams {
             ("thrust_max", self.thrust_max),
         ];
         if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("{name} = {v} is not finite"));
+            return Err(DeviceError::NotFinite {
+                name: (*name).to_owned(),
+                value: *v,
+            });
         }
         if self.rho <= 0.0 || self.diameter <= 0.0 || self.k_t0 <= 0.0 {
-            return Err(format!(
-                "need rho > 0, D_prop > 0, K_T0 > 0; got {}, {}, {}",
-                self.rho, self.diameter, self.k_t0
-            ));
+            return Err(DeviceError::PropellerGeometry {
+                values: [self.rho, self.diameter, self.k_t0],
+            });
         }
         if self.k_t1 < 0.0 || self.tau < 0.0 || !(0.0..1.0).contains(&self.wake) {
-            return Err(format!(
-                "need K_T1 >= 0, tau_motor >= 0, 0 <= wake_fraction < 1; got {}, {}, {}",
-                self.k_t1, self.tau, self.wake
-            ));
+            return Err(DeviceError::PropellerShape {
+                values: [self.k_t1, self.tau, self.wake],
+            });
         }
         if self.n_min > 0.0 || self.n_max < 0.0 || self.thrust_min > 0.0 || self.thrust_max < 0.0 {
-            return Err(format!(
-                "need rpm_min <= 0 <= rpm_max and thrust_min <= 0 <= thrust_max; got [{}, {}] \
-                 rpm, [{}, {}] N",
-                self.n_min * 60.0,
-                self.n_max * 60.0,
-                self.thrust_min,
-                self.thrust_max
-            ));
+            return Err(DeviceError::Limits {
+                values: [
+                    self.n_min * 60.0,
+                    self.n_max * 60.0,
+                    self.thrust_min,
+                    self.thrust_max,
+                ],
+            });
         }
         Ok(())
     }
@@ -286,12 +289,12 @@ mod tests {
     fn bad_settings_are_named() {
         let mut p = P;
         p.diameter = 0.0;
-        assert!(p.validate().unwrap_err().contains("D_prop"));
+        assert!(p.validate().unwrap_err().to_string().contains("D_prop"));
         let mut p = P;
         p.n_min = 1.0;
-        assert!(p.validate().unwrap_err().contains("rpm_min"));
+        assert!(p.validate().unwrap_err().to_string().contains("rpm_min"));
         let mut p = P;
         p.tau = f64::NAN;
-        assert!(p.validate().unwrap_err().contains("tau_motor"));
+        assert!(p.validate().unwrap_err().to_string().contains("tau_motor"));
     }
 }

@@ -253,7 +253,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2ExitInitializationMode`: build the model and compute outputs.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         let model = M::initialize(&self.values, self.experiment.start_time)
-            .map_err(|e| FmiError::error(e.0))?;
+            .map_err(|e| FmiError::error(e.to_string()))?;
         model.write_outputs(&mut self.values);
         self.model = Some(model);
         self.outputs_current = true;
@@ -296,8 +296,7 @@ impl<M: FmuModel> Instance<M> {
         if self.mode == Mode::InitializationMode && !self.outputs_current {
             let model = M::initialize(&self.values, self.experiment.start_time).map_err(|e| {
                 FmiError::error(format!(
-                    "cannot evaluate outputs in Initialization Mode: {}",
-                    e.0
+                    "cannot evaluate outputs in Initialization Mode: {e}"
                 ))
             })?;
             model.write_outputs(&mut self.values);
@@ -407,8 +406,7 @@ impl<M: FmuModel> Instance<M> {
         {
             self.values = previous;
             return Err(FmiError::error(format!(
-                "tunable parameter change rejected, previous values kept: {}",
-                e.0
+                "tunable parameter change rejected, previous values kept: {e}"
             )));
         }
         Ok(Status::Ok)
@@ -685,7 +683,7 @@ impl<M: FmuModel> Instance<M> {
         }
         if let Some(m) = &s.model {
             m.check_restored(&s.values)
-                .map_err(|e| FmiError::error(format!("FMU state: {}", e.0)))?;
+                .map_err(|e| FmiError::error(format!("FMU state: {e}")))?;
         }
         Ok(())
     }

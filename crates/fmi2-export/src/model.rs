@@ -6,14 +6,79 @@ use model_description::FmuInfo;
 use crate::logger::Logger;
 use crate::values::Values;
 
-/// A model error with a message for the log (the export layer adds the
-/// function name and maps it to `fmi2Error`).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ModelError(pub String);
+/// Why a model cannot be initialised or restored. The export layer adds the
+/// function name, logs the `Display` text and returns `fmi2Error`; the
+/// model's own errors stay typed until then.
+#[derive(Debug)]
+pub enum ModelError {
+    /// The model's own error (its parameters or inputs cannot build it),
+    /// with what the FMU adds (e.g. the parameters that differ from their
+    /// defaults; may be empty).
+    Model {
+        /// The model crate's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+        /// Appended to its text.
+        context: String,
+    },
+    /// Two parameters out of order: `lower` must not exceed `upper`.
+    Order {
+        /// The lower bound's name and value.
+        lower: (&'static str, f64),
+        /// The upper bound's name and value.
+        upper: (&'static str, f64),
+    },
+    /// An input that must be available at initialisation is not.
+    MissingAtStart {
+        /// The input.
+        name: &'static str,
+        /// Why it is needed.
+        why: &'static str,
+    },
+    /// A restored FMU state does not fit the instance's parameter values.
+    Mismatch(&'static str),
+    /// A restored state holds a value that is not finite.
+    NotFinite(&'static str),
+    /// A restored state is outside what the model can run from.
+    StateOutOfBounds {
+        /// The state's name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound on its magnitude.
+        bound: f64,
+    },
+}
+
+impl ModelError {
+    /// The model crate's error `e`, with nothing added.
+    pub fn model(e: impl std::error::Error + Send + Sync + 'static) -> ModelError {
+        ModelError::Model {
+            source: Box::new(e),
+            context: String::new(),
+        }
+    }
+}
 
 impl std::fmt::Display for ModelError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            ModelError::Model { source, context } => write!(f, "{source}{context}"),
+            ModelError::Order {
+                lower: (a, x),
+                upper: (b, y),
+            } => write!(f, "{a} = {x} is greater than {b} = {y}"),
+            ModelError::MissingAtStart { name, why } => {
+                write!(f, "{name} = false at initialization: {why}")
+            }
+            ModelError::Mismatch(what) => write!(f, "{what} does not match its parameter values"),
+            ModelError::NotFinite(what) => write!(f, "{what} is not finite"),
+            ModelError::StateOutOfBounds { name, value, bound } => {
+                write!(
+                    f,
+                    "state {name} = {value:e} is outside |{name}| <= {bound:e}"
+                )
+            }
+        }
     }
 }
 

@@ -896,6 +896,16 @@ pub fn every_input_and_parameter(s: &Subject, value: f64) {
                     last = outputs_sane(&f, s, &context);
                     t += 0.01;
                 }
+                // A recovery the user is told of (issue #13): the step is
+                // complete, its outputs sane, the warning logged.
+                WARNING => {
+                    assert!(
+                        host.has(WARNING, &["fmi2DoStep", "step from t"]),
+                        "{context}"
+                    );
+                    last = outputs_sane(&f, s, &context);
+                    t += 0.01;
+                }
                 DISCARD => {
                     assert!(host.has(DISCARD, &["fmi2DoStep", "discarded"]), "{context}");
                     assert_eq!(

@@ -108,18 +108,30 @@ const FIELDS: [Field; COUNT] = [
     |p| &mut p.m_qabsq, // M_qabsq
 ];
 
+/// A table without one of the Table 1 parameters (an FMU built wrongly).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MissingParameter(pub &'static str);
+
+impl std::fmt::Display for MissingParameter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "table has no Real parameter '{}'", self.0)
+    }
+}
+
+impl std::error::Error for MissingParameter {}
+
 /// Read the vehicle parameters of an FMU. `table` is that FMU's variable
 /// table, which must contain every entry of [`VEHICLE_PARAMETERS`]; `real`
 /// returns the current value of a Real value reference.
 pub fn vehicle_params(
     table: &[Variable],
     real: impl Fn(u32) -> f64,
-) -> Result<VehicleParams, String> {
+) -> Result<VehicleParams, MissingParameter> {
     let mut p = VehicleParams::REMUS;
     for (var, field) in VEHICLE_PARAMETERS.iter().zip(FIELDS) {
         let index = index_of(table, var.name)
             .filter(|&i| table[i].ty.base() == BaseType::Real)
-            .ok_or_else(|| format!("table has no Real parameter '{}'", var.name))?;
+            .ok_or(MissingParameter(var.name))?;
         *field(&mut p) = real(value_reference(table, index));
     }
     Ok(p)

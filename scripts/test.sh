@@ -12,4 +12,4 @@ echo "== cargo xtask package"; cargo xtask package
 echo "== cargo build auv-campaign"; cargo build --release --quiet -p auv-bench --bin auv-campaign
 echo "== cargo test"; cargo test --workspace --quiet
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"
-echo "== memcheck (10,000 cycles per FMU under valgrind)"; scripts/memcheck.sh
+echo "== memcheck (10,000 cycles per FMU under valgrind, AuvController 1000)"; scripts/memcheck.sh

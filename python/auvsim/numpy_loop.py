@@ -893,7 +893,9 @@ class Controller:
             delta = 0.0
         if not math.isfinite(delta):
             delta = 0.0
-        delta = fin_filter(self.out.delta, delta, p["fin_bandwidth"], h)
+        # no fin filter with ideal sensors (controller.rs fin_bandwidth)
+        omega = 0.0 if p["ideal_sensors"] else p["fin_bandwidth"]
+        delta = fin_filter(self.out.delta, delta, omega, h)
 
         # ---- speed law (eq. 25-40, corrected) ----
         e_u = u - r.u

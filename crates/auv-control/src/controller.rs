@@ -499,6 +499,19 @@ fn operating_point(
     }
 }
 
+/// The fin filter's bandwidth [rad/s] (§8): `fin_bandwidth` for sampled
+/// sensors; none with `ideal_sensors`, whose exact measurements at every
+/// communication point make no sample jumps for it to spread, and where its
+/// 50 ms lag is what made the weakest fins of the Monte-Carlo campaign
+/// oscillate.
+fn fin_bandwidth(p: &ControllerParams) -> f64 {
+    if p.estimator.ideal {
+        0.0
+    } else {
+        p.fin_bandwidth
+    }
+}
+
 /// The fin command after the first-order filter of bandwidth `omega`
 /// [rad/s] (exact for a command held over the step; `omega <= 0`: none).
 fn fin_filter(previous: f64, command: f64, omega: f64, h: f64) -> f64 {
@@ -904,7 +917,7 @@ impl Controller {
             0.0
         };
         DepthCommand {
-            delta: fin_filter(self.out.delta, delta, p.fin_bandwidth, h),
+            delta: fin_filter(self.out.delta, delta, fin_bandwidth(&p), h),
             e_z,
             funnel: fz,
             active,

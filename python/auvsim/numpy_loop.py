@@ -410,6 +410,10 @@ class Estimator:
     def uses(self, i):
         return self.attitude or i < 2
 
+    def exact(self):
+        """Every used channel exact (estimator.rs EstimatorParams::exact)."""
+        return all(self.channel(i) == (0.0, 0.0, 0.0, 0.0) for i in range(4) if self.uses(i))
+
     def variance(self, i):
         sigma, res, _, _ = self.channel(i)
         floor = SENSORS[i][2]
@@ -894,7 +898,7 @@ class Controller:
         if not math.isfinite(delta):
             delta = 0.0
         # no fin filter with ideal sensors (controller.rs fin_bandwidth)
-        omega = 0.0 if p["ideal_sensors"] else p["fin_bandwidth"]
+        omega = 0.0 if self.estimator.exact() else p["fin_bandwidth"]
         delta = fin_filter(self.out.delta, delta, omega, h)
 
         # ---- speed law (eq. 25-40, corrected) ----

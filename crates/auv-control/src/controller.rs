@@ -500,12 +500,12 @@ fn operating_point(
 }
 
 /// The fin filter's bandwidth [rad/s] (§8): `fin_bandwidth` for sampled
-/// sensors; none with `ideal_sensors`, whose exact measurements at every
-/// communication point make no sample jumps for it to spread, and where its
-/// 50 ms lag is what made the weakest fins of the Monte-Carlo campaign
-/// oscillate.
+/// sensors; none with exact measurements (`ideal_sensors`, or every setting
+/// of the used channels 0), which make no sample jumps for it to spread,
+/// and where its 50 ms lag is what made the weakest fins of the Monte-Carlo
+/// campaign oscillate.
 fn fin_bandwidth(p: &ControllerParams) -> f64 {
-    if p.estimator.ideal {
+    if p.estimator.exact() {
         0.0
     } else {
         p.fin_bandwidth

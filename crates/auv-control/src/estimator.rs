@@ -208,6 +208,16 @@ impl EstimatorParams {
         }
     }
 
+    /// Whether every used channel is exact at every communication point:
+    /// `ideal`, or every setting of each used channel 0 (the same thing
+    /// said parameter by parameter, as an SSP with Real values only says it).
+    pub fn exact(&self) -> bool {
+        Sensor::ALL
+            .iter()
+            .filter(|s| self.uses(**s))
+            .all(|s| self.channel(*s) == Channel::EXACT)
+    }
+
     /// Whether `sensor` is used.
     pub fn uses(&self, sensor: Sensor) -> bool {
         self.attitude || matches!(sensor, Sensor::Depth | Sensor::Speed)

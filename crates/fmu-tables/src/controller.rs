@@ -126,7 +126,7 @@ const TAIL: &[Variable] = &[
     // --- what the estimate resolves --------------------------------------------
     Variable::real_parameter("funnel_sigma", D.resolution.funnel_sigma, "Each funnel floor is at least this many standard deviations of its error's estimate").range(0.0, 1e3),
     Variable::real_parameter("layer_sigma", D.resolution.layer_sigma, "Boundary layer of each reaching law: this many standard deviations of its sliding variable's estimate (0: none)").range(0.0, 1e3),
-    Variable::real_parameter("fin_bandwidth", D.fin_bandwidth, "Bandwidth of the first-order fin-command filter, rad/s (0: none; not used with ideal_sensors)").unit("1/s").range(0.0, 1e4),
+    Variable::real_parameter("fin_bandwidth", D.fin_bandwidth, "Bandwidth of the first-order fin-command filter, rad/s (0: none; not used with exact measurements: ideal_sensors or all channel settings 0)").unit("1/s").range(0.0, 1e4),
     // --- limits ------------------------------------------------------------------
     Variable::real_parameter("delta_max", D.limits.delta_max, "Fin angle limit").unit("rad").display("deg").range(1e-6, core::f64::consts::FRAC_PI_2),
     Variable::real_parameter("F_P_min", D.limits.f_p_min, "Lowest thrust command").unit("N"),

@@ -72,7 +72,7 @@ def test_vehicle_default_is_the_default_sensor_and_its_variant_the_sensor_off(ex
         assert off["sensor"][name] == 0.0 and off["controller"][name] == 0.0, name
 
 
-def test_the_reader_lets_a_later_binding_win(exported):
+def test_the_reader_lets_a_later_binding_win(exported, tmp_path):
     """The reader on the layout issue #12 found (two sets on one component):
     the later one wins, so the old archives ran their alternative sets."""
     path = exported / "AuvClosedLoop.ssp"
@@ -82,7 +82,7 @@ def test_the_reader_lets_a_later_binding_win(exported):
     xpath = "ssd:System/ssd:Elements/ssd:Component[@name='plant']/ssd:ParameterBindings"
     default.find(xpath, ssp10.NS).append(
         variant.find(xpath + "/ssd:ParameterBinding", ssp10.NS))
-    both = exported / "two-bindings.ssp"
+    both = tmp_path / "two-bindings.ssp"
     with zipfile.ZipFile(path) as src, zipfile.ZipFile(both, "w") as dst:
         for item in src.infolist():
             data = src.read(item)

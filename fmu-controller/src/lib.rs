@@ -27,12 +27,7 @@
 
 pub use fmu_tables::controller as variables;
 
-use auv_control::estimator::{Channel, DisturbanceModel, EstimatorParams};
-use auv_control::funnel::FunnelShape;
-use auv_control::{
-    Controller, ControllerParams, DepthParams, Limits, Measurements, Output, ReachingLaw,
-    References, Resolution, ShaperParams, SpeedParams,
-};
+use auv_control::{Controller, ControllerParams, Measurements, Output, References};
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
@@ -72,69 +67,8 @@ pub mod vr {
     pub const depth_active: u32 = vr_of(T, "depth_active", Boolean);
     pub const funnel_breaches: u32 = vr_of(T, "funnel_breaches", Integer);
     pub const recoveries: u32 = vr_of(T, "recoveries", Integer);
-    pub const k_u: u32 = vr_of(T, "k_u", Real);
-    pub const rho_u: u32 = vr_of(T, "rho_u", Real);
-    pub const gamma0_u: u32 = vr_of(T, "gamma0_u", Real);
-    pub const gamma_inf_u: u32 = vr_of(T, "gamma_inf_u", Real);
-    pub const a0_u: u32 = vr_of(T, "a0_u", Real);
-    pub const k_z: u32 = vr_of(T, "k_z", Real);
-    pub const rho_z: u32 = vr_of(T, "rho_z", Real);
-    pub const alpha_z: u32 = vr_of(T, "alpha_z", Real);
-    pub const gamma0_z: u32 = vr_of(T, "gamma0_z", Real);
-    pub const gamma_inf_z: u32 = vr_of(T, "gamma_inf_z", Real);
-    pub const a0_z: u32 = vr_of(T, "a0_z", Real);
-    pub const lookahead: u32 = vr_of(T, "lookahead", Real);
-    pub const ki_z: u32 = vr_of(T, "ki_z", Real);
-    pub const zeta_max: u32 = vr_of(T, "zeta_max", Real);
-    pub const zeta_band: u32 = vr_of(T, "zeta_band", Real);
-    pub const reaching_law: u32 = vr_of(T, "reaching_law", Integer);
-    pub const kappa: u32 = vr_of(T, "kappa", Real);
-    pub const arm_margin: u32 = vr_of(T, "arm_margin", Real);
-    pub const rearm_threshold_u: u32 = vr_of(T, "rearm_threshold_u", Real);
-    pub const rearm_threshold_z: u32 = vr_of(T, "rearm_threshold_z", Real);
-    pub const shape_reference: u32 = vr_of(T, "shape_reference", Boolean);
-    pub const z_rate_max: u32 = vr_of(T, "z_rate_max", Real);
-    pub const shaper_bandwidth: u32 = vr_of(T, "shaper_bandwidth", Real);
-    pub const sigma_z: u32 = vr_of(T, "sigma_z", Real);
-    pub const resolution_z: u32 = vr_of(T, "resolution_z", Real);
-    pub const rate_z: u32 = vr_of(T, "rate_z", Real);
-    pub const latency_z: u32 = vr_of(T, "latency_z", Real);
-    pub const sigma_u: u32 = vr_of(T, "sigma_u", Real);
-    pub const resolution_u: u32 = vr_of(T, "resolution_u", Real);
-    pub const rate_u: u32 = vr_of(T, "rate_u", Real);
-    pub const latency_u: u32 = vr_of(T, "latency_u", Real);
-    pub const sigma_theta: u32 = vr_of(T, "sigma_theta", Real);
-    pub const resolution_theta: u32 = vr_of(T, "resolution_theta", Real);
-    pub const rate_theta: u32 = vr_of(T, "rate_theta", Real);
-    pub const latency_theta: u32 = vr_of(T, "latency_theta", Real);
-    pub const sigma_q: u32 = vr_of(T, "sigma_q", Real);
-    pub const resolution_q: u32 = vr_of(T, "resolution_q", Real);
-    pub const rate_q: u32 = vr_of(T, "rate_q", Real);
-    pub const latency_q: u32 = vr_of(T, "latency_q", Real);
-    pub const ideal_sensors: u32 = vr_of(T, "ideal_sensors", Boolean);
-    pub const use_attitude_sensor: u32 = vr_of(T, "use_attitude_sensor", Boolean);
-    pub const dist_bias_u: u32 = vr_of(T, "dist_bias_u", Real);
-    pub const dist_bias_w: u32 = vr_of(T, "dist_bias_w", Real);
-    pub const dist_bias_q: u32 = vr_of(T, "dist_bias_q", Real);
-    pub const wave_omega_w: u32 = vr_of(T, "wave_omega_w", Real);
-    pub const wave_omega_q: u32 = vr_of(T, "wave_omega_q", Real);
-    pub const wave_zeta: u32 = vr_of(T, "wave_zeta", Real);
-    pub const wave_amp_w: u32 = vr_of(T, "wave_amp_w", Real);
-    pub const wave_amp_q: u32 = vr_of(T, "wave_amp_q", Real);
-    pub const process_u: u32 = vr_of(T, "process_u", Real);
-    pub const process_w: u32 = vr_of(T, "process_w", Real);
-    pub const process_q: u32 = vr_of(T, "process_q", Real);
-    pub const model_uncertainty: u32 = vr_of(T, "model_uncertainty", Real);
-    pub const observer_max_substep: u32 = vr_of(T, "observer_max_substep", Real);
-    pub const observer_design_step: u32 = vr_of(T, "observer_design_step", Real);
-    pub const compensate_drift: u32 = vr_of(T, "compensate_drift", Boolean);
-    pub const funnel_sigma: u32 = vr_of(T, "funnel_sigma", Real);
-    pub const layer_sigma: u32 = vr_of(T, "layer_sigma", Real);
-    pub const fin_bandwidth: u32 = vr_of(T, "fin_bandwidth", Real);
-    pub const delta_max: u32 = vr_of(T, "delta_max", Real);
-    pub const F_P_min: u32 = vr_of(T, "F_P_min", Real);
-    pub const F_P_max: u32 = vr_of(T, "F_P_max", Real);
-    pub const u_min: u32 = vr_of(T, "u_min", Real);
+    // The parameters' value references, emitted by their table.
+    pub use super::variables::param_vr::*;
 }
 
 /// The FMU model: the controller, its clock and its last output.
@@ -162,92 +96,17 @@ fn not_checked() -> f64 {
     f64::NAN
 }
 
+/// The controller's parameters: the internal vehicle model (Table 1,
+/// `vehicle-params`) and every other field from its row of the table
+/// (`variables::read_params`).
 fn params(v: &Values) -> Result<ControllerParams, ModelError> {
-    let r = |vr| v.real(vr);
-    let vehicle =
-        vehicle_params::vehicle_params(variables::VARIABLES, r).map_err(ModelError::model)?;
-    let law = match v.integer(vr::reaching_law) {
-        0 => ReachingLaw::Paper,
-        _ => ReachingLaw::Robust,
-    };
-    let p = ControllerParams {
+    let vehicle = vehicle_params::vehicle_params(variables::VARIABLES, |vr| v.real(vr))
+        .map_err(ModelError::model)?;
+    let mut p = ControllerParams {
         vehicle,
-        speed: SpeedParams {
-            k: r(vr::k_u),
-            rho: r(vr::rho_u),
-            funnel: FunnelShape {
-                gamma0: r(vr::gamma0_u),
-                gamma_inf: r(vr::gamma_inf_u),
-                a0: r(vr::a0_u),
-            },
-        },
-        depth: DepthParams {
-            k: r(vr::k_z),
-            rho: r(vr::rho_z),
-            alpha: r(vr::alpha_z),
-            funnel: FunnelShape {
-                gamma0: r(vr::gamma0_z),
-                gamma_inf: r(vr::gamma_inf_z),
-                a0: r(vr::a0_z),
-            },
-            lookahead: r(vr::lookahead),
-            integral_gain: r(vr::ki_z),
-            integral_limit: r(vr::zeta_max),
-            integral_band: r(vr::zeta_band),
-        },
-        law,
-        kappa: r(vr::kappa),
-        arm_margin: r(vr::arm_margin),
-        rearm_threshold_u: r(vr::rearm_threshold_u),
-        rearm_threshold_z: r(vr::rearm_threshold_z),
-        shaper: v.boolean(vr::shape_reference).then(|| ShaperParams {
-            rate_max: r(vr::z_rate_max),
-            omega: r(vr::shaper_bandwidth),
-        }),
-        estimator: EstimatorParams {
-            channels: [
-                [vr::sigma_z, vr::resolution_z, vr::rate_z, vr::latency_z],
-                [vr::sigma_u, vr::resolution_u, vr::rate_u, vr::latency_u],
-                [
-                    vr::sigma_theta,
-                    vr::resolution_theta,
-                    vr::rate_theta,
-                    vr::latency_theta,
-                ],
-                [vr::sigma_q, vr::resolution_q, vr::rate_q, vr::latency_q],
-            ]
-            .map(|[sigma, resolution, rate, latency]| Channel {
-                sigma: r(sigma),
-                resolution: r(resolution),
-                rate: r(rate),
-                latency: r(latency),
-            }),
-            attitude: v.boolean(vr::use_attitude_sensor),
-            ideal: v.boolean(vr::ideal_sensors),
-            disturbance: DisturbanceModel {
-                bias: [r(vr::dist_bias_u), r(vr::dist_bias_w), r(vr::dist_bias_q)],
-                omega: [r(vr::wave_omega_w), r(vr::wave_omega_q)],
-                zeta: r(vr::wave_zeta),
-                amplitude: [r(vr::wave_amp_w), r(vr::wave_amp_q)],
-                process: [r(vr::process_u), r(vr::process_w), r(vr::process_q)],
-                model_uncertainty: r(vr::model_uncertainty),
-            },
-            max_substep: r(vr::observer_max_substep),
-        },
-        design_step: r(vr::observer_design_step),
-        compensate_drift: v.boolean(vr::compensate_drift),
-        resolution: Resolution {
-            funnel_sigma: r(vr::funnel_sigma),
-            layer_sigma: r(vr::layer_sigma),
-        },
-        fin_bandwidth: r(vr::fin_bandwidth),
-        limits: Limits {
-            delta_max: r(vr::delta_max),
-            f_p_min: r(vr::F_P_min),
-            f_p_max: r(vr::F_P_max),
-        },
-        u_min: r(vr::u_min),
+        ..ControllerParams::DEFAULT
     };
+    variables::read_params(v, &mut p);
     if p.limits.f_p_min > p.limits.f_p_max {
         return Err(ModelError::Order {
             lower: ("F_P_min", p.limits.f_p_min),

@@ -42,16 +42,8 @@ pub mod vr {
     pub const thrust: u32 = vr_of(T, "thrust", Real);
     pub const rpm: u32 = vr_of(T, "rpm", Real);
     pub const rpm_cmd: u32 = vr_of(T, "rpm_cmd", Real);
-    pub const rho: u32 = vr_of(T, "rho", Real);
-    pub const D_prop: u32 = vr_of(T, "D_prop", Real);
-    pub const K_T0: u32 = vr_of(T, "K_T0", Real);
-    pub const K_T1: u32 = vr_of(T, "K_T1", Real);
-    pub const wake_fraction: u32 = vr_of(T, "wake_fraction", Real);
-    pub const tau_motor: u32 = vr_of(T, "tau_motor", Real);
-    pub const rpm_min: u32 = vr_of(T, "rpm_min", Real);
-    pub const rpm_max: u32 = vr_of(T, "rpm_max", Real);
-    pub const thrust_min: u32 = vr_of(T, "thrust_min", Real);
-    pub const thrust_max: u32 = vr_of(T, "thrust_max", Real);
+    // The propeller's value references, emitted by its table.
+    pub use super::variables::param_vr::*;
     pub const rpm0: u32 = vr_of(T, "rpm0", Real);
     pub const ideal: u32 = vr_of(T, "ideal", Boolean);
 }
@@ -64,20 +56,11 @@ pub struct ThrusterFmu {
     thruster: Thruster,
 }
 
+/// The propeller, motor and limits, each field from its row of the table
+/// (`variables::read_params`), validated.
 fn params(v: &Values) -> Result<ThrusterParams, ModelError> {
-    let r = |vr| v.real(vr);
-    let p = ThrusterParams {
-        rho: r(vr::rho),
-        diameter: r(vr::D_prop),
-        k_t0: r(vr::K_T0),
-        k_t1: r(vr::K_T1),
-        wake: r(vr::wake_fraction),
-        tau: r(vr::tau_motor),
-        n_min: r(vr::rpm_min) / 60.0,
-        n_max: r(vr::rpm_max) / 60.0,
-        thrust_min: r(vr::thrust_min),
-        thrust_max: r(vr::thrust_max),
-    };
+    let mut p = ThrusterParams::REMUS;
+    variables::read_params(v, &mut p);
     p.validate().map_err(ModelError::model)?;
     Ok(p)
 }

@@ -26,6 +26,7 @@ pub mod build;
 pub mod doc;
 pub mod fmu;
 pub mod icon;
+pub mod table;
 pub mod units;
 pub mod validate;
 pub mod variable;
@@ -34,6 +35,7 @@ pub mod xml;
 pub use doc::{html_variable_table, markdown_variable_table};
 pub use fmu::{Capabilities, Category, DefaultExperiment, FmuInfo, LOG_CATEGORIES, LogCategory};
 pub use icon::Icon;
+pub use table::{MissingParameter, ValueSink, ValueSource};
 pub use validate::validate;
 pub use variable::{
     BaseType, Causality, Initial, VarType, Variability, Variable, concat, count_of, index_of, join,

@@ -99,9 +99,11 @@ pub struct ControllerParams {
     /// A jump of `z_ref` larger than this re-arms the depth funnel [m]
     /// (only without reference shaping; a shaped reference is continuous).
     pub rearm_threshold_z: f64,
-    /// Depth reference shaping, `None` to track `z_ref` (with `z_ref_dot`,
-    /// `z_ref_ddot`) as given.
-    pub shaper: Option<ShaperParams>,
+    /// Shape the depth reference ([`ShaperParams`]); `false` to track
+    /// `z_ref` (with `z_ref_dot`, `z_ref_ddot`) as given.
+    pub shape_reference: bool,
+    /// The depth reference shaper, used when `shape_reference`.
+    pub shaper: ShaperParams,
     /// The estimator (sensor description, disturbance model).
     pub estimator: EstimatorParams,
     /// Communication step the estimator's resolution (funnel floors,
@@ -157,10 +159,11 @@ impl ControllerParams {
         arm_margin: 0.8,
         rearm_threshold_u: 0.01,
         rearm_threshold_z: 0.01,
-        shaper: Some(ShaperParams {
+        shape_reference: true,
+        shaper: ShaperParams {
             rate_max: 0.8,
             omega: 0.8,
-        }),
+        },
         estimator: EstimatorParams {
             // The default AuvDepthSensor (pressure depth, DVL speed) and a
             // MEMS-class AHRS (docs/devices.md).
@@ -576,7 +579,7 @@ impl Controller {
         };
         let depth_shape = floored(p.depth.funnel, std_y);
         let speed_shape = floored(p.speed.funnel, std_u);
-        let shaper = p.shaper.map(|s| Shaper::new(s, m.z));
+        let shaper = p.shape_reference.then(|| Shaper::new(p.shaper, m.z));
         Ok(Controller {
             speed_funnel: Funnel::armed(speed_shape, t0, 0.0, p.arm_margin),
             depth_funnel: Funnel::armed(depth_shape, t0, 0.0, p.arm_margin),
@@ -625,7 +628,7 @@ impl Controller {
                 return Err(StepSizeError::ShaperSubsteps {
                     h,
                     needed,
-                    omega: self.p.shaper.map_or(f64::NAN, |s| s.omega),
+                    omega: self.p.shaper.omega,
                 });
             }
         }

@@ -24,13 +24,26 @@
 //! bounds the loop bandwidth at `kappa / h` so that estimation lag and
 //! actuator limits do not turn the deadbeat behaviour into a limit cycle.
 
-/// Which form of the reaching law.
+/// Which form of the reaching law; the discriminants are the FMU's
+/// `reaching_law` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ReachingLaw {
     /// As printed in eq. (40) and (67): corrective term divided by `F Phi`.
-    Paper,
+    Paper = 0,
     /// Corrective term multiplied by `F Phi` (default).
-    Robust,
+    Robust = 1,
+}
+
+impl From<i32> for ReachingLaw {
+    /// `0` is [`ReachingLaw::Paper`], any other value [`ReachingLaw::Robust`]
+    /// (the FMU's range check admits 0 and 1 only).
+    fn from(index: i32) -> Self {
+        if index == 0 {
+            ReachingLaw::Paper
+        } else {
+            ReachingLaw::Robust
+        }
+    }
 }
 
 impl ReachingLaw {

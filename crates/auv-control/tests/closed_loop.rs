@@ -307,7 +307,7 @@ fn paper_reaching_law_breaches_the_funnel_under_model_error() {
 #[test]
 fn unshaped_step_saturates_and_pitches_steeply() {
     let mut p = tight_depth_funnel(PAPER);
-    p.shaper = None;
+    p.shape_reference = false;
     let run = simulate(VehicleParams::REMUS, false, p, 90.0);
     let worst_pitch = run.x.iter().map(|s| s.theta.abs()).fold(0.0, f64::max);
     let saturated = run

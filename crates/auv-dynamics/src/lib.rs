@@ -30,5 +30,5 @@ pub mod trim;
 pub use integrate::{Integrator, StateBounds, StepError, rk4};
 pub use limits::ActuatorLimits;
 pub use model::{Inputs, ParamError, State, Vehicle, inertia_matrix};
-pub use params::VehicleParams;
+pub use params::{ParameterKind, VehicleParams};
 pub use trim::{Trim, TrimError, eigenvalues, level_trim, state_jacobian};

@@ -110,40 +110,7 @@ impl Vehicle {
     /// Validate `params` and precompute `M^-1`.
     pub fn new(params: VehicleParams) -> Result<Vehicle, ParamError> {
         let p = &params;
-        let named = [
-            ("W", p.weight),
-            ("B", p.buoyancy),
-            ("m", p.mass),
-            ("Iyy", p.iyy),
-            ("xG", p.x_g),
-            ("yG", p.y_g),
-            ("zG", p.z_g),
-            ("xB", p.x_b),
-            ("yB", p.y_b),
-            ("zB", p.z_b),
-            ("X_qq", p.x_qq),
-            ("X_udot", p.x_udot),
-            ("X_wq", p.x_wq),
-            ("X_qdelta", p.x_qdelta),
-            ("X_ww", p.x_ww),
-            ("X_wdelta", p.x_wdelta),
-            ("X_deltadelta", p.x_deltadelta),
-            ("X_uabsu", p.x_uabsu),
-            ("Z_qdot", p.z_qdot),
-            ("Z_wdot", p.z_wdot),
-            ("Z_uq", p.z_uq),
-            ("Z_uw", p.z_uw),
-            ("Z_uudelta", p.z_uudelta),
-            ("Z_wabsw", p.z_wabsw),
-            ("Z_qabsq", p.z_qabsq),
-            ("M_qdot", p.m_qdot),
-            ("M_wdot", p.m_wdot),
-            ("M_uq", p.m_uq),
-            ("M_uw", p.m_uw),
-            ("M_uudelta", p.m_uudelta),
-            ("M_wabsw", p.m_wabsw),
-            ("M_qabsq", p.m_qabsq),
-        ];
+        let named = p.named();
         if let Some((name, v)) = named.iter().find(|(_, v)| !v.is_finite()) {
             return Err(ParamError::NotFinite(name, *v));
         }

@@ -90,6 +90,33 @@ pub struct Layout {
     real_input_range: Vec<Option<(f64, f64)>>,
 }
 
+/// The tables' readers (`model_description::parameter_table!`) read the
+/// store through this trait.
+impl model_description::ValueSource for Values {
+    fn real(&self, vr: u32) -> f64 {
+        Values::real(self, vr)
+    }
+    fn integer(&self, vr: u32) -> i32 {
+        Values::integer(self, vr)
+    }
+    fn boolean(&self, vr: u32) -> bool {
+        Values::boolean(self, vr)
+    }
+}
+
+/// The tables' writers write the store through this trait.
+impl model_description::ValueSink for Values {
+    fn set_real(&mut self, vr: u32, value: f64) {
+        Values::set_real(self, vr, value);
+    }
+    fn set_integer(&mut self, vr: u32, value: i32) {
+        Values::set_integer(self, vr, value);
+    }
+    fn set_boolean(&mut self, vr: u32, value: bool) {
+        Values::set_boolean(self, vr, value);
+    }
+}
+
 impl Layout {
     /// Index the table.
     pub fn new(table: &'static [Variable]) -> Layout {

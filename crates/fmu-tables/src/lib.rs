@@ -26,5 +26,7 @@ pub mod controller;
 pub mod plant;
 #[cfg(feature = "sensor")]
 pub mod sensor;
+#[cfg(test)]
+mod testing;
 #[cfg(feature = "thruster")]
 pub mod thruster;

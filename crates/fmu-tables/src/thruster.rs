@@ -4,13 +4,13 @@
 //! rev/s).
 
 use auv_devices::thruster::ThrusterParams;
-use model_description::{FmuInfo, Icon, Variable};
+use model_description::{FmuInfo, Icon, Variable, join, total_len};
 
 const D: ThrusterParams = ThrusterParams::REMUS;
 
-/// Every variable of the FMU, in modelDescription order.
+/// Inputs and outputs.
 #[rustfmt::skip]
-pub const VARIABLES: &[Variable] = &[
+const HEAD: &[Variable] = &[
     // --- inputs ---------------------------------------------------------------
     Variable::real_input("F_demand", 0.0, "Demanded propulsion force (the controller's F_P)").unit("N"),
     Variable::real_input("u", 0.0, "Vehicle forward speed, for the advance ratio (0: bollard)").unit("m/s"),
@@ -18,21 +18,41 @@ pub const VARIABLES: &[Variable] = &[
     Variable::real_output("thrust", "Delivered thrust T = rho D^4 K_T(J) n|n| (to the plant's F_P)").unit("N").initially_from(&["u", "rho", "D_prop", "K_T0", "K_T1", "wake_fraction", "rpm0", "ideal"]),
     Variable::real_output("rpm", "Shaft speed n").unit("rpm").initially_from(&["rpm0"]),
     Variable::discrete_real_output("rpm_cmd", "Shaft-speed command of the rpm loop (inverse propeller law, limited)").unit("rpm").initially_from(&["rpm0"]),
+];
+
+// The propeller, motor and limits: each row binds an FMI parameter to its
+// field of `ThrusterParams` (default `D.<field>`; shaft speeds shown in rpm,
+// kept in rev/s).
+model_description::parameter_table! {
+    params ThrusterParams = D, in VARIABLES;
+    rows PARAMS, vr param_vr, read read_params, write write_params;
     // --- propeller ------------------------------------------------------------
-    Variable::real_parameter("rho", D.rho, "Water density").unit("kg/m3").min(1e-3),
-    Variable::real_parameter("D_prop", D.diameter, "Propeller diameter").unit("m").range(1e-3, 10.0),
-    Variable::real_parameter("K_T0", D.k_t0, "Open-water thrust coefficient at J = 0 (K_T = K_T0 - K_T1 J)").range(1e-6, 2.0),
-    Variable::real_parameter("K_T1", D.k_t1, "Slope of K_T in the advance ratio J = (1 - w_t) u / (n D)").range(0.0, 5.0),
-    Variable::real_parameter("wake_fraction", D.wake, "Wake fraction w_t").range(0.0, 0.99),
+    real rho [rho] "Water density" .unit("kg/m3").min(1e-3);
+    real D_prop [diameter] "Propeller diameter" .unit("m").range(1e-3, 10.0);
+    real K_T0 [k_t0] "Open-water thrust coefficient at J = 0 (K_T = K_T0 - K_T1 J)" .range(1e-6, 2.0);
+    real K_T1 [k_t1] "Slope of K_T in the advance ratio J = (1 - w_t) u / (n D)" .range(0.0, 5.0);
+    real wake_fraction [wake] "Wake fraction w_t" .range(0.0, 0.99);
     // --- motor and limits ---------------------------------------------------------
-    Variable::real_parameter("tau_motor", D.tau, "Motor/rpm first-order time constant (0: follows the command at once)").unit("s").range(0.0, 100.0),
-    Variable::real_parameter("rpm_min", D.n_min * 60.0, "Lowest shaft speed (reverse)").unit("rpm").range(-1e5, 0.0),
-    Variable::real_parameter("rpm_max", D.n_max * 60.0, "Highest shaft speed").unit("rpm").range(0.0, 1e5),
-    Variable::real_parameter("thrust_min", D.thrust_min, "Lowest thrust demand passed to the rpm loop").unit("N").range(-1e6, 0.0),
-    Variable::real_parameter("thrust_max", D.thrust_max, "Highest thrust demand passed to the rpm loop").unit("N").range(0.0, 1e6),
+    real tau_motor [tau] "Motor/rpm first-order time constant (0: follows the command at once)" .unit("s").range(0.0, 100.0);
+    real rpm_min [n_min] x 60.0 "Lowest shaft speed (reverse)" .unit("rpm").range(-1e5, 0.0);
+    real rpm_max [n_max] x 60.0 "Highest shaft speed" .unit("rpm").range(0.0, 1e5);
+    real thrust_min [thrust_min] "Lowest thrust demand passed to the rpm loop" .unit("N").range(-1e6, 0.0);
+    real thrust_max [thrust_max] "Highest thrust demand passed to the rpm loop" .unit("N").range(0.0, 1e6);
+}
+
+/// The FMU's own settings: initial state and the ideal switch.
+#[rustfmt::skip]
+const TAIL: &[Variable] = &[
     Variable::real_parameter("rpm0", 0.0, "Initial shaft speed").unit("rpm").range(-1e5, 1e5),
     Variable::boolean_parameter("ideal", false, "Ideal thruster: thrust = F_demand exactly, no lag, no limits (reproduces a direct connection)"),
 ];
+
+/// The table's parts in modelDescription order; no length is written by hand.
+const PARTS: &[&[Variable]] = &[HEAD, PARAMS, TAIL];
+const ALL: [Variable; total_len(PARTS)] = join(PARTS);
+
+/// Every variable of the FMU, in modelDescription order.
+pub const VARIABLES: &[Variable] = &ALL;
 
 /// FMU identity and capabilities.
 pub const INFO: FmuInfo = FmuInfo::project(
@@ -44,3 +64,29 @@ pub const INFO: FmuInfo = FmuInfo::project(
     VARIABLES,
 )
 .with_icon(Icon::Propeller);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Store, changed_everywhere, starts_match};
+
+    /// Every field of `ThrusterParams` has its row, each its own.
+    #[test]
+    fn the_table_binds_every_field_once() {
+        let changed = changed_everywhere(&ThrusterParams::REMUS);
+        let mut store = Store::default();
+        write_params(&changed, &mut store);
+        let mut back = ThrusterParams::REMUS;
+        read_params(&store, &mut back);
+        assert_eq!(back, changed);
+        assert_eq!(store.len(), PARAMS.len());
+    }
+
+    /// Each row's start value is the model's default (rpm: x 60).
+    #[test]
+    fn the_start_values_are_the_defaults() {
+        let mut store = Store::default();
+        write_params(&ThrusterParams::REMUS, &mut store);
+        starts_match(VARIABLES, &store);
+    }
+}

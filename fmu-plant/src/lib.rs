@@ -32,7 +32,7 @@ fmi2_export::generated_description!();
 #[allow(missing_docs, non_upper_case_globals)]
 pub mod vr {
     use super::variables::VARIABLES as T;
-    use model_description::BaseType::{Boolean, Real};
+    use model_description::BaseType::Real;
     use model_description::vr_of;
 
     pub const F_P: u32 = vr_of(T, "F_P", Real);
@@ -47,17 +47,8 @@ pub mod vr {
     pub const x: u32 = vr_of(T, "x", Real);
     pub const m: u32 = vr_of(T, "m", Real);
     pub const X_udot: u32 = vr_of(T, "X_udot", Real);
-    pub const u0: u32 = vr_of(T, "u0", Real);
-    pub const w0: u32 = vr_of(T, "w0", Real);
-    pub const q0: u32 = vr_of(T, "q0", Real);
-    pub const theta0: u32 = vr_of(T, "theta0", Real);
-    pub const z0: u32 = vr_of(T, "z0", Real);
-    pub const x0: u32 = vr_of(T, "x0", Real);
-    pub const limit_actuators: u32 = vr_of(T, "limit_actuators", Boolean);
-    pub const delta_max: u32 = vr_of(T, "delta_max", Real);
-    pub const F_P_min: u32 = vr_of(T, "F_P_min", Real);
-    pub const F_P_max: u32 = vr_of(T, "F_P_max", Real);
-    pub const max_substep: u32 = vr_of(T, "max_substep", Real);
+    // The settings' value references, emitted by their table.
+    pub use super::variables::param_vr::*;
 }
 
 /// The plant: validated vehicle, integrator, limits and the current state.
@@ -77,33 +68,27 @@ impl FmuModel for Plant {
         let params = vehicle_params::vehicle_params(variables::VARIABLES, |vr| v.real(vr))
             .map_err(ModelError::model)?;
         let vehicle = Vehicle::new(params).map_err(ModelError::model)?;
-        let limits = if v.boolean(vr::limit_actuators) {
-            let (lo, hi) = (v.real(vr::F_P_min), v.real(vr::F_P_max));
-            if lo > hi {
+        let mut s = variables::DEFAULT_SETTINGS;
+        variables::read_params(v, &mut s);
+        let limits = if s.limit_actuators {
+            if s.f_p_min > s.f_p_max {
                 return Err(ModelError::Order {
-                    lower: ("F_P_min", lo),
-                    upper: ("F_P_max", hi),
+                    lower: ("F_P_min", s.f_p_min),
+                    upper: ("F_P_max", s.f_p_max),
                 });
             }
             ActuatorLimits {
-                delta_max: Some(v.real(vr::delta_max)),
-                thrust: Some((lo, hi)),
+                delta_max: Some(s.delta_max),
+                thrust: Some((s.f_p_min, s.f_p_max)),
             }
         } else {
             ActuatorLimits::default()
         };
         Ok(Plant {
             vehicle,
-            integrator: Integrator::new(v.real(vr::max_substep)),
+            integrator: Integrator::new(s.max_substep),
             limits,
-            state: State {
-                u: v.real(vr::u0),
-                w: v.real(vr::w0),
-                q: v.real(vr::q0),
-                theta: v.real(vr::theta0),
-                z: v.real(vr::z0),
-                x: v.real(vr::x0),
-            },
+            state: s.initial,
         })
     }
 

@@ -26,9 +26,10 @@
 
 pub use fmu_tables::sensor as variables;
 
-use auv_devices::sensor::{Channel, ChannelParams};
+use auv_devices::sensor::Channel;
 use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
+use variables::SensorSettings;
 
 fmi2_export::generated_description!();
 
@@ -36,7 +37,7 @@ fmi2_export::generated_description!();
 #[allow(missing_docs, non_upper_case_globals)]
 pub mod vr {
     use super::variables::VARIABLES as T;
-    use model_description::BaseType::{Boolean, Integer, Real};
+    use model_description::BaseType::Real;
     use model_description::vr_of;
 
     pub const z_true: u32 = vr_of(T, "z_true", Real);
@@ -47,33 +48,13 @@ pub mod vr {
     pub const u_meas: u32 = vr_of(T, "u_meas", Real);
     pub const theta_meas: u32 = vr_of(T, "theta_meas", Real);
     pub const q_meas: u32 = vr_of(T, "q_meas", Real);
-    pub const sigma_z: u32 = vr_of(T, "sigma_z", Real);
-    pub const bias_z: u32 = vr_of(T, "bias_z", Real);
-    pub const resolution_z: u32 = vr_of(T, "resolution_z", Real);
-    pub const rate_z: u32 = vr_of(T, "rate_z", Real);
-    pub const latency_z: u32 = vr_of(T, "latency_z", Real);
-    pub const sigma_u: u32 = vr_of(T, "sigma_u", Real);
-    pub const bias_u: u32 = vr_of(T, "bias_u", Real);
-    pub const resolution_u: u32 = vr_of(T, "resolution_u", Real);
-    pub const rate_u: u32 = vr_of(T, "rate_u", Real);
-    pub const latency_u: u32 = vr_of(T, "latency_u", Real);
-    pub const sigma_theta: u32 = vr_of(T, "sigma_theta", Real);
-    pub const bias_theta: u32 = vr_of(T, "bias_theta", Real);
-    pub const resolution_theta: u32 = vr_of(T, "resolution_theta", Real);
-    pub const rate_theta: u32 = vr_of(T, "rate_theta", Real);
-    pub const latency_theta: u32 = vr_of(T, "latency_theta", Real);
-    pub const sigma_q: u32 = vr_of(T, "sigma_q", Real);
-    pub const bias_q: u32 = vr_of(T, "bias_q", Real);
-    pub const resolution_q: u32 = vr_of(T, "resolution_q", Real);
-    pub const rate_q: u32 = vr_of(T, "rate_q", Real);
-    pub const latency_q: u32 = vr_of(T, "latency_q", Real);
-    pub const seed: u32 = vr_of(T, "seed", Integer);
-    pub const ideal: u32 = vr_of(T, "ideal", Boolean);
+    // The settings' value references, emitted by their table.
+    pub use super::variables::param_vr::*;
 }
 
 /// One measured signal of the FMU: its name (the suffix of its parameters),
-/// its noise stream, its input, its output and its five settings
-/// `(sigma, bias, resolution, rate, latency)`.
+/// its noise stream, its input and its output (its settings are
+/// `SensorSettings::channels`, bound by the parameter table).
 pub struct ChannelVars {
     /// Suffix of the parameter names.
     pub name: &'static str,
@@ -84,8 +65,6 @@ pub struct ChannelVars {
     pub input: u32,
     /// The measurement.
     pub output: u32,
-    /// `sigma`, `bias`, `resolution`, `rate`, `latency`.
-    pub settings: [u32; 5],
 }
 
 /// The four channels, in the order of [`SensorFmu`]'s arrays: depth (a
@@ -96,52 +75,24 @@ pub const CHANNELS: [ChannelVars; 4] = [
         stream: 1,
         input: vr::z_true,
         output: vr::z_meas,
-        settings: [
-            vr::sigma_z,
-            vr::bias_z,
-            vr::resolution_z,
-            vr::rate_z,
-            vr::latency_z,
-        ],
     },
     ChannelVars {
         name: "u",
         stream: 2,
         input: vr::u_true,
         output: vr::u_meas,
-        settings: [
-            vr::sigma_u,
-            vr::bias_u,
-            vr::resolution_u,
-            vr::rate_u,
-            vr::latency_u,
-        ],
     },
     ChannelVars {
         name: "theta",
         stream: 3,
         input: vr::theta_true,
         output: vr::theta_meas,
-        settings: [
-            vr::sigma_theta,
-            vr::bias_theta,
-            vr::resolution_theta,
-            vr::rate_theta,
-            vr::latency_theta,
-        ],
     },
     ChannelVars {
         name: "q",
         stream: 4,
         input: vr::q_true,
         output: vr::q_meas,
-        settings: [
-            vr::sigma_q,
-            vr::bias_q,
-            vr::resolution_q,
-            vr::rate_q,
-            vr::latency_q,
-        ],
     },
 ];
 
@@ -159,24 +110,15 @@ pub struct SensorFmu {
     out: [f64; 4],
 }
 
-fn channel_params(v: &Values, c: &ChannelVars) -> Result<ChannelParams, ModelError> {
-    let [sigma, bias, resolution, rate, latency] = c.settings.map(|vr| v.real(vr));
-    let p = ChannelParams {
-        sigma,
-        bias,
-        resolution,
-        rate,
-        latency,
-    };
-    p.validate(c.name).map_err(ModelError::model)?;
-    Ok(p)
-}
-
-impl SensorFmu {
-    fn seed(v: &Values) -> u64 {
-        // The Integer parameter's bits, so every seed is distinct.
-        u64::from(v.integer(vr::seed) as u32)
+/// The settings, each field from its row of the table
+/// (`variables::read_params`), every channel validated.
+fn settings(v: &Values) -> Result<SensorSettings, ModelError> {
+    let mut s = variables::DEFAULT_SETTINGS;
+    variables::read_params(v, &mut s);
+    for (p, c) in s.channels.iter().zip(&CHANNELS) {
+        p.validate(c.name).map_err(ModelError::model)?;
     }
+    Ok(s)
 }
 
 impl FmuModel for SensorFmu {
@@ -184,12 +126,10 @@ impl FmuModel for SensorFmu {
     const GUID: &'static str = GUID;
 
     fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
-        let seed = Self::seed(v);
-        let ideal = v.boolean(vr::ideal);
-        let mut params = [ChannelParams::IDEAL; 4];
-        for (p, c) in params.iter_mut().zip(&CHANNELS) {
-            *p = channel_params(v, c)?;
-        }
+        let s = settings(v)?;
+        // The Integer parameter's bits, so every seed is distinct.
+        let seed = u64::from(s.seed as u32);
+        let (ideal, params) = (s.ideal, s.channels);
         let channels: [Channel; 4] = std::array::from_fn(|i| {
             let c = &CHANNELS[i];
             Channel::new(params[i], seed, c.stream, start_time, v.real(c.input))

@@ -3,7 +3,7 @@
 //! the documentation tables.
 
 use auv_devices::sensor::ChannelParams;
-use model_description::{FmuInfo, Icon, Variable};
+use model_description::{FmuInfo, Icon, Variable, join, total_len};
 
 const Z: ChannelParams = ChannelParams::PRESSURE_DEPTH;
 const U: ChannelParams = ChannelParams::DVL_SPEED;
@@ -11,9 +11,9 @@ const U: ChannelParams = ChannelParams::DVL_SPEED;
 const TH: ChannelParams = ChannelParams::AHRS_PITCH;
 const Q: ChannelParams = ChannelParams::AHRS_PITCH_RATE;
 
-/// Every variable of the FMU, in modelDescription order.
+/// Inputs and outputs.
 #[rustfmt::skip]
-pub const VARIABLES: &[Variable] = &[
+const HEAD: &[Variable] = &[
     // --- inputs: the true values (the plant's outputs) --------------------------
     Variable::real_input("z_true", 0.0, "True depth (the plant's z)").unit("m"),
     Variable::real_input("u_true", 1.0, "True forward speed (the plant's u)").unit("m/s"),
@@ -24,34 +24,69 @@ pub const VARIABLES: &[Variable] = &[
     Variable::discrete_real_output("u_meas", "Measured forward speed: DVL with noise, bias, resolution, sample rate and latency").unit("m/s").initially_from_all(),
     Variable::discrete_real_output("theta_meas", "Measured pitch angle: AHRS with noise, bias, resolution, sample rate and latency").unit("rad").display("deg").initially_from_all(),
     Variable::discrete_real_output("q_meas", "Measured pitch rate: AHRS with noise, bias, resolution, sample rate and latency").unit("rad/s").display("deg/s").initially_from_all(),
-    // --- depth channel -----------------------------------------------------------
-    Variable::real_parameter("sigma_z", Z.sigma, "Depth noise standard deviation per sample").unit("m").range(0.0, 1e3),
-    Variable::real_parameter("bias_z", Z.bias, "Depth bias").unit("m").range(-1e3, 1e3),
-    Variable::real_parameter("resolution_z", Z.resolution, "Depth quantisation step (0: none)").unit("m").range(0.0, 1e3),
-    Variable::real_parameter("rate_z", Z.rate, "Depth sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
-    Variable::real_parameter("latency_z", Z.latency, "Depth measurement delay").unit("s").range(0.0, 100.0),
-    // --- speed channel -----------------------------------------------------------
-    Variable::real_parameter("sigma_u", U.sigma, "Speed noise standard deviation per sample").unit("m/s").range(0.0, 1e3),
-    Variable::real_parameter("bias_u", U.bias, "Speed bias").unit("m/s").range(-1e3, 1e3),
-    Variable::real_parameter("resolution_u", U.resolution, "Speed quantisation step (0: none)").unit("m/s").range(0.0, 1e3),
-    Variable::real_parameter("rate_u", U.rate, "Speed sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
-    Variable::real_parameter("latency_u", U.latency, "Speed measurement delay").unit("s").range(0.0, 100.0),
-    // --- pitch channel (AHRS) ----------------------------------------------------
-    Variable::real_parameter("sigma_theta", TH.sigma, "Pitch noise standard deviation per sample").unit("rad").display("deg").range(0.0, 10.0),
-    Variable::real_parameter("bias_theta", TH.bias, "Pitch bias").unit("rad").display("deg").range(-10.0, 10.0),
-    Variable::real_parameter("resolution_theta", TH.resolution, "Pitch quantisation step (0: none)").unit("rad").display("deg").range(0.0, 10.0),
-    Variable::real_parameter("rate_theta", TH.rate, "Pitch sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
-    Variable::real_parameter("latency_theta", TH.latency, "Pitch measurement delay").unit("s").range(0.0, 100.0),
-    // --- pitch-rate channel (AHRS) -----------------------------------------------
-    Variable::real_parameter("sigma_q", Q.sigma, "Pitch-rate noise standard deviation per sample").unit("rad/s").display("deg/s").range(0.0, 10.0),
-    Variable::real_parameter("bias_q", Q.bias, "Pitch-rate bias").unit("rad/s").display("deg/s").range(-10.0, 10.0),
-    Variable::real_parameter("resolution_q", Q.resolution, "Pitch-rate quantisation step (0: none)").unit("rad/s").display("deg/s").range(0.0, 10.0),
-    Variable::real_parameter("rate_q", Q.rate, "Pitch-rate sample rate (0: every communication point)").unit("1/s").range(0.0, 1e6),
-    Variable::real_parameter("latency_q", Q.latency, "Pitch-rate measurement delay").unit("s").range(0.0, 100.0),
-    // --- noise and switch ----------------------------------------------------------
-    Variable::integer_parameter("seed", 1, "Noise seed: the same seed gives the same noise, whatever the step size or master").int_range(0, i32::MAX),
-    Variable::boolean_parameter("ideal", false, "Ideal sensor: outputs equal the inputs exactly (reproduces a direct connection)"),
 ];
+
+/// The AuvDepthSensor's settings, as its parameter table binds them: the
+/// four channels (depth, speed, pitch, pitch rate, in the order of the
+/// FMU's arrays), the noise seed and the ideal switch.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SensorSettings {
+    /// Depth, speed, pitch and pitch-rate channel.
+    pub channels: [ChannelParams; 4],
+    /// Noise seed (the Integer parameter; its bits are the seed).
+    pub seed: i32,
+    /// Outputs equal the inputs exactly.
+    pub ideal: bool,
+}
+
+/// The default sensors (docs/devices.md).
+pub const DEFAULT_SETTINGS: SensorSettings = SensorSettings {
+    channels: [Z, U, TH, Q],
+    seed: 1,
+    ideal: false,
+};
+
+const D: SensorSettings = DEFAULT_SETTINGS;
+
+// Each row binds an FMI parameter to its field of `SensorSettings`.
+model_description::parameter_table! {
+    params SensorSettings = D, in VARIABLES;
+    rows PARAMS, vr param_vr, read read_params, write write_params;
+    // --- depth channel -----------------------------------------------------------
+    real sigma_z [channels[0].sigma] "Depth noise standard deviation per sample" .unit("m").range(0.0, 1e3);
+    real bias_z [channels[0].bias] "Depth bias" .unit("m").range(-1e3, 1e3);
+    real resolution_z [channels[0].resolution] "Depth quantisation step (0: none)" .unit("m").range(0.0, 1e3);
+    real rate_z [channels[0].rate] "Depth sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+    real latency_z [channels[0].latency] "Depth measurement delay" .unit("s").range(0.0, 100.0);
+    // --- speed channel -----------------------------------------------------------
+    real sigma_u [channels[1].sigma] "Speed noise standard deviation per sample" .unit("m/s").range(0.0, 1e3);
+    real bias_u [channels[1].bias] "Speed bias" .unit("m/s").range(-1e3, 1e3);
+    real resolution_u [channels[1].resolution] "Speed quantisation step (0: none)" .unit("m/s").range(0.0, 1e3);
+    real rate_u [channels[1].rate] "Speed sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+    real latency_u [channels[1].latency] "Speed measurement delay" .unit("s").range(0.0, 100.0);
+    // --- pitch channel (AHRS) ----------------------------------------------------
+    real sigma_theta [channels[2].sigma] "Pitch noise standard deviation per sample" .unit("rad").display("deg").range(0.0, 10.0);
+    real bias_theta [channels[2].bias] "Pitch bias" .unit("rad").display("deg").range(-10.0, 10.0);
+    real resolution_theta [channels[2].resolution] "Pitch quantisation step (0: none)" .unit("rad").display("deg").range(0.0, 10.0);
+    real rate_theta [channels[2].rate] "Pitch sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+    real latency_theta [channels[2].latency] "Pitch measurement delay" .unit("s").range(0.0, 100.0);
+    // --- pitch-rate channel (AHRS) -----------------------------------------------
+    real sigma_q [channels[3].sigma] "Pitch-rate noise standard deviation per sample" .unit("rad/s").display("deg/s").range(0.0, 10.0);
+    real bias_q [channels[3].bias] "Pitch-rate bias" .unit("rad/s").display("deg/s").range(-10.0, 10.0);
+    real resolution_q [channels[3].resolution] "Pitch-rate quantisation step (0: none)" .unit("rad/s").display("deg/s").range(0.0, 10.0);
+    real rate_q [channels[3].rate] "Pitch-rate sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+    real latency_q [channels[3].latency] "Pitch-rate measurement delay" .unit("s").range(0.0, 100.0);
+    // --- noise and switch ----------------------------------------------------------
+    integer seed [seed] "Noise seed: the same seed gives the same noise, whatever the step size or master" .int_range(0, i32::MAX);
+    boolean ideal [ideal] "Ideal sensor: outputs equal the inputs exactly (reproduces a direct connection)";
+}
+
+/// The table's parts in modelDescription order; no length is written by hand.
+const PARTS: &[&[Variable]] = &[HEAD, PARAMS];
+const ALL: [Variable; total_len(PARTS)] = join(PARTS);
+
+/// Every variable of the FMU, in modelDescription order.
+pub const VARIABLES: &[Variable] = &ALL;
 
 /// FMU identity and capabilities.
 pub const INFO: FmuInfo = FmuInfo::project(
@@ -64,3 +99,29 @@ pub const INFO: FmuInfo = FmuInfo::project(
     VARIABLES,
 )
 .with_icon(Icon::Gauge);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Store, changed_everywhere, starts_match};
+
+    /// Every field of `SensorSettings` has its row, each its own.
+    #[test]
+    fn the_table_binds_every_field_once() {
+        let changed = changed_everywhere(&DEFAULT_SETTINGS);
+        let mut store = Store::default();
+        write_params(&changed, &mut store);
+        let mut back = DEFAULT_SETTINGS;
+        read_params(&store, &mut back);
+        assert_eq!(back, changed);
+        assert_eq!(store.len(), PARAMS.len());
+    }
+
+    /// Each row's start value is the model's default.
+    #[test]
+    fn the_start_values_are_the_defaults() {
+        let mut store = Store::default();
+        write_params(&DEFAULT_SETTINGS, &mut store);
+        starts_match(VARIABLES, &store);
+    }
+}

@@ -55,14 +55,19 @@ impl ValueSink for Store {
     }
 }
 
-/// Every leaf of `v` changed: numbers to distinct values, booleans
+/// Every leaf of `v` changed: numbers to distinct values (integers stay
+/// integers), booleans
 /// flipped, the reaching law swapped.
 fn perturb(v: &mut serde_json::Value, next: &mut f64) {
     use serde_json::Value;
     match v {
-        Value::Number(_) => {
+        Value::Number(n) => {
             *next += 1.0;
-            *v = serde_json::json!(0.5 + *next / 64.0);
+            *v = if n.is_f64() {
+                serde_json::json!(0.5 + *next / 64.0)
+            } else {
+                serde_json::json!(n.as_i64().unwrap() + 100 + *next as i64)
+            };
         }
         Value::Bool(b) => *b = !*b,
         Value::String(s) if s == "Robust" => *s = "Paper".into(),

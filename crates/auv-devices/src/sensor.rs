@@ -16,10 +16,10 @@
 //! `y_k` until the next sample. With `sigma = bias = r = latency = rate = 0`
 //! the output is the input, bit for bit.
 
-use std::collections::VecDeque;
-
 use crate::DeviceError;
 use crate::noise::gaussian;
+use crate::sampling::SampleClock;
+pub use crate::sampling::{MAX_HISTORY, MAX_SAMPLE_INDEX};
 
 /// Channel settings.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -113,24 +113,13 @@ impl ChannelParams {
     }
 }
 
-/// Largest number of buffered true values a channel keeps (bounds memory
-/// for a long latency at a small step: a step that would exceed it fails).
-pub const MAX_HISTORY: usize = 1_000_000;
-
-/// Largest sample index (2^53: beyond it sample times are not exact).
-pub const MAX_SAMPLE_INDEX: f64 = 9_007_199_254_740_992.0;
-
 /// A channel's state.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Channel {
     p: ChannelParams,
     seed: u64,
     stream: u64,
-    t0: f64,
-    /// True values `(t, x)` at step ends, oldest first.
-    history: VecDeque<(f64, f64)>,
-    /// Index of the next sample.
-    next: u64,
+    clock: SampleClock<f64>,
     output: f64,
 }
 
@@ -138,17 +127,15 @@ impl Channel {
     /// A channel started at `t0` with true value `x0`; the first sample is
     /// taken at `t0`.
     pub fn new(p: ChannelParams, seed: u64, stream: u64, t0: f64, x0: f64) -> Channel {
+        let clock = SampleClock::new(t0, p.rate, p.latency, x0);
         let mut c = Channel {
             p,
             seed,
             stream,
-            t0,
-            history: VecDeque::from([(t0, x0)]),
-            next: 0,
+            clock,
             output: x0,
         };
-        c.output = c.measure(t0, 0);
-        c.next = 1;
+        c.output = c.measure(x0, 0);
         c
     }
 
@@ -159,27 +146,18 @@ impl Channel {
 
     /// Buffered true values.
     pub fn history_len(&self) -> usize {
-        self.history.len()
+        self.clock.history_len()
     }
 
-    fn true_value_at(&self, t: f64) -> f64 {
-        let eps = 1e-9 * t.abs().max(1.0);
-        self.history
-            .iter()
-            .rev()
-            .find(|(ti, _)| *ti <= t + eps)
-            .or(self.history.front())
-            .map_or(0.0, |(_, x)| *x)
-    }
-
-    fn measure(&self, t: f64, k: u64) -> f64 {
+    /// Sample `k` of the true value `x`: bias, noise, quantisation.
+    fn measure(&self, x: f64, k: u64) -> f64 {
         let p = &self.p;
         let noise = if p.sigma > 0.0 {
             p.sigma * gaussian(self.seed, self.stream, k)
         } else {
             0.0
         };
-        let v = self.true_value_at(t - p.latency) + p.bias + noise;
+        let v = x + p.bias + noise;
         let quantised = p.resolution * (v / p.resolution).round();
         // At magnitudes where v / r overflows, quantisation is moot.
         if p.resolution > 0.0 && quantised.is_finite() {
@@ -192,50 +170,14 @@ impl Channel {
     /// Whether a step ending at `t_end` can be taken; checked before
     /// anything changes, so that a refused step leaves the channel as it was.
     pub fn check_step(&self, t_end: f64) -> Result<(), DeviceError> {
-        if self.history.len() >= MAX_HISTORY {
-            return Err(DeviceError::HistoryFull {
-                latency: self.p.latency,
-                capacity: MAX_HISTORY,
-            });
-        }
-        let index = (t_end - self.t0) * self.p.rate;
-        if index.is_nan() || index >= MAX_SAMPLE_INDEX {
-            return Err(DeviceError::SampleIndex {
-                t_end,
-                index,
-                rate: self.p.rate,
-                max: MAX_SAMPLE_INDEX,
-            });
-        }
-        Ok(())
+        self.clock.check_step(t_end)
     }
 
     /// The step ending at `t_end` delivered the true value `x_end`
     /// ([`Channel::check_step`] first; nothing changes when it refuses).
     pub fn step(&mut self, t_end: f64, x_end: f64) -> Result<(), DeviceError> {
-        self.check_step(t_end)?;
-        let index = (t_end - self.t0) * self.p.rate;
-        self.history.push_back((t_end, x_end));
-        let last = if self.p.rate > 0.0 {
-            let k = (index + 1e-9).floor();
-            (k >= self.next as f64).then_some((self.t0 + k / self.p.rate, k as u64))
-        } else {
-            Some((t_end, self.next))
-        };
-        if let Some((t_k, k)) = last {
-            self.output = self.measure(t_k, k);
-            self.next = k + 1;
-        }
-        // Keep what the next sample can still need: the last value at or
-        // before (next sample time - latency), and everything after it.
-        let next_time = if self.p.rate > 0.0 {
-            self.t0 + self.next as f64 / self.p.rate
-        } else {
-            t_end
-        };
-        let needed = next_time - self.p.latency;
-        while self.history.len() > 1 && self.history[1].0 <= needed {
-            self.history.pop_front();
+        if let Some((k, x)) = self.clock.step(t_end, x_end)? {
+            self.output = self.measure(x, k);
         }
         Ok(())
     }
@@ -303,9 +245,9 @@ mod tests {
             let mut samples = vec![c.output()];
             let n = (1000.0 / h).round() as usize;
             for k in 1..=n {
-                let before = c.next;
+                let before = c.clock.next();
                 c.step(k as f64 * h, 5.0).expect("step");
-                if c.next != before {
+                if c.clock.next() != before {
                     samples.push(c.output());
                 }
             }

@@ -1,0 +1,118 @@
+//! The sample schedule of a sampled device: samples at `t0 + k / rate` (or
+//! at every communication point for rate 0), each taken from the true
+//! value `latency` earlier, held at step ends (zero-order hold of the
+//! values the master delivered). Shared by the sensor channels and the
+//! sonar beams, whose true values are a number and a vehicle pose.
+
+use std::collections::VecDeque;
+
+use crate::DeviceError;
+
+/// Largest number of buffered true values a device keeps (bounds memory
+/// for a long latency at a small step: a step that would exceed it fails).
+pub const MAX_HISTORY: usize = 1_000_000;
+
+/// Largest sample index (2^53: beyond it sample times are not exact).
+pub const MAX_SAMPLE_INDEX: f64 = 9_007_199_254_740_992.0;
+
+/// The schedule and the buffered true values.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SampleClock<T> {
+    t0: f64,
+    rate: f64,
+    latency: f64,
+    /// True values `(t, x)` at step ends, oldest first.
+    history: VecDeque<(f64, T)>,
+    /// Index of the next sample.
+    next: u64,
+}
+
+impl<T: Copy> SampleClock<T> {
+    /// A schedule started at `t0` with true value `x0`; sample 0 is due at
+    /// `t0` and taken by the caller from [`SampleClock::value_at`]`(t0)`.
+    pub fn new(t0: f64, rate: f64, latency: f64, x0: T) -> SampleClock<T> {
+        SampleClock {
+            t0,
+            rate,
+            latency,
+            history: VecDeque::from([(t0, x0)]),
+            next: 1,
+        }
+    }
+
+    /// Index of the next sample.
+    pub fn next(&self) -> u64 {
+        self.next
+    }
+
+    /// Buffered true values.
+    pub fn history_len(&self) -> usize {
+        self.history.len()
+    }
+
+    /// The true value a sample at `t` sees: the value delivered at the
+    /// last step end at or before `t - latency` (the first one before it).
+    pub fn value_at(&self, t: f64) -> Option<T> {
+        let t = t - self.latency;
+        let eps = 1e-9 * t.abs().max(1.0);
+        self.history
+            .iter()
+            .rev()
+            .find(|(ti, _)| *ti <= t + eps)
+            .or(self.history.front())
+            .map(|(_, x)| *x)
+    }
+
+    /// Whether a step ending at `t_end` can be taken; checked before
+    /// anything changes, so that a refused step leaves the device as it was.
+    pub fn check_step(&self, t_end: f64) -> Result<(), DeviceError> {
+        if self.history.len() >= MAX_HISTORY {
+            return Err(DeviceError::HistoryFull {
+                latency: self.latency,
+                capacity: MAX_HISTORY,
+            });
+        }
+        let index = (t_end - self.t0) * self.rate;
+        if index.is_nan() || index >= MAX_SAMPLE_INDEX {
+            return Err(DeviceError::SampleIndex {
+                t_end,
+                index,
+                rate: self.rate,
+                max: MAX_SAMPLE_INDEX,
+            });
+        }
+        Ok(())
+    }
+
+    /// The step ending at `t_end` delivered the true value `x_end`
+    /// ([`SampleClock::check_step`] first; nothing changes when it
+    /// refuses). Returns the last sample due in the step, `(k, true value
+    /// it sees)`, if one is (earlier ones in a long step are superseded).
+    pub fn step(&mut self, t_end: f64, x_end: T) -> Result<Option<(u64, T)>, DeviceError> {
+        self.check_step(t_end)?;
+        let index = (t_end - self.t0) * self.rate;
+        self.history.push_back((t_end, x_end));
+        let last = if self.rate > 0.0 {
+            let k = (index + 1e-9).floor();
+            (k >= self.next as f64).then_some((self.t0 + k / self.rate, k as u64))
+        } else {
+            Some((t_end, self.next))
+        };
+        let sample = last.and_then(|(t_k, k)| self.value_at(t_k).map(|x| (k, x)));
+        if let Some((k, _)) = sample {
+            self.next = k + 1;
+        }
+        // Keep what the next sample can still need: the last value at or
+        // before (next sample time - latency), and everything after it.
+        let next_time = if self.rate > 0.0 {
+            self.t0 + self.next as f64 / self.rate
+        } else {
+            t_end
+        };
+        let needed = next_time - self.latency;
+        while self.history.len() > 1 && self.history[1].0 <= needed {
+            self.history.pop_front();
+        }
+        Ok(sample)
+    }
+}

@@ -20,6 +20,31 @@ pub enum DeviceError {
         /// Its value.
         value: f64,
     },
+    /// A setting that must be `> 0` is not.
+    NotPositive {
+        /// The parameter's FMI name.
+        name: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A setting outside its range.
+    Range {
+        /// The parameter's FMI name.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// The range `[lower, upper]`.
+        range: (f64, f64),
+    },
+    /// A seabed from points has none.
+    NoPoints,
+    /// A beam's window on a sampled seabed needs too many vertices.
+    Window {
+        /// Window start [m].
+        a: f64,
+        /// Window end [m].
+        b: f64,
+    },
     /// The propeller's geometry or `K_T(0)` is not positive.
     PropellerGeometry {
         /// `rho`, `D_prop`, `K_T0`.
@@ -60,6 +85,18 @@ impl fmt::Display for DeviceError {
         match self {
             DeviceError::NotFinite { name, value } => write!(f, "{name} = {value} is not finite"),
             DeviceError::Negative { name, value } => write!(f, "{name} = {value} must be >= 0"),
+            DeviceError::NotPositive { name, value } => write!(f, "{name} = {value} must be > 0"),
+            DeviceError::Range {
+                name,
+                value,
+                range: (lo, hi),
+            } => write!(f, "{name} = {value} is outside [{lo}, {hi}]"),
+            DeviceError::NoPoints => write!(f, "the seabed profile has no points"),
+            DeviceError::Window { a, b } => write!(
+                f,
+                "the seabed window [{a}, {b}] m needs more than {} vertices",
+                crate::seabed::MAX_VERTICES
+            ),
             DeviceError::PropellerGeometry { values: [a, b, c] } => {
                 write!(f, "need rho > 0, D_prop > 0, K_T0 > 0; got {a}, {b}, {c}")
             }

@@ -1,8 +1,10 @@
 //! Devices between the AUV controller and the plant, pure Rust (no FMI
 //! types): the propulsion chain from a demanded force to delivered thrust
-//! ([`thruster`]) and the sampled, noisy depth and speed measurements
-//! ([`sensor`]). The FMU crates `fmu-thruster` and `fmu-sensor` wrap them;
-//! `docs/devices.md` gives the equations and the default values.
+//! ([`thruster`]), the sampled, noisy depth and speed measurements
+//! ([`sensor`]), and a two-beam sonar altimeter ([`sonar`]) over a seabed
+//! profile ([`seabed`]). The FMU crates `fmu-thruster` and `fmu-sensor`
+//! wrap the first two; `docs/devices.md` and `docs/sonar.md` give the
+//! equations and the default values.
 
 // Code reachable from an exported FMI function must not panic on purpose:
 // errors are values (statuses at the edge). Enforced by clippy in CI and by
@@ -21,7 +23,10 @@
 
 pub mod error;
 pub mod noise;
+pub mod sampling;
+pub mod seabed;
 pub mod sensor;
+pub mod sonar;
 pub mod thruster;
 
 pub use error::DeviceError;

@@ -28,6 +28,13 @@ pub fn gaussian(seed: u64, stream: u64, k: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// A uniform number in (0, 1] for sample `k` of stream `stream` under
+/// `seed` (the same keys as [`gaussian`], other bits).
+pub fn uniform(seed: u64, stream: u64, k: u64) -> f64 {
+    let key = splitmix64(seed ^ splitmix64(stream.wrapping_mul(0x9e6c_63d0_676a_9a99)));
+    unit(splitmix64(key ^ k))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

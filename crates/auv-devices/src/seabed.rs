@@ -1,0 +1,434 @@
+//! The seabed under the vehicle: a depth profile `d(x)` in the vertical
+//! plane (earth x forward, z down, as the plant), built-in or from points,
+//! and the first return of a sonar beam from it (`docs/sonar.md`).
+//!
+//! Every profile is evaluated as a polyline: the piecewise-linear ones
+//! (flat, ramp, step, points) exactly, the smooth ones (sinusoid,
+//! seamount) sampled on the fixed grid `x = k * GRID` plus their
+//! breakpoints, so a beam sees the same polyline whatever its window.
+
+use crate::DeviceError;
+
+/// Grid spacing of the smooth profiles [m]: the chord error of a sinusoid
+/// of amplitude `a` and wavelength `l` is `a (2 pi / l)^2 GRID^2 / 8`
+/// (0.25 mm for 2 m over 50 m).
+pub const GRID: f64 = 0.1;
+
+/// Largest number of polyline vertices a beam's window may hold.
+pub const MAX_VERTICES: usize = 1_000_000;
+
+/// A seabed depth profile (depths positive down, in metres).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Profile {
+    /// `d = depth`.
+    Flat {
+        /// Depth [m].
+        depth: f64,
+    },
+    /// Flat at `depth` up to `x0`, then a constant slope rising by
+    /// `tan(angle)` per metre (negative: falling) over `length`, then flat.
+    Ramp {
+        /// Depth before the ramp [m].
+        depth: f64,
+        /// Start of the ramp [m].
+        x0: f64,
+        /// Horizontal length of the ramp [m].
+        length: f64,
+        /// Slope angle, positive = the seabed rises ahead [rad].
+        angle: f64,
+    },
+    /// `d = depth - height/2 sin(2 pi (x - x0) / length)`.
+    Sinusoid {
+        /// Mean depth [m].
+        depth: f64,
+        /// Phase origin [m].
+        x0: f64,
+        /// Wavelength [m].
+        length: f64,
+        /// Crest-to-trough height [m].
+        height: f64,
+    },
+    /// Flat at `depth`, `height` shallower from `x0` on (a vertical wall).
+    Step {
+        /// Depth before the step [m].
+        depth: f64,
+        /// Position of the wall [m].
+        x0: f64,
+        /// Height of the step, positive = up [m].
+        height: f64,
+    },
+    /// A raised-cosine mount `height` high and `length` wide at its base,
+    /// centred at `x0`, on a flat seabed at `depth`.
+    Seamount {
+        /// Depth around the mount [m].
+        depth: f64,
+        /// Centre [m].
+        x0: f64,
+        /// Base width [m].
+        length: f64,
+        /// Height [m].
+        height: f64,
+    },
+    /// Linear between points `(x, depth)` sorted by `x` (equal `x` twice
+    /// makes a wall), constant beyond the first and the last.
+    Points(Vec<(f64, f64)>),
+}
+
+impl Profile {
+    /// The depth of the seabed at `x`.
+    pub fn depth_at(&self, x: f64) -> f64 {
+        match self {
+            Profile::Flat { depth } => *depth,
+            Profile::Ramp {
+                depth,
+                x0,
+                length,
+                angle,
+            } => depth - (x - x0).clamp(0.0, *length) * angle.tan(),
+            Profile::Sinusoid {
+                depth,
+                x0,
+                length,
+                height,
+            } => depth - 0.5 * height * (std::f64::consts::TAU * (x - x0) / length).sin(),
+            Profile::Step { depth, x0, height } => {
+                if x < *x0 {
+                    *depth
+                } else {
+                    depth - height
+                }
+            }
+            Profile::Seamount {
+                depth,
+                x0,
+                length,
+                height,
+            } => {
+                let u = (x - x0) / length;
+                if u.abs() < 0.5 {
+                    depth - 0.5 * height * (1.0 + (std::f64::consts::TAU * u).cos())
+                } else {
+                    *depth
+                }
+            }
+            Profile::Points(p) => points_depth_at(p, x),
+        }
+    }
+
+    /// Check the settings (names are the FMU's parameter names).
+    pub fn validate(&self) -> Result<(), DeviceError> {
+        let finite = |name: &str, value: f64| {
+            if value.is_finite() {
+                Ok(())
+            } else {
+                Err(DeviceError::NotFinite {
+                    name: name.into(),
+                    value,
+                })
+            }
+        };
+        let positive = |name: &str, value: f64| {
+            finite(name, value)?;
+            if value > 0.0 {
+                Ok(())
+            } else {
+                Err(DeviceError::NotPositive {
+                    name: name.into(),
+                    value,
+                })
+            }
+        };
+        match self {
+            Profile::Flat { depth } => finite("seabed_depth", *depth),
+            Profile::Ramp {
+                depth,
+                x0,
+                length,
+                angle,
+            } => {
+                finite("seabed_depth", *depth)?;
+                finite("seabed_x0", *x0)?;
+                positive("seabed_length", *length)?;
+                finite("seabed_slope", *angle)?;
+                if angle.abs() < 1.5 {
+                    Ok(())
+                } else {
+                    Err(DeviceError::Range {
+                        name: "seabed_slope".into(),
+                        value: *angle,
+                        range: (-1.5, 1.5),
+                    })
+                }
+            }
+            Profile::Sinusoid {
+                depth,
+                x0,
+                length,
+                height,
+            }
+            | Profile::Seamount {
+                depth,
+                x0,
+                length,
+                height,
+            } => {
+                finite("seabed_depth", *depth)?;
+                finite("seabed_x0", *x0)?;
+                positive("seabed_length", *length)?;
+                finite("seabed_height", *height)
+            }
+            Profile::Step { depth, x0, height } => {
+                finite("seabed_depth", *depth)?;
+                finite("seabed_x0", *x0)?;
+                finite("seabed_height", *height)
+            }
+            Profile::Points(p) => {
+                if p.is_empty() {
+                    return Err(DeviceError::NoPoints);
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The polyline of the profile over `[a, b]`, sorted by `x`.
+    pub fn vertices(&self, a: f64, b: f64) -> Result<Vec<(f64, f64)>, DeviceError> {
+        let mut xs: Vec<(f64, f64)> = vec![(a, self.depth_at(a))];
+        let mut push = |x: f64, d: f64| {
+            if x > a && x < b {
+                xs.push((x, d));
+            }
+        };
+        match self {
+            Profile::Flat { .. } => {}
+            Profile::Ramp {
+                depth,
+                x0,
+                length,
+                angle,
+            } => {
+                push(*x0, *depth);
+                push(x0 + length, depth - length * angle.tan());
+            }
+            Profile::Step { depth, x0, height } => {
+                push(*x0, *depth);
+                push(*x0, depth - height);
+            }
+            Profile::Sinusoid { .. } | Profile::Seamount { .. } => {
+                let (k0, k1) = ((a / GRID).floor() + 1.0, (b / GRID).ceil() - 1.0);
+                if k1 - k0 > MAX_VERTICES as f64 {
+                    return Err(DeviceError::Window { a, b });
+                }
+                let mut k = k0;
+                while k <= k1 {
+                    let x = k * GRID;
+                    push(x, self.depth_at(x));
+                    k += 1.0;
+                }
+                if let Profile::Seamount { x0, length, .. } = self {
+                    push(x0 - 0.5 * length, self.depth_at(x0 - 0.5 * length));
+                    push(x0 + 0.5 * length, self.depth_at(x0 + 0.5 * length));
+                }
+            }
+            Profile::Points(p) => {
+                for &(x, d) in p {
+                    push(x, d);
+                }
+            }
+        }
+        xs.push((b, self.depth_at(b)));
+        // Stable: the two vertices of a wall keep their order.
+        xs.sort_by(|p, q| p.0.total_cmp(&q.0));
+        Ok(xs)
+    }
+}
+
+/// Linear interpolation in sorted points, constant beyond the ends; at a
+/// wall (two points at one `x`) the deeper side is the one before it.
+fn points_depth_at(p: &[(f64, f64)], x: f64) -> f64 {
+    let Some(&(x_first, d_first)) = p.first() else {
+        return f64::NAN;
+    };
+    if x < x_first {
+        return d_first;
+    }
+    // The last point at or before x, and the one after it.
+    let i = p.partition_point(|&(xi, _)| xi <= x);
+    match (p.get(i - 1), p.get(i)) {
+        (Some(&(x0, d0)), Some(&(x1, d1))) if x1 > x0 => d0 + (d1 - d0) * (x - x0) / (x1 - x0),
+        (Some(&(_, d0)), _) => d0,
+        _ => d_first,
+    }
+}
+
+/// A point in the vertical plane: `(x, z)`, z down [m].
+pub type Point = (f64, f64);
+
+/// The first return of a beam from `s` whose axis makes `axis` with the
+/// downward vertical (positive toward +x) and whose cone has half-width
+/// `half_width`: the distance to the nearest point of `polyline` inside
+/// the cone, if one is within `max_range`.
+///
+/// Exact for a polyline: on each segment the nearest point inside the
+/// (convex) wedge is the foot of the perpendicular from `s`, a segment end,
+/// or where an edge of the wedge crosses the segment.
+pub fn first_return(
+    polyline: &[Point],
+    s: Point,
+    axis: f64,
+    half_width: f64,
+    max_range: f64,
+) -> Option<f64> {
+    let (lo, hi) = (axis - half_width, axis + half_width);
+    let inside = |p: Point| {
+        let (dx, dz) = (p.0 - s.0, p.1 - s.1);
+        let psi = dx.atan2(dz);
+        (dx != 0.0 || dz != 0.0) && psi >= lo - 1e-12 && psi <= hi + 1e-12
+    };
+    let dist = |p: Point| (p.0 - s.0).hypot(p.1 - s.1);
+    let mut best = f64::INFINITY;
+    let mut consider = |p: Point| {
+        if inside(p) {
+            best = best.min(dist(p));
+        }
+    };
+    for seg in polyline.windows(2) {
+        let (a, b) = (seg[0], seg[1]);
+        consider(a);
+        consider(b);
+        let (ex, ez) = (b.0 - a.0, b.1 - a.1);
+        let len2 = ex * ex + ez * ez;
+        if len2 > 0.0 {
+            let t = ((s.0 - a.0) * ex + (s.1 - a.1) * ez) / len2;
+            if (0.0..=1.0).contains(&t) {
+                consider((a.0 + t * ex, a.1 + t * ez));
+            }
+        }
+        for edge in [lo, hi] {
+            if let Some(p) = ray_crossing(s, edge, a, b) {
+                consider(p);
+            }
+        }
+    }
+    (best <= max_range).then_some(best)
+}
+
+/// Where the ray from `s` at angle `psi` from the downward vertical
+/// crosses the segment `a`-`b`, if it does.
+fn ray_crossing(s: Point, psi: f64, a: Point, b: Point) -> Option<Point> {
+    let (dx, dz) = (psi.sin(), psi.cos());
+    let (ex, ez) = (b.0 - a.0, b.1 - a.1);
+    let den = dx * ez - dz * ex;
+    if den.abs() < 1e-15 {
+        return None;
+    }
+    let (wx, wz) = (a.0 - s.0, a.1 - s.1);
+    let t = (wx * ez - wz * ex) / den;
+    let u = (wx * dz - wz * dx) / den;
+    (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some((s.0 + t * dx, s.1 + t * dz))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat(depth: f64) -> Profile {
+        Profile::Flat { depth }
+    }
+
+    /// Over a flat seabed at altitude h, a beam tilted by phi with
+    /// half-width beta returns h / cos(|phi| - beta) (the cone's edge
+    /// nearest the vertical), h when the cone holds the vertical.
+    #[test]
+    fn flat_seabed_slant_ranges() {
+        let h = 5.0;
+        let beta = 3f64.to_radians();
+        let poly = flat(25.0).vertices(-100.0, 100.0).unwrap();
+        let s = (0.0, 20.0);
+        let r = first_return(&poly, s, 0.0, beta, 50.0).unwrap();
+        assert!((r - h).abs() < 1e-12, "{r}");
+        for phi in [10f64, 30.0, 45.0, -20.0] {
+            let phi = phi.to_radians();
+            let r = first_return(&poly, s, phi, beta, 50.0).unwrap();
+            let want = h / (phi.abs() - beta).cos();
+            assert!((r - want).abs() < 1e-12, "{phi}: {r} vs {want}");
+        }
+        assert_eq!(first_return(&poly, s, 0.0, beta, 4.0), None);
+    }
+
+    /// On a slope rising at angle a, the nearest point inside a wide cone
+    /// is the foot of the perpendicular: range = altitude * cos(a).
+    #[test]
+    fn slope_returns_the_perpendicular_foot() {
+        let a = 10f64.to_radians();
+        let p = Profile::Ramp {
+            depth: 25.0 + 1000.0 * a.tan(),
+            x0: -1000.0,
+            length: 2000.0,
+            angle: a,
+        };
+        let poly = p.vertices(-60.0, 60.0).unwrap();
+        let s = (0.0, 20.0);
+        let alt = p.depth_at(0.0) - 20.0;
+        let r = first_return(&poly, s, 0.0, 15f64.to_radians(), 50.0).unwrap();
+        assert!((r - alt * a.cos()).abs() < 1e-9, "{r} vs {}", alt * a.cos());
+        // A narrow cone (3 deg < 10 deg) sees the edge ray nearest the foot.
+        let beta = 3f64.to_radians();
+        let r = first_return(&poly, s, 0.0, beta, 50.0).unwrap();
+        // The edge at +beta (toward the rising seabed): law of sines.
+        let want = alt * a.cos() / (a - beta).cos();
+        assert!((r - want).abs() < 1e-9, "{r} vs {want}");
+    }
+
+    #[test]
+    fn profiles_have_their_shapes() {
+        let m = Profile::Seamount {
+            depth: 25.0,
+            x0: 100.0,
+            length: 60.0,
+            height: 8.0,
+        };
+        assert_eq!(m.depth_at(100.0), 17.0);
+        assert_eq!(m.depth_at(69.0), 25.0);
+        assert!((m.depth_at(85.0) - 21.0).abs() < 1e-12);
+        let st = Profile::Step {
+            depth: 25.0,
+            x0: 50.0,
+            height: 3.0,
+        };
+        assert_eq!((st.depth_at(49.99), st.depth_at(50.0)), (25.0, 22.0));
+        let v = st.vertices(0.0, 100.0).unwrap();
+        assert_eq!(
+            v,
+            vec![(0.0, 25.0), (50.0, 25.0), (50.0, 22.0), (100.0, 22.0)]
+        );
+        // A forward beam at 45 deg aimed at the wall's foot: the cone's
+        // upper edge meets the wall and its lower edge the floor at the
+        // same range, 5 m / sin(45 deg + half-width).
+        let r = first_return(&v, (45.0, 20.0), 45f64.to_radians(), 0.05, 50.0).unwrap();
+        let want = 5.0 / (45f64.to_radians() + 0.05).sin();
+        assert!((r - want).abs() < 1e-9, "{r} vs {want}");
+        let pts = Profile::Points(vec![(0.0, 25.0), (10.0, 20.0), (10.0, 18.0), (20.0, 18.0)]);
+        assert_eq!(pts.depth_at(-5.0), 25.0);
+        assert_eq!(pts.depth_at(5.0), 22.5);
+        assert_eq!(pts.depth_at(10.0), 18.0);
+        assert_eq!(pts.depth_at(30.0), 18.0);
+    }
+
+    /// The smooth profiles' polyline is the profile within the chord error.
+    #[test]
+    fn sampled_profiles_follow_the_function() {
+        let p = Profile::Sinusoid {
+            depth: 25.0,
+            x0: 0.0,
+            length: 50.0,
+            height: 4.0,
+        };
+        let v = p.vertices(-3.33, 47.1).unwrap();
+        for w in v.windows(2) {
+            let mid = 0.5 * (w[0].0 + w[1].0);
+            let lin = 0.5 * (w[0].1 + w[1].1);
+            assert!((lin - p.depth_at(mid)).abs() < 3e-4);
+        }
+    }
+}

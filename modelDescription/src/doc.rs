@@ -27,6 +27,7 @@ fn start_text(ty: &VarType) -> String {
         VarType::Real { start, .. } => start.map(format_f64).unwrap_or_default(),
         VarType::Integer { start, .. } => start.map(|s| s.to_string()).unwrap_or_default(),
         VarType::Boolean { start } => start.map(|s| s.to_string()).unwrap_or_default(),
+        VarType::String { start } => start.map(|s| format!("\"{s}\"")).unwrap_or_default(),
     }
 }
 
@@ -44,7 +45,7 @@ fn range_text(ty: &VarType) -> String {
         VarType::Integer { min, max, .. } => {
             fmt(min.map(|x| x.to_string()), max.map(|x| x.to_string()))
         }
-        VarType::Boolean { .. } => String::new(),
+        VarType::Boolean { .. } | VarType::String { .. } => String::new(),
     }
 }
 

@@ -125,7 +125,7 @@ fn check_variable(v: &Variable, findings: &mut Vec<String>) {
                 fail(format!("start {s} outside [min, max]"));
             }
         }
-        VarType::Boolean { .. } => {}
+        VarType::Boolean { .. } | VarType::String { .. } => {}
     }
 }
 

@@ -118,6 +118,11 @@ pub enum VarType {
         /// Start value.
         start: Option<bool>,
     },
+    /// `<String>`.
+    String {
+        /// Start value.
+        start: Option<&'static str>,
+    },
 }
 
 /// The base type only, used to index value stores and value references.
@@ -129,6 +134,8 @@ pub enum BaseType {
     Integer,
     /// fmi2Boolean
     Boolean,
+    /// fmi2String
+    String,
 }
 
 impl BaseType {
@@ -138,6 +145,7 @@ impl BaseType {
             BaseType::Real => "Real",
             BaseType::Integer => "Integer",
             BaseType::Boolean => "Boolean",
+            BaseType::String => "String",
         }
     }
 }
@@ -149,6 +157,7 @@ impl VarType {
             VarType::Real { .. } => BaseType::Real,
             VarType::Integer { .. } => BaseType::Integer,
             VarType::Boolean { .. } => BaseType::Boolean,
+            VarType::String { .. } => BaseType::String,
         }
     }
 
@@ -158,6 +167,7 @@ impl VarType {
             VarType::Real { start, .. } => start.is_some(),
             VarType::Integer { start, .. } => start.is_some(),
             VarType::Boolean { start } => start.is_some(),
+            VarType::String { start } => start.is_some(),
         }
     }
 }
@@ -333,6 +343,19 @@ impl Variable {
         description: &'static str,
     ) -> Self {
         let mut v = Self::base(name, description, VarType::Boolean { start: Some(start) });
+        v.causality = Causality::Parameter;
+        v.variability = Variability::Fixed;
+        v.initial = Some(Initial::Exact);
+        v
+    }
+
+    /// A fixed String parameter.
+    pub const fn string_parameter(
+        name: &'static str,
+        start: &'static str,
+        description: &'static str,
+    ) -> Self {
+        let mut v = Self::base(name, description, VarType::String { start: Some(start) });
         v.causality = Causality::Parameter;
         v.variability = Variability::Fixed;
         v.initial = Some(Initial::Exact);

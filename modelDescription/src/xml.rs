@@ -218,6 +218,10 @@ enum TypeXml {
         #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
         start: Option<&'static str>,
     },
+    String {
+        #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+        start: Option<&'static str>,
+    },
 }
 
 #[derive(Serialize)]
@@ -356,6 +360,7 @@ fn scalar_variables(info: &FmuInfo) -> Vec<ScalarVariable> {
                 VarType::Boolean { start } => TypeXml::Boolean {
                     start: start.map(|b| if b { "true" } else { "false" }),
                 },
+                VarType::String { start } => TypeXml::String { start },
             },
         })
         .collect()

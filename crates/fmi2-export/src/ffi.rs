@@ -384,8 +384,12 @@ pub unsafe fn get_string<M: FmuModel>(
         // SAFETY: the caller provides that many readable elements or NULL (checked).
         let vrs = unsafe { input(vr, nvr, "vr") }?;
         // SAFETY: the caller provides that many writable elements or NULL (checked).
-        unsafe { output(value, nvr, "value") }?;
-        inst.get_string(vrs)
+        let out = unsafe { output(value, nvr, "value") }?;
+        let status = inst.get_string(vrs)?;
+        for (slot, text) in out.iter_mut().zip(inst.strings_out()) {
+            *slot = text.as_ptr();
+        }
+        Ok(status)
     };
     // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
     unsafe { guard::<M>(c, Func::GetString, body) }
@@ -468,8 +472,21 @@ pub unsafe fn set_string<M: FmuModel>(
         // SAFETY: the caller provides that many readable elements or NULL (checked).
         let vrs = unsafe { input(vr, nvr, "vr") }?;
         // SAFETY: the caller provides that many readable elements or NULL (checked).
-        unsafe { input(value, nvr, "value") }?;
-        inst.set_string(vrs)
+        let pointers = unsafe { input(value, nvr, "value") }?;
+        let mut values = Vec::with_capacity(pointers.len());
+        for (k, &p) in pointers.iter().enumerate() {
+            // SAFETY: each element is NULL (refused) or a NUL-terminated
+            // string the caller keeps for the duration of the call.
+            let text = unsafe { c_str(p) }
+                .ok_or_else(|| FmiError::error(format!("value[{k}] is NULL; nothing stored")))?;
+            values.push(text.to_str().map_err(|_| {
+                FmiError::error(format!(
+                    "value[{k}] (vr {}) is not UTF-8; nothing stored",
+                    vrs.get(k).copied().unwrap_or_default()
+                ))
+            })?);
+        }
+        inst.set_string(vrs, &values)
     };
     // SAFETY: forwarded contract: `c` is NULL or a live instance of this FMU.
     unsafe { guard::<M>(c, Func::SetString, body) }

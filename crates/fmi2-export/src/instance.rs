@@ -100,6 +100,8 @@ pub struct Instance<M: FmuModel> {
     outputs_current: bool,
     terminate_requested: bool,
     resource_dir: Option<PathBuf>,
+    /// The C strings of the last `fmi2GetString`.
+    strings_out: Vec<std::ffi::CString>,
     /// The last communication step size (its bits) and its [`model_step`]:
     /// masters mostly repeat one step size, and the rounding is a libm call.
     step_grid: (u64, f64),
@@ -165,6 +167,7 @@ impl<M: FmuModel> Instance<M> {
             outputs_current: false,
             terminate_requested: false,
             resource_dir,
+            strings_out: Vec::new(),
             // NaN is refused before the cache is read, so this never matches.
             step_grid: (f64::NAN.to_bits(), f64::NAN),
             #[cfg(feature = "fault-injection")]
@@ -358,15 +361,29 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2GetString`: these FMUs have no String variables, so any value
-    /// reference is unknown.
+    /// `fmi2GetString`: the values as C strings in [`Instance::strings_out`],
+    /// which the instance keeps until the next `fmi2GetString` (FMI 2.0
+    /// §2.1.7: valid at least until the next call on the instance).
     pub fn get_string(&mut self, vrs: &[u32]) -> CallResult {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(vr) => Err(FmiError::error(format!(
-                "unknown String value reference {vr} (this FMU has no String variables)"
-            ))),
+        if self.check_known(BaseType::String, vrs)? {
+            self.refresh_initial_outputs()?;
         }
+        let mut out = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let text = self.values.string(vr);
+            // Values come from the table and from fmi2SetString (C
+            // strings), so they hold no NUL; say so if one ever does.
+            out.push(std::ffi::CString::new(text).map_err(|_| {
+                FmiError::error(format!("String value reference {vr} holds a NUL byte"))
+            })?);
+        }
+        self.strings_out = out;
+        Ok(Status::Ok)
+    }
+
+    /// The strings of the last `fmi2GetString`, in its order.
+    pub fn strings_out(&self) -> &[std::ffi::CString] {
+        &self.strings_out
     }
 
     /// Validate a whole Set batch before anything is written: every value
@@ -460,9 +477,18 @@ impl<M: FmuModel> Instance<M> {
         self.after_set(tunable, previous)
     }
 
-    /// `fmi2SetString`: no String variables.
-    pub fn set_string(&mut self, vrs: &[u32]) -> CallResult {
-        self.get_string(vrs)
+    /// `fmi2SetString`: atomic, like the other types.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
+        let tunable = self.check_set_batch(BaseType::String, vrs, values, |_, _| Ok(()))?;
+        let previous = if tunable {
+            self.values.clone()
+        } else {
+            Values::empty()
+        };
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values.set_string(vr, value);
+        }
+        self.after_set(tunable, previous)
     }
 
     // ---- stepping -----------------------------------------------------------
@@ -732,6 +758,7 @@ impl Values {
             BaseType::Real => self.real.len(),
             BaseType::Integer => self.integer.len(),
             BaseType::Boolean => self.boolean.len(),
+            BaseType::String => self.string.len(),
         }
     }
 
@@ -741,6 +768,7 @@ impl Values {
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
+            string: Vec::new(),
         }
     }
 }

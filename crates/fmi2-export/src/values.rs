@@ -15,6 +15,8 @@ pub struct Values {
     pub integer: Vec<i32>,
     /// fmi2Boolean values.
     pub boolean: Vec<bool>,
+    /// fmi2String values.
+    pub string: Vec<String>,
 }
 
 impl Values {
@@ -24,12 +26,14 @@ impl Values {
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
+            string: Vec::new(),
         };
         for var in table {
             match var.ty {
                 VarType::Real { start, .. } => v.real.push(start.unwrap_or(0.0)),
                 VarType::Integer { start, .. } => v.integer.push(start.unwrap_or(0)),
                 VarType::Boolean { start } => v.boolean.push(start.unwrap_or(false)),
+                VarType::String { start } => v.string.push(start.unwrap_or("").to_owned()),
             }
         }
         v
@@ -51,6 +55,12 @@ impl Values {
     #[inline]
     pub fn boolean(&self, vr: u32) -> bool {
         self.boolean.get(vr as usize).copied().unwrap_or(false)
+    }
+
+    /// String value by value reference (`""` for an unknown one).
+    #[inline]
+    pub fn string(&self, vr: u32) -> &str {
+        self.string.get(vr as usize).map_or("", String::as_str)
     }
 
     /// Write a Real by value reference (used by models for outputs).
@@ -76,6 +86,13 @@ impl Values {
             *slot = value;
         }
     }
+
+    /// Write a String by value reference.
+    pub fn set_string(&mut self, vr: u32, value: &str) {
+        if let Some(slot) = self.string.get_mut(vr as usize) {
+            value.clone_into(slot);
+        }
+    }
 }
 
 /// Value reference → table row, per base type.
@@ -85,6 +102,7 @@ pub struct Layout {
     real: Vec<usize>,
     integer: Vec<usize>,
     boolean: Vec<usize>,
+    string: Vec<usize>,
     /// Per Real value reference: `[min, max]` if it is an input (settable
     /// in every state that allows fmi2SetReal, no side effect), else None.
     real_input_range: Vec<Option<(f64, f64)>>,
@@ -125,6 +143,7 @@ impl Layout {
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
+            string: Vec::new(),
             real_input_range: Vec::new(),
         };
         for (i, v) in table.iter().enumerate() {
@@ -142,6 +161,7 @@ impl Layout {
                 }
                 VarType::Integer { .. } => l.integer.push(i),
                 VarType::Boolean { .. } => l.boolean.push(i),
+                VarType::String { .. } => l.string.push(i),
             }
         }
         l
@@ -172,6 +192,7 @@ impl Layout {
             BaseType::Real => &self.real,
             BaseType::Integer => &self.integer,
             BaseType::Boolean => &self.boolean,
+            BaseType::String => &self.string,
         };
         rows.get(vr as usize).map(|&i| &self.table[i])
     }
@@ -182,6 +203,7 @@ impl Layout {
             BaseType::Real => self.real.len(),
             BaseType::Integer => self.integer.len(),
             BaseType::Boolean => self.boolean.len(),
+            BaseType::String => self.string.len(),
         }
     }
 
@@ -192,11 +214,16 @@ impl Layout {
             .ok_or_else(|| ValueError::UnknownReference {
                 ty,
                 vr,
-                others: [BaseType::Real, BaseType::Integer, BaseType::Boolean]
-                    .into_iter()
-                    .filter(|t| *t != ty)
-                    .filter_map(|t| self.variable(t, vr).map(|v| (t, v.name)))
-                    .collect(),
+                others: [
+                    BaseType::Real,
+                    BaseType::Integer,
+                    BaseType::Boolean,
+                    BaseType::String,
+                ]
+                .into_iter()
+                .filter(|t| *t != ty)
+                .filter_map(|t| self.variable(t, vr).map(|v| (t, v.name)))
+                .collect(),
             })
     }
 }

@@ -277,6 +277,40 @@ impl<'a> Instance<'a> {
         (s, out)
     }
 
+    /// `fmi2SetString` (the strings must hold no NUL).
+    pub fn set_string(&self, vrs: &[u32], values: &[&str]) -> u32 {
+        assert_eq!(vrs.len(), values.len());
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|v| CString::new(*v).expect("no NUL"))
+            .collect();
+        let pointers: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: arrays of equal length; the strings live until the return.
+        unsafe { f(self.api.set_string)(self.c, vrs.as_ptr(), vrs.len(), pointers.as_ptr()) }
+    }
+
+    /// `fmi2GetString`, the values copied at once (they are the FMU's until
+    /// the next call).
+    pub fn get_string(&self, vrs: &[u32]) -> (u32, Vec<Option<String>>) {
+        let mut out: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: arrays of equal length.
+        let s =
+            unsafe { f(self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let texts = out
+            .iter()
+            .map(|&p| {
+                // SAFETY: NULL or a NUL-terminated string the FMU keeps
+                // until the next call on the instance.
+                (!p.is_null()).then(|| {
+                    unsafe { std::ffi::CStr::from_ptr(p) }
+                        .to_string_lossy()
+                        .into_owned()
+                })
+            })
+            .collect();
+        (s, texts)
+    }
+
     /// `fmi2SetDebugLogging`.
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
         let owned: Vec<CString> = categories

@@ -574,33 +574,92 @@ pub fn unknown_integer_and_boolean_value_references(s: Subject) {
     in_error_then_recovers(&f, &host);
 }
 
-/// There are no String variables: any String value reference is unknown.
+/// String variables through the API, like the other types: the start
+/// values of the table read back; a parameter set before initialisation
+/// reads back; a NULL value, a value reference listed twice, an unknown
+/// one and a fixed parameter after initialisation are refused with a
+/// message and leave the values as they were.
 pub fn string_value_references(s: Subject) {
+    let strings: Vec<(u32, &Variable)> = s
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.ty.base() == BaseType::String)
+        .map(|(i, v)| (value_reference(s.variables, i), v))
+        .collect();
+    let starts: Vec<Option<String>> = strings
+        .iter()
+        .map(|(_, v)| match v.ty {
+            VarType::String { start } => Some(start.unwrap_or("").to_owned()),
+            _ => None,
+        })
+        .collect();
+    let vrs: Vec<u32> = strings.iter().map(|(vr, _)| *vr).collect();
+    let unknown = [vrs.len() as u32 + 7];
     let host = Host::new();
     let f = instance(&s, &host, "str");
-    f.initialize();
-    let vr = [0u32];
-    let mut out: [sys::fmi2String; 1] = [null()];
-    let value = [c"x".as_ptr()];
-    // SAFETY: arrays of length 1.
-    unsafe {
-        assert_eq!(
-            s.api.get_string.expect("fn")(f.c, vr.as_ptr(), 1, out.as_mut_ptr()),
-            ERROR
-        );
-        assert!(out[0].is_null());
+    let params: Vec<&(u32, &Variable)> = strings
+        .iter()
+        .filter(|(_, v)| v.causality == Causality::Parameter)
+        .collect();
+    // Instantiated: settable, not yet readable (FMI 2.0 state machine).
+    for (vr, v) in &params {
+        assert_eq!(f.set_string(&[*vr], &["battery-value"]), OK, "{}", v.name);
+        assert_eq!(f.set_string(&[*vr, *vr], &["a", "b"]), ERROR);
+        assert!(logged(&host, &["fmi2SetString", "more than once"]));
         assert_eq!(f.reset(), OK);
-        f.initialize();
+        let null_value = [null()];
+        // SAFETY: arrays of length 1; the value is NULL on purpose.
+        let status =
+            unsafe { s.api.set_string.expect("fn")(f.c, [*vr].as_ptr(), 1, null_value.as_ptr()) };
+        assert_eq!(status, ERROR);
+        assert!(
+            logged(&host, &["fmi2SetString", "value[0] is NULL"]),
+            "{}",
+            host.dump()
+        );
+        assert_eq!(f.reset(), OK);
+    }
+    // Initialization Mode: the starts (Reset restored them), then a value
+    // set here reads back.
+    assert_eq!(f.setup(0.0, None), OK);
+    assert_eq!(f.enter_init(), OK);
+    assert_eq!(
+        f.get_string(&vrs),
+        (OK, starts.clone()),
+        "Reset restores the starts"
+    );
+    for (vr, _) in &params {
+        assert_eq!(f.set_string(&[*vr], &["battery-value"]), OK);
         assert_eq!(
-            s.api.set_string.expect("fn")(f.c, vr.as_ptr(), 1, value.as_ptr()),
-            ERROR
+            f.get_string(&[*vr]).1,
+            vec![Some("battery-value".to_owned())]
         );
     }
-    assert!(
-        logged(&host, &["fmi2SetString", "no String variables"]),
-        "{}",
-        host.dump()
-    );
+    assert_eq!(f.reset(), OK);
+    f.initialize();
+    for (vr, v) in &params {
+        assert_eq!(f.set_string(&[*vr], &["late"]), ERROR, "{}", v.name);
+        assert!(logged(&host, &["fmi2SetString", v.name, "fixed parameter"]));
+        assert_eq!(f.reset(), OK);
+        f.initialize();
+    }
+    assert_eq!(f.get_string(&vrs), (OK, starts));
+    assert_eq!(f.get_string(&unknown).0, ERROR);
+    assert!(logged(
+        &host,
+        &[
+            "fmi2GetString",
+            &format!("unknown String value reference {}", unknown[0])
+        ]
+    ));
+    assert_eq!(f.reset(), OK);
+    f.initialize();
+    assert_eq!(f.set_string(&unknown, &["x"]), ERROR);
+    assert!(logged(
+        &host,
+        &["fmi2SetString", "unknown String value reference"]
+    ));
 }
 
 /// A Real's value reference used with the Integer API: the message says

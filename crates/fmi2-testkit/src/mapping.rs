@@ -147,6 +147,11 @@ pub fn parameter_mapping<M: FmuModel>(
                     )),
                 }
             }
+            VarType::String { .. } => findings.push(format!(
+                "{}: a String parameter has no generic distinctive value; list it in \
+                 not_stored with the test that checks it",
+                v.name
+            )),
             VarType::Integer { .. } | VarType::Boolean { .. } => {
                 let tries: Vec<Values> = match v.ty {
                     VarType::Boolean { .. } if switches.iter().any(|(n, _)| *n == v.name) => {

@@ -94,6 +94,7 @@ pub fn starts_match(table: &[Variable], store: &Store) {
             VarType::Real { start, .. } => store.real.get(&vr).map(|x| start == Some(*x)),
             VarType::Integer { start, .. } => store.integer.get(&vr).map(|x| start == Some(*x)),
             VarType::Boolean { start } => store.boolean.get(&vr).map(|x| start == Some(*x)),
+            VarType::String { .. } => None,
         };
         assert_ne!(same, Some(false), "{}", v.name);
         checked += usize::from(same.is_some());

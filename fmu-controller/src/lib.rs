@@ -28,7 +28,7 @@
 pub use fmu_tables::controller as variables;
 
 use auv_control::{Controller, ControllerParams, Measurements, Output, References};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, Setup, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -170,7 +170,8 @@ impl FmuModel for ControllerFmu {
     const INFO: &'static FmuInfo = &variables::INFO;
     const GUID: &'static str = GUID;
 
-    fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
+    fn initialize(v: &Values, setup: &Setup) -> Result<Self, ModelError> {
+        let start_time = setup.start_time;
         for (name, vr) in [("u_valid", vr::u_valid), ("z_valid", vr::z_valid)] {
             if !v.boolean(vr) {
                 return Err(ModelError::MissingAtStart {

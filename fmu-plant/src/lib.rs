@@ -23,7 +23,7 @@
 pub use fmu_tables::plant as variables;
 
 use auv_dynamics::{ActuatorLimits, Inputs, Integrator, State, StepError, Vehicle};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, Setup, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -64,7 +64,7 @@ impl FmuModel for Plant {
     const INFO: &'static FmuInfo = &variables::INFO;
     const GUID: &'static str = GUID;
 
-    fn initialize(v: &Values, _start_time: f64) -> Result<Self, ModelError> {
+    fn initialize(v: &Values, _setup: &Setup) -> Result<Self, ModelError> {
         let params = vehicle_params::vehicle_params(variables::VARIABLES, |vr| v.real(vr))
             .map_err(ModelError::model)?;
         let vehicle = Vehicle::new(params).map_err(ModelError::model)?;
@@ -104,7 +104,7 @@ impl FmuModel for Plant {
 
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
         // The model must be the one these parameters build, and its state sane.
-        let rebuilt = Self::initialize(v, 0.0)?;
+        let rebuilt = Self::initialize(v, &Setup::at(0.0))?;
         if rebuilt.vehicle != self.vehicle
             || rebuilt.limits != self.limits
             || rebuilt.integrator != self.integrator

@@ -27,7 +27,7 @@
 pub use fmu_tables::sensor as variables;
 
 use auv_devices::sensor::Channel;
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, Setup, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 use variables::SensorSettings;
 
@@ -125,7 +125,8 @@ impl FmuModel for SensorFmu {
     const INFO: &'static FmuInfo = &variables::INFO;
     const GUID: &'static str = GUID;
 
-    fn initialize(v: &Values, start_time: f64) -> Result<Self, ModelError> {
+    fn initialize(v: &Values, setup: &Setup) -> Result<Self, ModelError> {
+        let start_time = setup.start_time;
         let s = settings(v)?;
         // The Integer parameter's bits, so every seed is distinct.
         let seed = u64::from(s.seed as u32);
@@ -156,7 +157,7 @@ impl FmuModel for SensorFmu {
     }
 
     fn check_restored(&self, v: &Values) -> Result<(), ModelError> {
-        let rebuilt = Self::initialize(v, self.clock)?;
+        let rebuilt = Self::initialize(v, &Setup::at(self.clock))?;
         if rebuilt.ideal != self.ideal || !self.clock.is_finite() {
             return Err(ModelError::Mismatch("sensor"));
         }

@@ -25,7 +25,7 @@
 pub use fmu_tables::thruster as variables;
 
 use auv_devices::thruster::{Thruster, ThrusterParams};
-use fmi2_export::{FmuModel, Logger, ModelError, StepFailure, StepReport, Values};
+use fmi2_export::{FmuModel, Logger, ModelError, Setup, StepFailure, StepReport, Values};
 use model_description::FmuInfo;
 
 fmi2_export::generated_description!();
@@ -69,7 +69,7 @@ impl FmuModel for ThrusterFmu {
     const INFO: &'static FmuInfo = &variables::INFO;
     const GUID: &'static str = GUID;
 
-    fn initialize(v: &Values, _start_time: f64) -> Result<Self, ModelError> {
+    fn initialize(v: &Values, _setup: &Setup) -> Result<Self, ModelError> {
         let params = params(v)?;
         let n0 = v.real(vr::rpm0) / 60.0;
         let ideal = v.boolean(vr::ideal);

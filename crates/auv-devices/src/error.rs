@@ -38,6 +38,15 @@ pub enum DeviceError {
     },
     /// A seabed from points has none.
     NoPoints,
+    /// A seabed file cannot be read or parsed.
+    SeabedFile {
+        /// The file's path.
+        file: String,
+        /// The 1-based line (0: the file as a whole).
+        line: usize,
+        /// What is wrong.
+        what: String,
+    },
     /// A beam's window on a sampled seabed needs too many vertices.
     Window {
         /// Window start [m].
@@ -92,6 +101,16 @@ impl fmt::Display for DeviceError {
                 range: (lo, hi),
             } => write!(f, "{name} = {value} is outside [{lo}, {hi}]"),
             DeviceError::NoPoints => write!(f, "the seabed profile has no points"),
+            DeviceError::SeabedFile {
+                file,
+                line: 0,
+                what,
+            } => {
+                write!(f, "seabed file '{file}': {what}")
+            }
+            DeviceError::SeabedFile { file, line, what } => {
+                write!(f, "seabed file '{file}', line {line}: {what}")
+            }
             DeviceError::Window { a, b } => write!(
                 f,
                 "the seabed window [{a}, {b}] m needs more than {} vertices",

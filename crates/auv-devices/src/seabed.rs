@@ -74,6 +74,103 @@ pub enum Profile {
     Points(Vec<(f64, f64)>),
 }
 
+/// Which built-in profile (the FMU's `seabed_profile`), or a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum ProfileKind {
+    /// [`Profile::Flat`].
+    Flat = 0,
+    /// [`Profile::Ramp`].
+    Ramp = 1,
+    /// [`Profile::Sinusoid`].
+    Sinusoid = 2,
+    /// [`Profile::Step`].
+    Step = 3,
+    /// [`Profile::Seamount`].
+    Seamount = 4,
+    /// [`Profile::Points`] read from a file.
+    File = 5,
+}
+
+impl From<i32> for ProfileKind {
+    /// 0-5 as listed; anything else (the FMU's range check admits 0-5) is
+    /// `File`.
+    fn from(index: i32) -> Self {
+        match index {
+            0 => ProfileKind::Flat,
+            1 => ProfileKind::Ramp,
+            2 => ProfileKind::Sinusoid,
+            3 => ProfileKind::Step,
+            4 => ProfileKind::Seamount,
+            _ => ProfileKind::File,
+        }
+    }
+}
+
+/// The parameters of the built-in profiles (each profile uses some).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProfileParams {
+    /// Which profile.
+    pub kind: ProfileKind,
+    /// Base depth [m].
+    pub depth: f64,
+    /// Start (ramp, step), centre (seamount) or phase origin (sinusoid) [m].
+    pub x0: f64,
+    /// Ramp length, sinusoid wavelength, seamount base width [m].
+    pub length: f64,
+    /// Step or seamount height, sinusoid crest-to-trough [m].
+    pub height: f64,
+    /// Ramp slope angle, positive = rising ahead [rad].
+    pub slope: f64,
+}
+
+impl ProfileParams {
+    /// A flat seabed at 25 m (the other settings for when another profile
+    /// is chosen: features at x0 = 50 m, 100 m long, 3 m high, 10 deg).
+    pub const DEFAULT: ProfileParams = ProfileParams {
+        kind: ProfileKind::Flat,
+        depth: 25.0,
+        x0: 50.0,
+        length: 100.0,
+        height: 3.0,
+        slope: 0.174_532_925_199_432_95,
+    };
+
+    /// The built-in profile, or `None` for [`ProfileKind::File`].
+    pub fn profile(&self) -> Option<Profile> {
+        let ProfileParams {
+            depth,
+            x0,
+            length,
+            height,
+            slope,
+            ..
+        } = *self;
+        Some(match self.kind {
+            ProfileKind::Flat => Profile::Flat { depth },
+            ProfileKind::Ramp => Profile::Ramp {
+                depth,
+                x0,
+                length,
+                angle: slope,
+            },
+            ProfileKind::Sinusoid => Profile::Sinusoid {
+                depth,
+                x0,
+                length,
+                height,
+            },
+            ProfileKind::Step => Profile::Step { depth, x0, height },
+            ProfileKind::Seamount => Profile::Seamount {
+                depth,
+                x0,
+                length,
+                height,
+            },
+            ProfileKind::File => return None,
+        })
+    }
+}
+
 impl Profile {
     /// The depth of the seabed at `x`.
     pub fn depth_at(&self, x: f64) -> f64 {
@@ -243,6 +340,93 @@ impl Profile {
     }
 }
 
+/// Largest seabed file read [bytes].
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Read a seabed profile from a CSV file of `x, depth` lines (metres;
+/// `#` starts a comment; an optional first line of column names; comma,
+/// semicolon, tab or blanks between the two numbers). `x` must not
+/// decrease; one `x` twice makes a wall, three times is refused.
+pub fn read_profile(path: &std::path::Path) -> Result<Profile, DeviceError> {
+    let file = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| DeviceError::SeabedFile {
+        file: file.clone(),
+        line: 0,
+        what: e.to_string(),
+    })?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(DeviceError::SeabedFile {
+            file,
+            line: 0,
+            what: format!("{} bytes, more than {MAX_FILE_BYTES}", meta.len()),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(|e| DeviceError::SeabedFile {
+        file: file.clone(),
+        line: 0,
+        what: e.to_string(),
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| DeviceError::SeabedFile {
+        file: file.clone(),
+        line: 0,
+        what: "not UTF-8 text".into(),
+    })?;
+    parse_profile(&text).map_err(|(line, what)| DeviceError::SeabedFile { file, line, what })
+}
+
+/// Parse the text of a seabed CSV file ([`read_profile`]); an error is the
+/// 1-based line and what is wrong there.
+pub fn parse_profile(text: &str) -> Result<Profile, (usize, String)> {
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let body = raw.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = body
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let numbers: Option<Vec<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
+        let Some(numbers) = numbers else {
+            if points.is_empty() && fields.iter().all(|f| f.parse::<f64>().is_err()) {
+                continue; // column names
+            }
+            return Err((line, format!("'{body}' is not two numbers x, depth")));
+        };
+        let &[x, d] = numbers.as_slice() else {
+            return Err((
+                line,
+                format!("{} values, expected two (x, depth)", numbers.len()),
+            ));
+        };
+        if !(x.is_finite() && d.is_finite()) {
+            return Err((line, format!("x = {x}, depth = {d} must be finite")));
+        }
+        let n = points.len();
+        if let Some(&(x_prev, _)) = points.last() {
+            if x < x_prev {
+                return Err((
+                    line,
+                    format!("x = {x} is less than the previous x = {x_prev}"),
+                ));
+            }
+            if n >= 2 && points[n - 2].0 == x {
+                return Err((
+                    line,
+                    format!("x = {x} a third time (a wall has two points)"),
+                ));
+            }
+        }
+        points.push((x, d));
+    }
+    if points.is_empty() {
+        return Err((text.lines().count(), "no points (x, depth)".into()));
+    }
+    Ok(Profile::Points(points))
+}
+
 /// Linear interpolation in sorted points, constant beyond the ends; at a
 /// wall (two points at one `x`) the deeper side is the one before it.
 fn points_depth_at(p: &[(f64, f64)], x: f64) -> f64 {
@@ -378,6 +562,30 @@ mod tests {
         // The edge at +beta (toward the rising seabed): law of sines.
         let want = alt * a.cos() / (a - beta).cos();
         assert!((r - want).abs() < 1e-9, "{r} vs {want}");
+    }
+
+    #[test]
+    fn csv_files_parse_and_errors_name_the_line() {
+        let text = "# a ramp\nx, depth\n0, 25\n10;24\n20\t23 # comment\n20 21\n";
+        assert_eq!(
+            parse_profile(text),
+            Ok(Profile::Points(vec![
+                (0.0, 25.0),
+                (10.0, 24.0),
+                (20.0, 23.0),
+                (20.0, 21.0)
+            ]))
+        );
+        let bad = |t: &str| parse_profile(t).unwrap_err();
+        assert_eq!(bad("0,25\n-1,20\n").0, 2);
+        assert!(bad("0,25\n-1,20\n").1.contains("less than"));
+        assert_eq!(bad("0,25\n1,2,3\n").0, 2);
+        assert_eq!(bad("0,25\nabc,1\n").0, 2);
+        assert_eq!(bad("0,25\n5,1\n5,2\n5,3\n").0, 4);
+        assert_eq!(bad("0,nan\n").0, 1);
+        assert!(bad("# nothing\n").1.contains("no points"));
+        let e = read_profile(std::path::Path::new("/nonexistent/seabed.csv")).unwrap_err();
+        assert!(e.to_string().contains("/nonexistent/seabed.csv"), "{e}");
     }
 
     #[test]

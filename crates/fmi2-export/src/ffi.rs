@@ -473,16 +473,19 @@ pub unsafe fn set_string<M: FmuModel>(
         let vrs = unsafe { input(vr, nvr, "vr") }?;
         // SAFETY: the caller provides that many readable elements or NULL (checked).
         let pointers = unsafe { input(value, nvr, "value") }?;
-        let mut values = Vec::with_capacity(pointers.len());
-        for (k, &p) in pointers.iter().enumerate() {
+        // Element by element, each value reference checked before its value
+        // is read: a batch whose first element is already wrong is refused
+        // there, whatever length the caller claims.
+        let mut values = Vec::new();
+        for (k, (&vr_k, &p)) in vrs.iter().zip(pointers).enumerate() {
+            inst.check_string_target(vr_k)?;
             // SAFETY: each element is NULL (refused) or a NUL-terminated
             // string the caller keeps for the duration of the call.
             let text = unsafe { c_str(p) }
                 .ok_or_else(|| FmiError::error(format!("value[{k}] is NULL; nothing stored")))?;
             values.push(text.to_str().map_err(|_| {
                 FmiError::error(format!(
-                    "value[{k}] (vr {}) is not UTF-8; nothing stored",
-                    vrs.get(k).copied().unwrap_or_default()
+                    "value[{k}] (vr {vr_k}) is not UTF-8; nothing stored"
                 ))
             })?);
         }

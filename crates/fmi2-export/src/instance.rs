@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use model_description::{BaseType, Causality, VarType, Variability};
 
 use crate::logger::{Logger, Status};
-use crate::model::{FmuModel, StepFailure};
+use crate::model::{FmuModel, Setup, StepFailure};
 use crate::snapshot::Snapshot;
 use crate::state::Mode;
 use crate::values::{Layout, ValueError, Values, check_integer, check_real, check_settable};
@@ -190,6 +190,14 @@ impl<M: FmuModel> Instance<M> {
         &self.values
     }
 
+    /// What the model is initialised from besides the values.
+    fn setup(&self) -> Setup<'_> {
+        Setup {
+            start_time: self.experiment.start_time,
+            resources: self.resource_dir.as_deref(),
+        }
+    }
+
     /// The resource directory given at instantiation, if it was a file URI.
     pub fn resource_dir(&self) -> Option<&std::path::Path> {
         self.resource_dir.as_deref()
@@ -255,7 +263,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2ExitInitializationMode`: build the model and compute outputs.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
-        let model = M::initialize(&self.values, self.experiment.start_time)
+        let model = M::initialize(&self.values, &self.setup())
             .map_err(|e| FmiError::error(e.to_string()))?;
         model.write_outputs(&mut self.values);
         self.model = Some(model);
@@ -297,7 +305,7 @@ impl<M: FmuModel> Instance<M> {
     /// changed since they were last computed.
     fn refresh_initial_outputs(&mut self) -> Result<(), FmiError> {
         if self.mode == Mode::InitializationMode && !self.outputs_current {
-            let model = M::initialize(&self.values, self.experiment.start_time).map_err(|e| {
+            let model = M::initialize(&self.values, &self.setup()).map_err(|e| {
                 FmiError::error(format!(
                     "cannot evaluate outputs in Initialization Mode: {e}"
                 ))
@@ -475,6 +483,14 @@ impl<M: FmuModel> Instance<M> {
             self.values.boolean[vr as usize] = value != 0;
         }
         self.after_set(tunable, previous)
+    }
+
+    /// Whether `vr` is a String variable settable now (checked by
+    /// `fmi2SetString` before it reads the value for it).
+    pub fn check_string_target(&self, vr: u32) -> Result<(), FmiError> {
+        let var = self.layout.lookup(BaseType::String, vr)?;
+        check_settable(var, self.mode)
+            .map_err(|m| FmiError::error(format!("{m} (vr {vr}); nothing stored")))
     }
 
     /// `fmi2SetString`: atomic, like the other types.

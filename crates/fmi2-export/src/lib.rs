@@ -42,7 +42,7 @@ pub mod values;
 pub use fmi_sys::fmi2 as sys;
 pub use instance::{Experiment, FmiError, Instance, TIME_TOLERANCE, model_step};
 pub use logger::{Category, Logger, Status};
-pub use model::{FmuModel, ModelError, StepFailure, StepReport};
+pub use model::{FmuModel, ModelError, Setup, StepFailure, StepReport};
 pub use state::{Func, Mode};
 pub use values::Values;
 

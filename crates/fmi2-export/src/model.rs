@@ -84,6 +84,26 @@ impl std::fmt::Display for ModelError {
 
 impl std::error::Error for ModelError {}
 
+/// What a model is built from besides its values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup<'a> {
+    /// The experiment's start time [s].
+    pub start_time: f64,
+    /// The FMU's `resources/` directory, when the importer's
+    /// `fmuResourceLocation` was a file URI.
+    pub resources: Option<&'a std::path::Path>,
+}
+
+impl Setup<'_> {
+    /// A start at `start_time` without a resource directory.
+    pub const fn at(start_time: f64) -> Setup<'static> {
+        Setup {
+            start_time,
+            resources: None,
+        }
+    }
+}
+
 /// A completed step and what the user should know of it.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct StepReport {
@@ -134,7 +154,7 @@ pub trait FmuModel:
 
     /// Build the model from the parameter and input values at the end of
     /// initialisation (and, in Initialization Mode, to evaluate outputs).
-    fn initialize(values: &Values, start_time: f64) -> Result<Self, ModelError>;
+    fn initialize(values: &Values, setup: &Setup) -> Result<Self, ModelError>;
 
     /// Write the outputs (and any calculated values) into `values`.
     fn write_outputs(&self, values: &mut Values);

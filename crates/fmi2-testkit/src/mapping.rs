@@ -43,7 +43,7 @@ fn leaves(v: &Value, path: String, out: &mut BTreeMap<String, f64>) {
 }
 
 fn model_leaves<M: FmuModel>(values: &Values) -> Option<BTreeMap<String, f64>> {
-    let model = M::initialize(values, 0.0).ok()?;
+    let model = M::initialize(values, &fmi2_export::Setup::at(0.0)).ok()?;
     let json = serde_json::to_value(&model).ok()?;
     let mut out = BTreeMap::new();
     leaves(&json, String::new(), &mut out);

@@ -26,6 +26,8 @@ pub mod controller;
 pub mod plant;
 #[cfg(feature = "sensor")]
 pub mod sensor;
+#[cfg(feature = "sonar")]
+pub mod sonar;
 #[cfg(test)]
 mod testing;
 #[cfg(feature = "thruster")]

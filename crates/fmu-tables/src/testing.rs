@@ -57,7 +57,7 @@ impl ValueSink for Store {
 
 /// Every leaf of `v` changed: numbers to distinct values (integers stay
 /// integers), booleans
-/// flipped, the reaching law swapped.
+/// flipped, the reaching law swapped (other enums are left to the caller).
 fn perturb(v: &mut serde_json::Value, next: &mut f64) {
     use serde_json::Value;
     match v {
@@ -71,6 +71,8 @@ fn perturb(v: &mut serde_json::Value, next: &mut f64) {
         }
         Value::Bool(b) => *b = !*b,
         Value::String(s) if s == "Robust" => *s = "Paper".into(),
+        // Other enums: the caller sets a changed value itself.
+        Value::String(_) => {}
         Value::Array(a) => a.iter_mut().for_each(|x| perturb(x, next)),
         Value::Object(m) => m.values_mut().for_each(|x| perturb(x, next)),
         other => panic!("unexpected leaf {other}"),

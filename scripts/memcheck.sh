@@ -10,8 +10,9 @@
 #   estimator (a 30 s covariance run-in, about 2 ms natively, 0.2 s under
 #   memcheck), so 10,000 of its cycles alone would take 73 minutes.
 #
-#   1. `cycles` under valgrind memcheck, CYCLES times for each of the four
-#      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor): Instantiate,
+#   1. `cycles` under valgrind memcheck, CYCLES times for each of the five
+#      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor, AuvSonar):
+#      Instantiate,
 #      SetupExperiment, Enter/ExitInitializationMode, 10 DoStep, GetReal of
 #      every Real output, FMU state get/serialise/de-serialise/set/free, a
 #      refused DoStep (wrong currentCommunicationPoint -> fmi2Error), Reset,
@@ -60,7 +61,7 @@ done
 if [ -x .venv/bin/python ]; then python=.venv/bin/python; else python=python3; fi
 
 if [ ! -f dist/AuvPlant.fmu ] || [ ! -f dist/AuvController.fmu ] || [ ! -f dist/AuvThruster.fmu ] \
-    || [ ! -f dist/AuvDepthSensor.fmu ]; then
+    || [ ! -f dist/AuvDepthSensor.fmu ] || [ ! -f dist/AuvSonar.fmu ]; then
     echo "== dist/*.fmu missing: cargo xtask package"
     cargo xtask package
 fi
@@ -99,6 +100,7 @@ eval "$(describe dist/AuvPlant.fmu plant)"
 eval "$(describe dist/AuvController.fmu controller)"
 eval "$(describe dist/AuvThruster.fmu thruster)"
 eval "$(describe dist/AuvDepthSensor.fmu sensor)"
+eval "$(describe dist/AuvSonar.fmu sonar)"
 # The project's closed loop: plant (F_P, delta, u, z) <- controller order
 # (u, z, F_P, delta); see python/auvsim/scenarios.py LOOP.
 IFS=, read -r c_fp c_delta c_u c_z <<<"$controller_loop"
@@ -171,6 +173,8 @@ run "cycles AuvThruster" "$cycles" memcheck \
     cycles "$thruster_so" "$thruster_guid" "$cycles" "$thruster_outs" "$thruster_in=12.0"
 run "cycles AuvDepthSensor" "$cycles" memcheck \
     cycles "$sensor_so" "$sensor_guid" "$cycles" "$sensor_outs" "$sensor_in=12.0"
+run "cycles AuvSonar" "$cycles" memcheck \
+    cycles "$sonar_so" "$sonar_guid" "$cycles" "$sonar_outs" "$sonar_in=12.0"
 run "pair (RTLD_LOCAL)" 3000 memcheck \
     --local pair "$plant_so" "$plant_guid" "$controller_so" "$controller_guid" 3000 \
     "$plant_loop" "$controller_pair"
@@ -186,6 +190,8 @@ run "threads AuvThruster" 8x2000 none \
     threads "$thruster_so" "$thruster_guid" 8 2000 "$thruster_outs" "$thruster_in" "$thread_values"
 run "threads AuvDepthSensor" 8x2000 none \
     threads "$sensor_so" "$sensor_guid" 8 2000 "$sensor_outs" "$sensor_in" "$thread_values"
+run "threads AuvSonar" 8x2000 none \
+    threads "$sonar_so" "$sonar_guid" 8 2000 "$sonar_outs" "$sonar_in" "$thread_values"
 run "helgrind threads AuvPlant" "8x$helgrind_steps" helgrind \
     threads "$plant_so" "$plant_guid" 8 "$helgrind_steps" "$plant_outs" "$plant_in" "$thread_values"
 echo "== helgrind threads AuvController: skipped (compiler_builtins fma dispatch false positive, see the header)"

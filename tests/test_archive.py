@@ -10,7 +10,8 @@ import textwrap
 import zipfile
 
 import pytest
-from project_fmus import project_fmus
+from fmpy import read_model_description
+from project_fmus import ROOT, project_fmus
 
 #: The 25 common and 9 Co-Simulation functions of FMI 2.0 (§2.1, §4.2).
 FMI2_CS_FUNCTIONS = sorted("""
@@ -41,8 +42,13 @@ def test_zip_layout(fmu):
     with zipfile.ZipFile(path) as z:
         infos = z.infolist()
         names = sorted(i.filename for i in infos)
+        # resources/: the files of the crate's resources/ folder, if it has
+        # one (the generation tool names the crate: "fmu-sonar build.rs ...")
+        crate = ROOT / read_model_description(str(path)).generationTool.split()[0]
+        resources = sorted(f"resources/{p.name}" for p in (crate / "resources").glob("*")
+                           if p.is_file())
         assert names == sorted(["modelDescription.xml", f"binaries/linux64/{ident}.so",
-                                "documentation/index.html", "model.png"])
+                                "documentation/index.html", "model.png", *resources])
         for i in infos:
             assert "\\" not in i.filename and i.filename.isascii()
             assert i.compress_type in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)

@@ -15,7 +15,7 @@ use model_description::FmuInfo;
 // linked: each exports the fmi2* symbols).
 use fmu_tables::{
     controller as controller_variables, plant as plant_variables, sensor as sensor_variables,
-    thruster as thruster_variables,
+    sonar as sonar_variables, thruster as thruster_variables,
 };
 
 /// An FMU crate of the workspace.
@@ -26,6 +26,8 @@ struct FmuCrate {
     lib_target: &'static str,
     /// The variable table (for the generated docs).
     info: &'static FmuInfo,
+    /// A folder of the crate packed as the archive's `resources/`.
+    resources: Option<&'static str>,
 }
 
 const FMUS: &[FmuCrate] = &[
@@ -33,21 +35,31 @@ const FMUS: &[FmuCrate] = &[
         package: "fmu-plant",
         lib_target: "auv_plant",
         info: &plant_variables::INFO,
+        resources: None,
     },
     FmuCrate {
         package: "fmu-controller",
         lib_target: "auv_controller",
         info: &controller_variables::INFO,
+        resources: None,
     },
     FmuCrate {
         package: "fmu-thruster",
         lib_target: "auv_thruster",
         info: &thruster_variables::INFO,
+        resources: None,
     },
     FmuCrate {
         package: "fmu-sensor",
         lib_target: "auv_depth_sensor",
         info: &sensor_variables::INFO,
+        resources: None,
+    },
+    FmuCrate {
+        package: "fmu-sonar",
+        lib_target: "auv_sonar",
+        info: &sonar_variables::INFO,
+        resources: Some("fmu-sonar/resources"),
     },
 ];
 
@@ -57,7 +69,8 @@ commands:
   package [--out DIR] [--profile release|dev]
         build the FMU crates and write DIR/<modelIdentifier>.fmu (default DIR = dist,
         profile release); each archive holds modelDescription.xml,
-        binaries/linux64/<modelIdentifier>.so, documentation/index.html and model.png
+        binaries/linux64/<modelIdentifier>.so, documentation/index.html, model.png
+        and, for AuvSonar, resources/ (its seabed profiles)
   docs  regenerate docs/generated/<model>-variables.md from the variable tables
   help  print this text";
 
@@ -183,15 +196,21 @@ fn package(args: &[String]) -> Result<(), String> {
         }
         let id = f.info.model_identifier;
         let path = out.join(format!("{id}.fmu"));
-        write_fmu(
-            &path,
-            &[
-                ("modelDescription.xml", &xml, 0o644),
-                (&format!("binaries/linux64/{id}.so"), &binary, 0o755),
-                ("documentation/index.html", &doc, 0o644),
-                ("model.png", &icon, 0o644),
-            ],
-        )?;
+        let so_name = format!("binaries/linux64/{id}.so");
+        let mut entries: Vec<(String, Vec<u8>, u32)> = vec![
+            ("modelDescription.xml".into(), xml, 0o644),
+            (so_name, binary, 0o755),
+            ("documentation/index.html".into(), doc, 0o644),
+            ("model.png".into(), icon, 0o644),
+        ];
+        if let Some(dir) = f.resources {
+            entries.extend(resource_entries(&workspace_root().join(dir))?);
+        }
+        let borrowed: Vec<(&str, &[u8], u32)> = entries
+            .iter()
+            .map(|(n, d, m)| (n.as_str(), d.as_slice(), *m))
+            .collect();
+        write_fmu(&path, &borrowed)?;
         println!(
             "{}  ({} bytes, GUID {guid})",
             path.display(),
@@ -199,6 +218,26 @@ fn package(args: &[String]) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The files of `dir` (not recursive), sorted, as `resources/<name>`.
+fn resource_entries(dir: &Path) -> Result<Vec<(String, Vec<u8>, u32)>, String> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    names.sort();
+    names
+        .into_iter()
+        .map(|p| {
+            let name = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| format!("{}: not a UTF-8 file name", p.display()))?;
+            Ok((format!("resources/{name}"), read(&p)?, 0o644))
+        })
+        .collect()
 }
 
 /// Write a ZIP that every FMI importer reads: deflate, no ZIP64, `/`

@@ -288,6 +288,13 @@ impl Profile {
         }
     }
 
+    /// The depth at `x` of the polyline the beams see (for the smooth
+    /// profiles the grid's chord, else [`Profile::depth_at`]).
+    pub fn surface_at(&self, x: f64) -> Result<f64, DeviceError> {
+        let v = self.vertices(x - GRID, x + GRID)?;
+        Ok(points_depth_at(&v, x))
+    }
+
     /// The polyline of the profile over `[a, b]`, sorted by `x`.
     pub fn vertices(&self, a: f64, b: f64) -> Result<Vec<(f64, f64)>, DeviceError> {
         let mut xs: Vec<(f64, f64)> = vec![(a, self.depth_at(a))];
@@ -469,7 +476,8 @@ pub fn first_return(
         let psi = dx.atan2(dz);
         (dx != 0.0 || dz != 0.0) && psi >= lo - 1e-12 && psi <= hi + 1e-12
     };
-    let dist = |p: Point| (p.0 - s.0).hypot(p.1 - s.1);
+    // Not f64::hypot: it links glibc 2.35's hypot, above the FMUs' 2.34.
+    let dist = |p: Point| ((p.0 - s.0).powi(2) + (p.1 - s.1).powi(2)).sqrt();
     let mut best = f64::INFINITY;
     let mut consider = |p: Point| {
         if inside(p) {

@@ -262,10 +262,11 @@ impl Sonar {
         &self.seabed
     }
 
-    /// The true altitude at `pose`: seabed depth under the vehicle minus
-    /// its depth (truth, for plots; not a measurement).
-    pub fn altitude(&self, pose: &Pose) -> f64 {
-        self.seabed.depth_at(pose.x) - pose.z
+    /// The true altitude at `pose`: the depth under the vehicle of the
+    /// seabed the beams see, minus its depth (truth, for plots; not a
+    /// measurement).
+    pub fn altitude(&self, pose: &Pose) -> Result<f64, DeviceError> {
+        Ok(self.seabed.surface_at(pose.x)? - pose.z)
     }
 
     /// The exact reading of beam `i` at `pose` (the ideal sonar): the true
@@ -362,7 +363,7 @@ mod tests {
         let th = 10f64.to_radians();
         let r = s.exact(0, &Pose { theta: th, ..pose }).unwrap();
         assert!((r.range - 5.0 / (th - beta).cos()).abs() < 1e-9);
-        assert_eq!(s.altitude(&pose), 5.0);
+        assert_eq!(s.altitude(&pose), Ok(5.0));
     }
 
     #[test]

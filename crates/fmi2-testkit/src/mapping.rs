@@ -22,7 +22,7 @@ use fmi2_export::{FmuModel, Values};
 use model_description::{Causality, VarType, Variability, Variable, value_reference};
 use serde_json::Value;
 
-/// Flatten `v` into `path -> number` (booleans as 0/1).
+/// Flatten `v` into `path -> number` (booleans as 0/1, enum names coded).
 fn leaves(v: &Value, path: String, out: &mut BTreeMap<String, f64>) {
     match v {
         Value::Number(n) => {
@@ -30,6 +30,14 @@ fn leaves(v: &Value, path: String, out: &mut BTreeMap<String, f64>) {
         }
         Value::Bool(b) => {
             out.insert(path, f64::from(u8::from(*b)));
+        }
+        // An enum's variant name: its bytes as a number (distinct names
+        // give distinct numbers in practice), so a changed variant shows.
+        Value::String(s) => {
+            let code = s
+                .bytes()
+                .fold(0.0, |acc, b| acc * 257.0 + f64::from(b) + 1.0);
+            out.insert(path, code);
         }
         Value::Array(a) => a
             .iter()

@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 cases="${1:-100000}"
 seed="${2:-1592652562}"
-for crate in fmu-plant fmu-controller fmu-thruster fmu-sensor fmu-sonar; do
+for crate in fmu-plant fmu-controller fmu-thruster fmu-sensor fmu-sonar fmu-guidance; do
     echo "== $crate: $cases sequences, seed $seed"
     start=$(date +%s)
     FMI_FUZZ_CASES="$cases" FMI_FUZZ_SEED="$seed" \

@@ -10,8 +10,9 @@
 #   estimator (a 30 s covariance run-in, about 2 ms natively, 0.2 s under
 #   memcheck), so 10,000 of its cycles alone would take 73 minutes.
 #
-#   1. `cycles` under valgrind memcheck, CYCLES times for each of the five
-#      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor, AuvSonar):
+#   1. `cycles` under valgrind memcheck, CYCLES times for each of the six
+#      FMUs (AuvPlant, AuvController, AuvThruster, AuvDepthSensor, AuvSonar,
+#      AuvGuidance):
 #      Instantiate,
 #      SetupExperiment, Enter/ExitInitializationMode, 10 DoStep, GetReal of
 #      every Real output, FMU state get/serialise/de-serialise/set/free, a
@@ -61,7 +62,7 @@ done
 if [ -x .venv/bin/python ]; then python=.venv/bin/python; else python=python3; fi
 
 if [ ! -f dist/AuvPlant.fmu ] || [ ! -f dist/AuvController.fmu ] || [ ! -f dist/AuvThruster.fmu ] \
-    || [ ! -f dist/AuvDepthSensor.fmu ] || [ ! -f dist/AuvSonar.fmu ]; then
+    || [ ! -f dist/AuvDepthSensor.fmu ] || [ ! -f dist/AuvSonar.fmu ] || [ ! -f dist/AuvGuidance.fmu ]; then
     echo "== dist/*.fmu missing: cargo xtask package"
     cargo xtask package
 fi
@@ -101,6 +102,7 @@ eval "$(describe dist/AuvController.fmu controller)"
 eval "$(describe dist/AuvThruster.fmu thruster)"
 eval "$(describe dist/AuvDepthSensor.fmu sensor)"
 eval "$(describe dist/AuvSonar.fmu sonar)"
+eval "$(describe dist/AuvGuidance.fmu guidance)"
 # The project's closed loop: plant (F_P, delta, u, z) <- controller order
 # (u, z, F_P, delta); see python/auvsim/scenarios.py LOOP.
 IFS=, read -r c_fp c_delta c_u c_z <<<"$controller_loop"
@@ -175,6 +177,8 @@ run "cycles AuvDepthSensor" "$cycles" memcheck \
     cycles "$sensor_so" "$sensor_guid" "$cycles" "$sensor_outs" "$sensor_in=12.0"
 run "cycles AuvSonar" "$cycles" memcheck \
     cycles "$sonar_so" "$sonar_guid" "$cycles" "$sonar_outs" "$sonar_in=12.0"
+run "cycles AuvGuidance" "$cycles" memcheck \
+    cycles "$guidance_so" "$guidance_guid" "$cycles" "$guidance_outs" "$guidance_in=5.0"
 run "pair (RTLD_LOCAL)" 3000 memcheck \
     --local pair "$plant_so" "$plant_guid" "$controller_so" "$controller_guid" 3000 \
     "$plant_loop" "$controller_pair"
@@ -192,6 +196,8 @@ run "threads AuvDepthSensor" 8x2000 none \
     threads "$sensor_so" "$sensor_guid" 8 2000 "$sensor_outs" "$sensor_in" "$thread_values"
 run "threads AuvSonar" 8x2000 none \
     threads "$sonar_so" "$sonar_guid" 8 2000 "$sonar_outs" "$sonar_in" "$thread_values"
+run "threads AuvGuidance" 8x2000 none \
+    threads "$guidance_so" "$guidance_guid" 8 2000 "$guidance_outs" "$guidance_in" "$thread_values"
 run "helgrind threads AuvPlant" "8x$helgrind_steps" helgrind \
     threads "$plant_so" "$plant_guid" 8 "$helgrind_steps" "$plant_outs" "$plant_in" "$thread_values"
 echo "== helgrind threads AuvController: skipped (compiler_builtins fma dispatch false positive, see the header)"

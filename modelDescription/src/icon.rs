@@ -19,6 +19,10 @@ pub enum Icon {
     Propeller,
     /// A dial with its needle (a sensor).
     Gauge,
+    /// A transducer with a downward and a forward-down beam (a sonar).
+    Beams,
+    /// A path at constant height over a wavy seabed (a bottom follower).
+    Terrain,
     /// The name only.
     Name,
 }
@@ -34,6 +38,8 @@ fn colours(icon: Icon) -> ([u8; 3], [u8; 3]) {
         Icon::Funnel => ([0x2e, 0x7d, 0x4f], [0x1b, 0x4b, 0x2f]),
         Icon::Propeller => ([0xa8, 0x5a, 0x16], [0x66, 0x37, 0x0d]),
         Icon::Gauge => ([0x6a, 0x3d, 0x9a], [0x40, 0x25, 0x5d]),
+        Icon::Beams => ([0x0e, 0x7c, 0x86], [0x08, 0x4a, 0x50]),
+        Icon::Terrain => ([0x8a, 0x6d, 0x1e], [0x53, 0x41, 0x12]),
         Icon::Name => ([0x55, 0x5b, 0x63], [0x33, 0x37, 0x3c]),
     }
 }
@@ -73,6 +79,20 @@ fn glyph(icon: Icon, x: f64, y: f64) -> bool {
             let along = cx * dx + cy * dy;
             let needle = (0.0..=0.17).contains(&along) && (cx * dy - cy * dx).abs() <= 0.015;
             ring || needle || r <= 0.035
+        }
+        Icon::Beams => {
+            // Transducer at (0.5, 0.12) of the square; two wedges of 8 deg
+            // half-width, straight down and 45 deg forward (to the right).
+            let (dx, dy) = (x - 0.38, y - 0.1);
+            let (r, a) = (dx.hypot(dy), dx.atan2(dy));
+            let wedge = |axis: f64| (a - axis).abs() <= 0.14 && (0.06..=0.5).contains(&r);
+            wedge(0.0) || wedge(std::f64::consts::FRAC_PI_4) || r <= 0.05
+        }
+        Icon::Terrain => {
+            let seabed = 0.5 + 0.07 * (std::f64::consts::TAU * x).sin();
+            let bed = y >= seabed && y <= 0.62;
+            let path = (y - (seabed - 0.22)).abs() <= 0.018 && (0.1..=0.9).contains(&x);
+            bed || path
         }
         Icon::Name => false,
     }
@@ -285,7 +305,14 @@ mod tests {
 
     #[test]
     fn every_glyph_lights_some_pixels_inside_the_tile() {
-        for icon in [Icon::Hull, Icon::Funnel, Icon::Propeller, Icon::Gauge] {
+        for icon in [
+            Icon::Hull,
+            Icon::Funnel,
+            Icon::Propeller,
+            Icon::Gauge,
+            Icon::Beams,
+            Icon::Terrain,
+        ] {
             let lit = (0..SIZE * SIZE)
                 .filter(|i| {
                     glyph(

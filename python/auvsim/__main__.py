@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import closed_loop_metrics, markdown_table
+from .metrics import bottom_metrics, bottom_table, closed_loop_metrics, markdown_table
 from .plots import PLOTS
 from .scenarios import SCENARIOS
 
@@ -37,7 +37,7 @@ def write_csv(data, path: Path):
 
 def run(names, dist: Path, out: Path):
     out.mkdir(parents=True, exist_ok=True)
-    table = {}
+    table, bottom = {}, {}
     for name in names:
         sc = SCENARIOS[name]
         t0 = time.perf_counter()
@@ -51,6 +51,13 @@ def run(names, dist: Path, out: Path):
         print(f"{name}: {sc.stop_time:g} s simulated in {wall:.2f} s wall -> {d}")
         if sc.closed_loop:
             table[name] = closed_loop_metrics(data, z_ref=sc.z_target)
+        if sc.bottom:
+            bottom[name] = bottom_metrics(data, window_x=sc.window_x, window_t=sc.window_t)
+    if bottom:
+        md = bottom_table(bottom)
+        (out / "bottom-metrics.md").write_text(md)
+        print()
+        print(md)
     if table:
         md = markdown_table(table)
         (out / "metrics.md").write_text(md)

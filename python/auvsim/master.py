@@ -83,8 +83,8 @@ class Fmu:
         return vrs
 
     def set(self, values: dict):
-        """Set variables by name (Real, Integer or Boolean)."""
-        by_kind: dict[str, list] = {"Real": [], "Integer": [], "Boolean": []}
+        """Set variables by name (Real, Integer, Boolean or String)."""
+        by_kind: dict[str, list] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
         for n, x in values.items():
             v = self.variables.get(n)
             if v is None:
@@ -96,6 +96,8 @@ class Fmu:
             [a for a, _ in by_kind["Integer"]], [int(b) for _, b in by_kind["Integer"]]))
         self._call(lambda: by_kind["Boolean"] and self.slave.setBoolean(
             [a for a, _ in by_kind["Boolean"]], [bool(b) for _, b in by_kind["Boolean"]]))
+        self._call(lambda: by_kind["String"] and self.slave.setString(
+            [a for a, _ in by_kind["String"]], [str(b) for _, b in by_kind["String"]]))
 
     def get_real(self, names: list[str]) -> list[float]:
         return self._call(lambda: self.slave.getReal(self._vr(names, "Real")))
@@ -250,11 +252,17 @@ class CoSimulation:
         return data
 
     def _refresh(self, latest, sources):
+        """Read the connected outputs of ``sources`` (Real, Integer or
+        Boolean; a reader per FMU and variable list, built once)."""
         by_fmu: dict[str, list[str]] = {}
         for src, var in sources:
             by_fmu.setdefault(src, []).append(var)
+        cache = self.__dict__.setdefault("_readers", {})
         for src, names in by_fmu.items():
-            for var, x in zip(names, self.fmus[src].get_real(names)):
+            key = (src, tuple(names))
+            if key not in cache:
+                cache[key] = self.fmus[src].reader(names)
+            for var, x in zip(names, cache[key]()):
                 latest[(src, var)] = x
 
     def close(self):

@@ -139,3 +139,74 @@ def markdown_table(rows: dict[str, dict]) -> str:
                 cells.append(fmt.format(v))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10.0, tol=0.10):
+    """The metrics of issue #14 for a bottom-following run: when the true
+    altitude settles within ``tol`` of ``altitude_ref`` (for good), its
+    largest error over the last ``last`` seconds, over a horizontal window
+    ``(x0, x1)`` (a slope) or time window ``(t0, t1)`` (an echo outage)
+    its largest and RMS error, the closest approach to the seabed after
+    5 s, the fin's activity, breaches and the largest guidance mode reached
+    after the first second (0 following, 1 holding, 2 climbing)."""
+    t = data["time"]
+    a = data["sonar.altitude_true"]
+    err = a - altitude_ref
+    bad = np.nonzero(np.abs(err) > tol)[0]
+    settle = float(t[bad[-1] + 1]) if len(bad) and bad[-1] + 1 < len(t) else (
+        math.inf if len(bad) else 0.0)
+    tail = t >= t[-1] - last
+    m = {
+        "settle_10cm": settle,
+        "alt_err_last": float(np.max(np.abs(err[tail]))),
+        "alt_min": float(np.min(a[t >= 5.0])),
+        "delta_std_deg": fin_std(t, data["controller.delta"]) * DEG,
+        "delta_ma_dev_deg": fin_moving_average_deviation(t, data["controller.delta"]) * DEG,
+        "breaches": int(data["controller.funnel_breaches"][-1]),
+        "mode_max": int(np.max(data["guidance.mode"][t >= 1.0])),
+        "win_max": math.nan,
+        "win_rms": math.nan,
+    }
+    w = None
+    if window_x is not None:
+        x = data["plant.x"]
+        w = (x >= window_x[0]) & (x <= window_x[1])
+        m["settle_10cm"] = math.nan  # a trajectory: no settling
+    if window_t is not None:
+        w = (t >= window_t[0]) & (t <= window_t[1])
+    if w is not None:
+        m["win_max"] = float(np.max(np.abs(err[w])))
+        m["win_rms"] = float(np.sqrt(np.mean(err[w] ** 2)))
+    return m
+
+
+#: Column order and formats of the bottom-following table.
+BOTTOM_TABLE = [
+    ("settle_10cm", "within 10 cm from [s]", "{:.1f}"),
+    ("alt_err_last", "max abs(alt - 5) last 10 s [m]", "{:.3f}"),
+    ("win_max", "window: max abs(alt - 5) [m]", "{:.3f}"),
+    ("win_rms", "window: RMS [m]", "{:.3f}"),
+    ("alt_min", "closest approach [m]", "{:.2f}"),
+    ("delta_std_deg", "fin std after 40 s [deg]", "{:.2f}"),
+    ("delta_ma_dev_deg", "fin - 1 s mean [deg]", "{:.2f}"),
+    ("breaches", "breaches", "{:d}"),
+    ("mode_max", "max mode", "{:d}"),
+]
+
+
+def bottom_table(rows: dict[str, dict]) -> str:
+    """The bottom-following metrics as a Markdown table."""
+    head = "| scenario | " + " | ".join(label for _, label, _ in BOTTOM_TABLE) + " |"
+    lines = [head, "|---" * (len(BOTTOM_TABLE) + 1) + "|"]
+    for name, m in rows.items():
+        cells = []
+        for key, _, fmt in BOTTOM_TABLE:
+            v = m.get(key)
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                cells.append("-")
+            elif isinstance(v, float) and math.isinf(v):
+                cells.append("never")
+            else:
+                cells.append(fmt.format(v))
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

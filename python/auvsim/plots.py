@@ -173,3 +173,61 @@ def devices(data, title, path):
 
 PLOTS.update({"speed": speed, "depth": depth, "states": states, "controls": controls,
               "funnels": funnels, "devices": devices})
+
+
+def _beam_hits(data, angle, half_width, r_col, valid_col):
+    """Where each valid return of a beam lies, placed as for a flat seabed
+    (along the cone's edge nearest the vertical), in (x, z)."""
+    import numpy as np
+    psi = angle + data["plant.theta"]
+    edge = psi - np.sign(psi) * np.minimum(np.abs(psi), half_width)
+    r = data[r_col]
+    ok = data[valid_col] > 0.5
+    return (data["plant.x"] + r * np.sin(edge))[ok], (data["plant.z"] + r * np.cos(edge))[ok]
+
+
+def profile(data, title, path):
+    """Bottom following (issue #14): the x-z profile with the seabed (truth:
+    vehicle depth + true altitude), the guidance's seabed estimate, the
+    vehicle's path, the reference and the two beams' returns."""
+    x, z = data["plant.x"], data["plant.z"]
+    seabed = z + data["sonar.altitude_true"]
+    fig, ax = plt.subplots(1, 1, figsize=(11, 5))
+    w = math.radians(3.0)
+    for angle, col, label in [(0.0, "down", "down-beam returns"),
+                              (math.pi / 4, "forward", "forward-beam returns")]:
+        hx, hz = _beam_hits(data, angle, w, f"sonar.range_{col}", f"sonar.valid_{col}")
+        ax.plot(hx[::10], hz[::10], ".", ms=2, alpha=0.5, label=label)
+    ax.plot(x, seabed, "k", lw=1.5, label="seabed (truth)")
+    ax.plot(x, data["guidance.seabed_depth_hat"], "--", lw=0.8, label="seabed estimate")
+    ax.plot(x, z, lw=1.2, label="vehicle")
+    ax.plot(x, data["guidance.z_ref"], ":", lw=1.0, label="z_ref (guidance)")
+    ax.invert_yaxis()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("depth [m] (down)")
+    ax.legend(loc="lower left", fontsize=8)
+    _finish(fig, ax, title, path)
+
+
+def altitude(data, title, path):
+    """Bottom following: true and estimated altitude against the reference,
+    the error, and the guidance mode."""
+    t = data["time"]
+    a = data["sonar.altitude_true"]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True, height_ratios=[2, 2, 1])
+    ax[0].plot(t, a, label="altitude (truth)")
+    ax[0].plot(t, data["guidance.altitude_hat"], "--", lw=0.8, label="altitude estimate")
+    ax[0].axhline(5.0, color="k", lw=0.6, ls=":", label="altitude_ref")
+    ax[0].axhline(2.0, color="r", lw=0.6, ls=":", label="altitude_min")
+    ax[0].set_ylabel("altitude [m]")
+    ax[0].legend(loc="upper right", fontsize=8)
+    late = t >= 20.0
+    ax[1].plot(t[late], a[late] - 5.0, lw=0.8)
+    ax[1].set_ylabel("altitude - 5 m [m]")
+    ax[2].step(t, data["guidance.mode"], where="post")
+    ax[2].set_yticks([0, 1, 2], ["following", "holding", "climbing"])
+    ax[2].set_xlabel("t [s]")
+    _finish(fig, ax, title, path)
+
+
+PLOTS.update({"profile": profile, "altitude": altitude})

@@ -137,6 +137,12 @@ class Scenario:
     #: Column renames applied to the result (a third-party plant's names to
     #: the ``plant.*`` names the metrics and plots use).
     aliases: dict[str, str] = field(default_factory=dict)
+    #: A bottom-following run (issue #14): its altitude metrics, with the
+    #: horizontal window ``(x0, x1)`` of the slope metrics if any.
+    bottom: bool = False
+    window_x: tuple[float, float] | None = None
+    #: ... or the time window (an echo outage and what follows it).
+    window_t: tuple[float, float] | None = None
 
     def run(self, dist: Path, coupling: str = "gauss-seidel"):
         """Build and run; returns the recorded array with ``aliases`` applied."""
@@ -219,6 +225,68 @@ def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=T
                   "thruster": THRUSTER_OUTPUTS + ["F_demand"], "sensor": SENSOR_OUTPUTS}
         return System(fmus, VEHICLE_LOOP, VEHICLE_ORDER, start, signals, record)
     return build
+
+
+#: The six-FMU bottom follower (issue #14): AuvSonar -> AuvGuidance ->
+#: AuvController -> AuvThruster -> AuvPlant -> (AuvDepthSensor, AuvSonar).
+#: The guidance takes the measured depth from the sensor and the pitch and
+#: speed estimates from the controller; the controller tracks the
+#: guidance's z_ref with its derivatives (shape_reference = false).
+BOTTOM_LOOP = VEHICLE_LOOP + [
+    "plant.x -> sonar.x",
+    "plant.z -> sonar.z",
+    "plant.theta -> sonar.theta",
+    "sonar.range_down -> guidance.range_down",
+    "sonar.valid_down -> guidance.valid_down",
+    "sonar.range_forward -> guidance.range_forward",
+    "sonar.valid_forward -> guidance.valid_forward",
+    "sensor.z_meas -> guidance.z",
+    "controller.theta_hat -> guidance.theta",
+    "controller.u_hat -> guidance.u",
+    "guidance.z_ref -> controller.z_ref",
+    "guidance.z_ref_dot -> controller.z_ref_dot",
+    "guidance.z_ref_ddot -> controller.z_ref_ddot",
+]
+#: The same with an altimeter that has no valid flags: the guidance knows a
+#: missing echo by the range alone (range_valid_min/max).
+BOTTOM_LOOP_NO_FLAGS = [c for c in BOTTOM_LOOP if ".valid_" not in c]
+BOTTOM_ORDER = ["sonar", "guidance", "controller", "thruster", "plant", "sensor"]
+SONAR_OUTPUTS = ["range_down", "valid_down", "range_forward", "valid_forward", "altitude_true"]
+GUIDANCE_OUTPUTS = ["z_ref", "z_ref_dot", "z_ref_ddot", "seabed_depth_hat", "seabed_slope_hat",
+                    "altitude_hat", "mode"]
+DEG_RAD = math.pi / 180.0
+
+
+def _bottom(sonar=None, guidance=None, controller=None, flags=True):
+    """The six-FMU vehicle over a seabed: the paper's disturbances, the
+    realistic sensor and thruster, u_ref = 2 m/s; ``sonar``, ``guidance``,
+    ``controller`` are start values (the controller always tracks the
+    guidance's reference as given)."""
+    def build(dist: Path) -> System:
+        fmus = {"sonar": dist / "AuvSonar.fmu", "guidance": dist / "AuvGuidance.fmu",
+                "controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
+                "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
+        signals = {"controller": {"u_ref": lambda t: 2.0}, "plant": paper_disturbances()}
+        start = {"sonar": dict(sonar or {}), "guidance": dict(guidance or {}),
+                 "controller": {"shape_reference": False, **(controller or {})},
+                 "thruster": {}, "plant": {}, "sensor": {}}
+        record = {"plant": PLANT_STATES, "controller": CONTROLLER_OUTPUTS + ["z_ref"],
+                  "sonar": SONAR_OUTPUTS, "guidance": GUIDANCE_OUTPUTS,
+                  "sensor": ["z_meas"]}
+        loop = BOTTOM_LOOP if flags else BOTTOM_LOOP_NO_FLAGS
+        return System(fmus, loop, BOTTOM_ORDER, start, signals, record)
+    return build
+
+
+#: Seabeds of the bottom-following scenarios (AuvSonar start values).
+SEABED_RAMP_UP = {"seabed_profile": 1, "seabed_x0": 100.0, "seabed_length": 100.0,
+                  "seabed_slope": 10.0 * DEG_RAD}
+SEABED_RAMP_DOWN = {**SEABED_RAMP_UP, "seabed_slope": -10.0 * DEG_RAD}
+SEABED_SEAMOUNT = {"seabed_profile": 4, "seabed_x0": 130.0, "seabed_length": 60.0,
+                   "seabed_height": 8.0}
+SEABED_STEP = {"seabed_profile": 3, "seabed_x0": 120.0, "seabed_height": 3.0}
+SEABED_RAMP_FILE = {"seabed_profile": 1, "seabed_x0": 50.0, "seabed_length": 60.0,
+                    "seabed_slope": 10.0 * DEG_RAD}
 
 
 def _trim_2ms():
@@ -307,6 +375,7 @@ def _fin_step(t: float) -> float:
 TIGHT_DEPTH_FUNNEL = {"gamma0_z": 0.07, "gamma_inf_z": 0.03, "a0_z": 0.1}
 
 LOOP_PLOTS = ["speed", "depth", "states", "controls", "funnels"]
+BOTTOM_PLOTS = ["profile", "altitude", "controls"]
 
 SCENARIOS: dict[str, Scenario] = {
     s.name: s for s in [
@@ -368,6 +437,45 @@ SCENARIOS: dict[str, Scenario] = {
                  _vehicle({}, {"design": 1, "use_attitude_sensor": True},
                           controller=BASELINE_FMU),
                  ["speed", "depth", "controls"], closed_loop=True),
+        *[Scenario(name, description, stop, build, BOTTOM_PLOTS, bottom=True,
+                   window_x=window if name.startswith("bottom-ramp") else None,
+                   window_t=window if "outage" in name or "no-echo" in name else None)
+          for name, description, stop, build, window in [
+              ("bottom-flat", "Six FMUs, bottom following at 5 m over a flat seabed at 25 m, "
+               "default sonar, guidance and controller (depth-only)", 90.0, _bottom(), None),
+              ("bottom-flat-ahrs", "Six FMUs over the flat seabed, the controller also using "
+               "the sensor's AHRS", 90.0, _bottom(controller={"use_attitude_sensor": True}),
+               None),
+              ("bottom-ramp-up", "Six FMUs: a 10 deg slope rising over x = 100-200 m", 110.0,
+               _bottom(SEABED_RAMP_UP), (120.0, 200.0)),
+              ("bottom-ramp-down", "Six FMUs: a 10 deg slope falling over x = 100-200 m", 110.0,
+               _bottom(SEABED_RAMP_DOWN), (120.0, 200.0)),
+              ("bottom-seamount", "Six FMUs: a seamount 8 m high, 60 m wide at x = 130 m", 110.0,
+               _bottom(SEABED_SEAMOUNT), None),
+              ("bottom-seamount-no-preview", "The seamount without the forward beam", 110.0,
+               _bottom(SEABED_SEAMOUNT, {"use_forward": False}), None),
+              ("bottom-step", "Six FMUs: a 3 m step up (a wall) at x = 120 m", 100.0,
+               _bottom(SEABED_STEP), None),
+              ("bottom-step-no-preview", "The step without the forward beam", 100.0,
+               _bottom(SEABED_STEP, {"use_forward": False}), None),
+              ("bottom-outage-5s", "Flat seabed, no echo from 60 to 65 s: the guidance holds "
+               "the depth", 90.0, _bottom({"outage_start": 60.0, "outage_duration": 5.0}),
+               (60.0, 70.0)),
+              ("bottom-outage-20s", "Flat seabed, no echo from 60 to 80 s (timeout 10 s): the "
+               "guidance climbs to its safe depth", 100.0,
+               _bottom({"outage_start": 60.0, "outage_duration": 20.0}), (60.0, 70.0)),
+              ("bottom-spikes", "Flat seabed, 5 % multipath spikes of 1-2 m", 90.0,
+               _bottom({"spike_probability": 0.05}), None),
+              ("bottom-file", "The seabed of resources/ramp10.csv in AuvSonar (equals the "
+               "built-in ramp of bottom-file-builtin)", 90.0,
+               _bottom({"seabed_profile": 5, "seabed_file": "ramp10.csv"}), None),
+              ("bottom-file-builtin", "The built-in ramp that ramp10.csv describes", 90.0,
+               _bottom(SEABED_RAMP_FILE), None),
+              ("bottom-no-echo-max", "Flat seabed, 5 s outage, an altimeter without valid "
+               "flags reporting range_max for no echo (equals bottom-outage-5s)", 90.0,
+               _bottom({"outage_start": 60.0, "outage_duration": 5.0, "no_echo": 1},
+                       flags=False), (60.0, 70.0)),
+          ]],
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
                  "held: an exact equilibrium of eq. (1) stays put.",

@@ -14,8 +14,8 @@ use model_description::FmuInfo;
 // The FMU crates' variable tables (the FMU crates themselves are not
 // linked: each exports the fmi2* symbols).
 use fmu_tables::{
-    controller as controller_variables, plant as plant_variables, sensor as sensor_variables,
-    sonar as sonar_variables, thruster as thruster_variables,
+    controller as controller_variables, guidance as guidance_variables, plant as plant_variables,
+    sensor as sensor_variables, sonar as sonar_variables, thruster as thruster_variables,
 };
 
 /// An FMU crate of the workspace.
@@ -60,6 +60,12 @@ const FMUS: &[FmuCrate] = &[
         lib_target: "auv_sonar",
         info: &sonar_variables::INFO,
         resources: Some("fmu-sonar/resources"),
+    },
+    FmuCrate {
+        package: "fmu-guidance",
+        lib_target: "auv_guidance",
+        info: &guidance_variables::INFO,
+        resources: None,
     },
 ];
 

@@ -26,6 +26,7 @@ pub mod controller;
 pub mod estimator;
 pub mod events;
 pub mod funnel;
+pub mod guidance;
 pub mod model;
 pub mod reaching;
 pub mod reference;

@@ -69,6 +69,12 @@ pub struct SonarParams {
     /// Size of a spurious return: the range is off by `+/- (0.5..1) x`
     /// this [m].
     pub spike_size: f64,
+    /// Start of an echo outage: no ping has an echo in `[outage_start,
+    /// outage_start + outage_duration)` (aeration in a passing wake, a
+    /// patch of soft mud; for lost-echo tests) [s].
+    pub outage_start: f64,
+    /// Length of the outage (0: none) [s].
+    pub outage_duration: f64,
 }
 
 impl SonarParams {
@@ -99,6 +105,8 @@ impl SonarParams {
         dropout: 0.01,
         spike_probability: 0.0,
         spike_size: 2.0,
+        outage_start: 0.0,
+        outage_duration: 0.0,
     };
 
     /// Check the settings (names are the FMU's parameter names).
@@ -118,6 +126,8 @@ impl SonarParams {
             ("dropout", self.dropout),
             ("spike_probability", self.spike_probability),
             ("spike_size", self.spike_size),
+            ("outage_duration", self.outage_duration),
+            ("outage_start", self.outage_start),
         ];
         for (name, value) in named {
             if !value.is_finite() {
@@ -127,7 +137,8 @@ impl SonarParams {
                 });
             }
         }
-        for (name, value) in named.into_iter().skip(4) {
+        // Everything after the beam angles is >= 0 but the outage start.
+        for (name, value) in named.into_iter().skip(4).take(11) {
             if value < 0.0 {
                 return Err(DeviceError::Negative {
                     name: name.into(),
@@ -189,6 +200,7 @@ pub struct Sonar {
     seabed: Profile,
     seed: u64,
     clock: SampleClock<Pose>,
+    t0: f64,
     out: [Reading; 2],
 }
 
@@ -246,9 +258,10 @@ impl Sonar {
             seabed,
             seed,
             clock: SampleClock::new(t0, p.rate, p.latency, pose),
+            t0,
             out: [no_echo; 2],
         };
-        s.out = [s.measure(0, &pose, 0)?, s.measure(1, &pose, 0)?];
+        s.out = [s.measure(0, &pose, 0, t0)?, s.measure(1, &pose, 0, t0)?];
         Ok(s)
     }
 
@@ -289,12 +302,18 @@ impl Sonar {
         }
     }
 
-    /// Ping `k` of beam `i` at `pose`: blanking, dropout, noise, spike,
-    /// resolution, range limits.
-    fn measure(&self, i: usize, pose: &Pose, k: u64) -> Result<Reading, DeviceError> {
+    /// Ping `k` (at `t_k`) of beam `i` at `pose`: outage, blanking,
+    /// dropout, noise, spike, resolution, range limits.
+    fn measure(&self, i: usize, pose: &Pose, k: u64, t_k: f64) -> Result<Reading, DeviceError> {
         let p = &self.p;
         let stream = |j: usize| STREAMS[j] + i as u64;
-        let Some(r) = true_range(&self.seabed, &p.beams[i], p.range_max, pose)? else {
+        let outage = t_k >= p.outage_start && t_k < p.outage_start + p.outage_duration;
+        let range = if outage {
+            None
+        } else {
+            true_range(&self.seabed, &p.beams[i], p.range_max, pose)?
+        };
+        let Some(r) = range else {
             return Ok(self.reading(None));
         };
         if r < p.range_min || uniform(self.seed, stream(1), k) <= p.dropout {
@@ -322,7 +341,15 @@ impl Sonar {
     pub fn step(&mut self, t_end: f64, pose: Pose) -> Result<(), DeviceError> {
         let mut next = self.clock.clone();
         if let Some((k, seen)) = next.step(t_end, pose)? {
-            self.out = [self.measure(0, &seen, k)?, self.measure(1, &seen, k)?];
+            let t_k = if self.p.rate > 0.0 {
+                self.t0 + k as f64 / self.p.rate
+            } else {
+                t_end
+            };
+            self.out = [
+                self.measure(0, &seen, k, t_k)?,
+                self.measure(1, &seen, k, t_k)?,
+            ];
         }
         self.clock = next;
         Ok(())

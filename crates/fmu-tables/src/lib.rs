@@ -22,6 +22,8 @@
 
 #[cfg(feature = "controller")]
 pub mod controller;
+#[cfg(feature = "guidance")]
+pub mod guidance;
 #[cfg(feature = "plant")]
 pub mod plant;
 #[cfg(feature = "sensor")]

@@ -65,6 +65,8 @@ model_description::parameter_table! {
     real dropout [sonar.dropout] "Probability that a ping has no echo although the seabed is in range" .range(0.0, 1.0);
     real spike_probability [sonar.spike_probability] "Probability of a spurious return (multipath, fish, bubbles)" .range(0.0, 1.0);
     real spike_size [sonar.spike_size] "A spurious return is off by +/- 0.5 to 1 times this" .unit("m").range(0.0, 1e3);
+    real outage_start [sonar.outage_start] "Start of an echo outage: no ping has an echo for outage_duration (a wake, soft mud; for lost-echo tests)" .unit("s").range(-1e9, 1e9);
+    real outage_duration [sonar.outage_duration] "Length of the echo outage (0: none)" .unit("s").range(0.0, 1e9);
     // --- the seabed ----------------------------------------------------------------------
     integer seabed_profile [seabed.kind] "0 flat, 1 ramp, 2 sinusoid, 3 step, 4 seamount, 5 points from seabed_file" .int_range(0, 5);
     real seabed_depth [seabed.depth] "Base depth of the built-in profile" .unit("m").range(-1e4, 1e5);
@@ -101,7 +103,7 @@ pub const INFO: FmuInfo = FmuInfo::project(
     "fmu-sonar build.rs (model-description crate)",
     VARIABLES,
 )
-.with_icon(Icon::Gauge);
+.with_icon(Icon::Beams);
 
 #[cfg(test)]
 mod tests {

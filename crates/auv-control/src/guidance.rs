@@ -1,0 +1,614 @@
+//! Bottom following (`docs/guidance.md`): from an altimeter's downward and
+//! forward-down slant ranges to a depth reference `z_ref`, `z_ref'`,
+//! `z_ref''` that keeps the vehicle at `altitude_ref` above the seabed and
+//! that the depth law can track (bounded rate and acceleration).
+//!
+//! 1. Each valid range becomes a seabed point: a cone's first return from
+//!    a locally planar seabed rising `g` per metre comes from the direction
+//!    inside the cone closest to the seabed's normal `atan g`: `psi' =
+//!    clamp(atan g, psi - w, psi + w)` (`psi = angle + theta`), at `depth =
+//!    z + r cos psi'`, `ahead = r sin psi'` (for a flat seabed: the cone's
+//!    edge nearest the vertical). The depth under the vehicle is then
+//!    `depth + g ahead`.
+//! 2. An estimator of the seabed depth under the vehicle `d` and its rise
+//!    per metre `g` (slope `atan g`): `d' = -g x'` between pings with
+//!    `x' = u cos theta`, corrected toward each measurement at the rates
+//!    `k_d`, `k_g`; the slope measured from the two beams' points. A
+//!    measurement farther than `gate` from the prediction is rejected, unless
+//!    the rejections last `gate_time` (a real step of the seabed: the
+//!    estimate restarts there).
+//! 3. The target `r = d - altitude_ref` (with the forward beam: the
+//!    shallower of the seabed under the vehicle and ahead), its rate `r' =
+//!    -g x'`, bounded to `[0, depth_max]`; echo lost: hold the depth; lost
+//!    longer than `dropout_timeout`: climb to `depth_safe`.
+//! 4. The reference: `z_ref'' = clamp(w^2 (r - z_ref) + 2 w (r' - z_ref'),
+//!    +/-accel_max)`, `|z_ref'| <= rate_max`, integrated exactly per step
+//!    (trapezoid for the position), so `z_ref'` is the derivative of `z_ref`.
+
+/// One beam's geometry, as the sonar mounts it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BeamGeometry {
+    /// Tilt from the body's z axis toward its x axis [rad].
+    pub angle: f64,
+    /// Half-width of the cone [rad].
+    pub half_width: f64,
+}
+
+/// The bottom follower's settings.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GuidanceParams {
+    /// Altitude to keep [m].
+    pub altitude_ref: f64,
+    /// Never closer to the seabed than this: the target is at least this
+    /// high above the seabed under and ahead of the vehicle [m].
+    pub altitude_min: f64,
+    /// Deepest reference [m].
+    pub depth_max: f64,
+    /// Depth to climb to when the echo is lost for `dropout_timeout` [m].
+    pub depth_safe: f64,
+    /// Largest `|z_ref'|` [m/s].
+    pub rate_max: f64,
+    /// Largest `|z_ref''|` [m/s^2].
+    pub accel_max: f64,
+    /// Bandwidth `w` of the reference (critically damped) [rad/s].
+    pub bandwidth: f64,
+    /// The downward and the forward beam.
+    pub beams: [BeamGeometry; 2],
+    /// Use the forward beam for preview (the target also clears the seabed
+    /// ahead) and for the slope.
+    pub use_forward: bool,
+    /// Ranges at or below this are no echo (an altimeter reporting 0) [m].
+    pub range_valid_min: f64,
+    /// Ranges at or above this are no echo (one reporting its maximum) [m].
+    pub range_valid_max: f64,
+    /// Rejection distance of a measurement from the prediction [m].
+    pub gate: f64,
+    /// Rejections lasting this long are a real change: accepted [s].
+    pub gate_time: f64,
+    /// Echo lost this long: climb to `depth_safe` [s].
+    pub dropout_timeout: f64,
+    /// Correction rate of the seabed depth estimate [1/s].
+    pub k_depth: f64,
+    /// Correction rate of the slope estimate [1/s].
+    pub k_slope: f64,
+    /// Largest slope the estimate takes [rad].
+    pub slope_max: f64,
+}
+
+impl GuidanceParams {
+    /// The defaults (`docs/guidance.md`): 5 m altitude, never closer than
+    /// 2 m, the AuvSonar's default beams, 0.8 m/s and 0.15 m/s^2 (what the
+    /// vehicle flies at 2 m/s without saturating its fin), preview on.
+    pub const DEFAULT: GuidanceParams = GuidanceParams {
+        altitude_ref: 5.0,
+        altitude_min: 2.0,
+        depth_max: 100.0,
+        depth_safe: 2.0,
+        rate_max: 0.8,
+        accel_max: 0.15,
+        bandwidth: 0.5,
+        beams: [
+            BeamGeometry {
+                angle: 0.0,
+                half_width: 0.052_359_877_559_829_88,
+            },
+            BeamGeometry {
+                angle: std::f64::consts::FRAC_PI_4,
+                half_width: 0.052_359_877_559_829_88,
+            },
+        ],
+        use_forward: true,
+        range_valid_min: 0.01,
+        range_valid_max: 50.0,
+        gate: 1.0,
+        gate_time: 0.5,
+        dropout_timeout: 10.0,
+        k_depth: 2.0,
+        k_slope: 0.5,
+        slope_max: std::f64::consts::FRAC_PI_6,
+    };
+
+    /// Check the settings (names are the FMU's parameter names).
+    pub fn validate(&self) -> Result<(), GuidanceError> {
+        let positive = [
+            ("altitude_ref", self.altitude_ref),
+            ("rate_max", self.rate_max),
+            ("accel_max", self.accel_max),
+            ("bandwidth", self.bandwidth),
+            ("gate", self.gate),
+            ("dropout_timeout", self.dropout_timeout),
+            ("k_depth", self.k_depth),
+            ("range_valid_max", self.range_valid_max),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(GuidanceError::NotPositive { name, value });
+            }
+        }
+        for (name, value) in [
+            ("altitude_min", self.altitude_min),
+            ("gate_time", self.gate_time),
+            ("k_slope", self.k_slope),
+            ("range_valid_min", self.range_valid_min),
+            ("slope_max", self.slope_max),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(GuidanceError::Negative { name, value });
+            }
+        }
+        if self.altitude_min > self.altitude_ref {
+            return Err(GuidanceError::Order {
+                lower: ("altitude_min", self.altitude_min),
+                upper: ("altitude_ref", self.altitude_ref),
+            });
+        }
+        if !(self.depth_safe.is_finite() && self.depth_max.is_finite())
+            || self.depth_safe > self.depth_max
+        {
+            return Err(GuidanceError::Order {
+                lower: ("depth_safe", self.depth_safe),
+                upper: ("depth_max", self.depth_max),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why settings are refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GuidanceError {
+    /// A setting that must be finite and `> 0` is not.
+    NotPositive {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A setting that must be finite and `>= 0` is not.
+    Negative {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// Two settings out of order.
+    Order {
+        /// The lower one.
+        lower: (&'static str, f64),
+        /// The upper one.
+        upper: (&'static str, f64),
+    },
+}
+
+impl std::fmt::Display for GuidanceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GuidanceError::NotPositive { name, value } => {
+                write!(f, "{name} = {value} must be finite and > 0")
+            }
+            GuidanceError::Negative { name, value } => {
+                write!(f, "{name} = {value} must be finite and >= 0")
+            }
+            GuidanceError::Order {
+                lower: (a, x),
+                upper: (b, y),
+            } => write!(f, "{a} = {x} must not exceed {b} = {y}"),
+        }
+    }
+}
+
+impl std::error::Error for GuidanceError {}
+
+/// What the follower is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum GuidanceMode {
+    /// Following the seabed.
+    Following = 0,
+    /// Echo lost: holding the depth.
+    Holding = 1,
+    /// Echo lost for `dropout_timeout`: climbing to `depth_safe`.
+    Climbing = 2,
+}
+
+/// The inputs of one step (held over it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuidanceInputs {
+    /// Downward beam's slant range [m] and whether it has an echo.
+    pub down: (f64, bool),
+    /// Forward beam's slant range [m] and whether it has an echo.
+    pub forward: (f64, bool),
+    /// Measured depth [m].
+    pub z: f64,
+    /// Pitch (estimated or measured) [rad].
+    pub theta: f64,
+    /// Forward speed [m/s].
+    pub u: f64,
+}
+
+/// The outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct GuidanceOutput {
+    /// Depth reference [m].
+    pub z_ref: f64,
+    /// Its rate [m/s].
+    pub z_ref_dot: f64,
+    /// Its acceleration [m/s^2].
+    pub z_ref_ddot: f64,
+    /// Estimated seabed depth under the vehicle [m] (0 before the first
+    /// echo).
+    pub seabed_depth: f64,
+    /// Estimated seabed slope, positive = rising ahead [rad].
+    pub seabed_slope: f64,
+    /// Estimated altitude [m] (0 before the first echo).
+    pub altitude: f64,
+}
+
+/// A seabed point seen by a beam: its depth and how far ahead it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeabedPoint {
+    /// Depth [m].
+    pub depth: f64,
+    /// Horizontal distance ahead of the vehicle [m].
+    pub ahead: f64,
+}
+
+/// The seabed point of a first return at range `r` from a seabed rising
+/// `g` per metre (item 1 of the module documentation): from the direction
+/// inside the cone closest to the seabed's normal.
+pub fn seabed_point(beam: &BeamGeometry, r: f64, z: f64, theta: f64, g: f64) -> SeabedPoint {
+    let psi = beam.angle + theta;
+    let normal = g.atan();
+    let seen = normal.clamp(psi - beam.half_width, psi + beam.half_width);
+    SeabedPoint {
+        depth: z + r * seen.cos(),
+        ahead: r * seen.sin(),
+    }
+}
+
+/// The follower's state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Guidance {
+    p: GuidanceParams,
+    /// Seabed depth under the vehicle and rise per metre; `None` before the
+    /// first echo.
+    estimate: Option<(f64, f64)>,
+    /// Time since the last accepted echo [s].
+    since_echo: f64,
+    /// How long the measurements have been rejected [s].
+    rejected_for: f64,
+    mode: GuidanceMode,
+    out: GuidanceOutput,
+}
+
+impl Guidance {
+    /// A follower starting at depth `z` with the reference at rest there.
+    pub fn new(p: GuidanceParams, z: f64) -> Result<Guidance, GuidanceError> {
+        p.validate()?;
+        Ok(Guidance {
+            p,
+            estimate: None,
+            since_echo: 0.0,
+            rejected_for: 0.0,
+            mode: GuidanceMode::Holding,
+            out: GuidanceOutput {
+                z_ref: z,
+                ..GuidanceOutput::default()
+            },
+        })
+    }
+
+    /// The outputs.
+    pub fn output(&self) -> GuidanceOutput {
+        self.out
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> GuidanceMode {
+        self.mode
+    }
+
+    /// The beam's seabed point for the slope `g`, if it has an echo in
+    /// the valid range.
+    fn point(
+        &self,
+        i: usize,
+        (r, valid): (f64, bool),
+        inp: &GuidanceInputs,
+        g: f64,
+    ) -> Option<SeabedPoint> {
+        let p = &self.p;
+        let usable = valid && r.is_finite() && r > p.range_valid_min && r < p.range_valid_max;
+        usable.then(|| seabed_point(&p.beams[i], r, inp.z, inp.theta, g))
+    }
+
+    /// Advance over a step of `h` with the inputs held (items 2-4).
+    pub fn step(&mut self, h: f64, inp: &GuidanceInputs) {
+        let p = self.p;
+        let x_dot = inp.u * inp.theta.cos();
+        // Predict, then correct with the accepted measurement.
+        let predicted = self.estimate.map(|(d, g)| (d - g * x_dot * h, g));
+        let g_now = predicted.map_or(0.0, |(_, g)| g);
+        let down = self.point(0, inp.down, inp, g_now);
+        let forward = if p.use_forward {
+            self.point(1, inp.forward, inp, g_now)
+        } else {
+            None
+        };
+        let measured = down.or(forward).map(|pt| pt.depth + g_now * pt.ahead);
+        let (accepted, restart) = self.gate(predicted, measured, h);
+        let predicted = if restart { None } else { predicted };
+        self.estimate = match (predicted, accepted) {
+            (None, Some(d)) => Some((d, 0.0)),
+            (Some((d, g)), Some(dm)) => {
+                let d = d + (p.k_depth * h).min(1.0) * (dm - d);
+                let g = match (down, forward) {
+                    (Some(a), Some(b)) if b.ahead - a.ahead > 1.0 => {
+                        let gm = (a.depth - b.depth) / (b.ahead - a.ahead);
+                        let gmax = p.slope_max.tan();
+                        (g + (p.k_slope * h).min(1.0) * (gm - g)).clamp(-gmax, gmax)
+                    }
+                    _ => g,
+                };
+                Some((d, g))
+            }
+            (estimate, None) => estimate,
+        };
+        self.since_echo = if accepted.is_some() {
+            0.0
+        } else {
+            self.since_echo + h
+        };
+        self.mode = if accepted.is_some() {
+            GuidanceMode::Following
+        } else if self.since_echo < p.dropout_timeout && self.mode != GuidanceMode::Climbing {
+            GuidanceMode::Holding
+        } else {
+            GuidanceMode::Climbing
+        };
+        let (r, r_dot) = self.target(forward, x_dot);
+        self.advance_reference(h, r, r_dot);
+        // Before the first echo there is no estimate: 0 (mode Holding).
+        let (d, g, a) = match self.estimate {
+            Some((d, g)) => (d, g, d - inp.z),
+            None => (0.0, 0.0, 0.0),
+        };
+        self.out.seabed_depth = d;
+        self.out.seabed_slope = g.atan();
+        self.out.altitude = a;
+    }
+
+    /// The gate (item 2): the measurement if it is near the prediction, or
+    /// after `gate_time` of rejections, with `true`: the estimate restarts
+    /// at it.
+    fn gate(
+        &mut self,
+        predicted: Option<(f64, f64)>,
+        measured: Option<f64>,
+        h: f64,
+    ) -> (Option<f64>, bool) {
+        let (Some((d, _)), Some(dm)) = (predicted, measured) else {
+            self.rejected_for = 0.0;
+            return (measured, false);
+        };
+        if (dm - d).abs() <= self.p.gate {
+            self.rejected_for = 0.0;
+            return (Some(dm), false);
+        }
+        self.rejected_for += h;
+        if self.rejected_for >= self.p.gate_time - 1e-9 {
+            self.rejected_for = 0.0;
+            return (Some(dm), true);
+        }
+        (None, false)
+    }
+
+    /// The target depth and rate (item 3).
+    fn target(&self, forward: Option<SeabedPoint>, x_dot: f64) -> (f64, f64) {
+        let p = &self.p;
+        let (r, r_dot) = match (self.mode, self.estimate) {
+            (GuidanceMode::Following, Some((d, g))) => {
+                let mut r = d - p.altitude_ref;
+                if let Some(ahead) = forward {
+                    // The seabed ahead carried back along the slope: on a
+                    // plane it is `d`; an obstacle rising above the slope
+                    // makes the target climb before the vehicle is over it.
+                    r = r
+                        .min(ahead.depth + g * ahead.ahead - p.altitude_ref)
+                        .min(ahead.depth - p.altitude_min);
+                }
+                (r, -g * x_dot)
+            }
+            (GuidanceMode::Climbing, _) => (p.depth_safe, 0.0),
+            _ => (self.out.z_ref, 0.0),
+        };
+        (r.clamp(0.0_f64.min(p.depth_safe), p.depth_max), r_dot)
+    }
+
+    /// The rate- and acceleration-bounded second-order reference (item 4).
+    fn advance_reference(&mut self, h: f64, r: f64, r_dot: f64) {
+        let p = &self.p;
+        let o = &mut self.out;
+        let w = p.bandwidth;
+        let a = (w * w * (r - o.z_ref) + 2.0 * w * (r_dot - o.z_ref_dot))
+            .clamp(-p.accel_max, p.accel_max);
+        let v = (o.z_ref_dot + a * h).clamp(-p.rate_max, p.rate_max);
+        o.z_ref += 0.5 * (o.z_ref_dot + v) * h;
+        o.z_ref_ddot = (v - o.z_ref_dot) / h;
+        o.z_ref_dot = v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn level(down: f64, forward: f64, z: f64) -> GuidanceInputs {
+        GuidanceInputs {
+            down: (down, true),
+            forward: (forward, true),
+            z,
+            theta: 0.0,
+            u: 2.0,
+        }
+    }
+
+    /// A flat seabed at 25 m seen from 20 m with the default beams: the
+    /// points are at 25 m, the forward one 5 tan(42 deg) ahead.
+    #[test]
+    fn seabed_points_from_the_cone_edge() {
+        let p = GuidanceParams::DEFAULT;
+        let w = p.beams[1].half_width;
+        let r_f = 5.0 / (std::f64::consts::FRAC_PI_4 - w).cos();
+        let pt = seabed_point(&p.beams[1], r_f, 20.0, 0.0, 0.0);
+        assert!((pt.depth - 25.0).abs() < 1e-12);
+        assert!((pt.ahead - 5.0 * (std::f64::consts::FRAC_PI_4 - w).tan()).abs() < 1e-12);
+        let pt = seabed_point(&p.beams[0], 5.0, 20.0, 0.02, 0.0);
+        assert_eq!(
+            (pt.depth, pt.ahead),
+            (25.0, 0.0),
+            "inside the cone: vertical"
+        );
+    }
+
+    /// Over a flat seabed the reference settles at seabed - altitude_ref
+    /// with its rate and acceleration within their bounds.
+    #[test]
+    fn flat_seabed_reference_settles_within_its_bounds() {
+        let p = GuidanceParams::DEFAULT;
+        let mut g = Guidance::new(p, 0.0).unwrap();
+        let h = 0.01;
+        let mut z = 0.0;
+        for _ in 0..6000 {
+            let a = 25.0 - z;
+            let f = a / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+            g.step(h, &level(a, f, z));
+            let o = g.output();
+            assert!(o.z_ref_dot.abs() <= p.rate_max + 1e-12);
+            assert!(o.z_ref_ddot.abs() <= p.accel_max + 1e-9);
+            z = o.z_ref; // a vehicle that follows the reference exactly
+        }
+        let o = g.output();
+        assert!((o.z_ref - 20.0).abs() < 1e-6, "{o:?}");
+        assert!((o.seabed_depth - 25.0).abs() < 1e-9 && o.seabed_slope.abs() < 1e-9);
+        assert_eq!(g.mode(), GuidanceMode::Following);
+    }
+
+    /// A 10 deg slope rising ahead: the slope is estimated from the two
+    /// beams and fed forward, so the reference follows the ramp at the
+    /// altitude with no lag.
+    #[test]
+    fn a_ramp_is_followed_without_lag() {
+        let p = GuidanceParams::DEFAULT;
+        let t = 10f64.to_radians().tan();
+        let seabed = |x: f64| 25.0 - t * x;
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let (h, u) = (0.01, 2.0);
+        let mut z = 20.0;
+        let n = 3000;
+        for k in 0..n {
+            let x = u * k as f64 * h;
+            // The first return from the plane: the direction in the cone
+            // closest to its normal (at atan t), at the perpendicular
+            // distance over the cosine of the angle between them.
+            let range = |beam: &BeamGeometry| {
+                let a = t.atan();
+                let seen = a.clamp(beam.angle - beam.half_width, beam.angle + beam.half_width);
+                (seabed(x) - z) * a.cos() / (seen - a).cos()
+            };
+            let inp = GuidanceInputs {
+                down: (range(&p.beams[0]), true),
+                forward: (range(&p.beams[1]), true),
+                z,
+                theta: 0.0,
+                u,
+            };
+            g.step(h, &inp);
+            z = g.output().z_ref;
+        }
+        let x = u * n as f64 * h;
+        let o = g.output();
+        assert!((o.seabed_slope - 10f64.to_radians()).abs() < 1e-3, "{o:?}");
+        assert!(
+            (seabed(x) - o.z_ref - 5.0).abs() < 0.05,
+            "altitude {}",
+            seabed(x) - o.z_ref
+        );
+    }
+
+    /// An isolated spike is rejected; a lasting change (a step of the
+    /// seabed) is accepted after gate_time.
+    #[test]
+    fn gating_rejects_spikes_and_accepts_steps() {
+        let p = GuidanceParams::DEFAULT;
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let f = |a: f64| a / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+        for _ in 0..100 {
+            g.step(0.01, &level(5.0, f(5.0), 20.0));
+        }
+        for _ in 0..10 {
+            g.step(0.01, &level(8.0, f(5.0), 20.0)); // a 0.1 s spike of +3 m
+        }
+        assert!((g.output().seabed_depth - 25.0).abs() < 1e-9);
+        for _ in 0..100 {
+            g.step(0.01, &level(2.0, f(2.0), 20.0)); // the seabed 3 m higher
+        }
+        assert!(
+            (g.output().seabed_depth - 22.0).abs() < 0.01,
+            "{:?}",
+            g.output()
+        );
+    }
+
+    /// Echo lost: hold, then after the timeout climb to the safe depth.
+    #[test]
+    fn lost_echo_holds_then_climbs() {
+        let p = GuidanceParams::DEFAULT;
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let f = 5.0 / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+        for _ in 0..100 {
+            g.step(0.01, &level(5.0, f, 20.0));
+        }
+        let none = GuidanceInputs {
+            down: (0.0, false),
+            forward: (0.0, false),
+            ..level(0.0, 0.0, 20.0)
+        };
+        for _ in 0..500 {
+            g.step(0.01, &none);
+        }
+        assert_eq!(g.mode(), GuidanceMode::Holding);
+        assert!((g.output().z_ref - 20.0).abs() < 1e-6);
+        for _ in 0..6000 {
+            g.step(0.01, &none);
+        }
+        assert_eq!(g.mode(), GuidanceMode::Climbing);
+        assert!(
+            (g.output().z_ref - p.depth_safe).abs() < 0.01,
+            "{:?}",
+            g.output()
+        );
+        // an altimeter that reports 0 or its maximum for no echo, flags on
+        let zero = GuidanceInputs {
+            down: (0.0, true),
+            forward: (50.0, true),
+            ..none
+        };
+        g.step(0.01, &zero);
+        assert_eq!(g.mode(), GuidanceMode::Climbing);
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let mut p = GuidanceParams::DEFAULT;
+        p.altitude_min = 6.0;
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("altitude_min = 6")
+        );
+        let mut p = GuidanceParams::DEFAULT;
+        p.rate_max = 0.0;
+        assert!(p.validate().unwrap_err().to_string().contains("rate_max"));
+    }
+}

@@ -6,7 +6,8 @@
 # fmpy-based master and write CSV and PNG plots to out/, then run the
 # 1000-draw Monte-Carlo campaign on a local Dask cluster with the paper's
 # exact measurements (out/campaign/), with the realistic devices
-# (out/campaign-realistic/) and with the AHRS too (out/campaign-ahrs/).
+# (out/campaign-realistic/) and with the AHRS too (out/campaign-ahrs/), and
+# the six-FMU bottom follower over 200 random seabeds (out/seabed-campaign/).
 # Extra arguments are passed to `python -m auvsim run` (e.g. scenario names).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -20,3 +21,4 @@ PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-
     --realistic --out out/campaign-realistic
 PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress \
     --realistic --ahrs --out out/campaign-ahrs
+PYTHONPATH=python .venv/bin/python -m auvsim seabed-campaign --runs 200 --seed 1 --no-progress

@@ -148,7 +148,31 @@ def main(argv=None):
                         "e.g. --set model_uncertainty=0.07")
     c.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     c.add_argument("--out", type=Path, default=ROOT / "out" / "campaign", help="output folder")
+    sb = sub.add_parser("seabed-campaign",
+                        help="Monte-Carlo campaign of the six-FMU bottom follower over random "
+                             "fractal seabeds (slopes up to 15 deg) with the robustness "
+                             "campaign's plant and disturbance draws, on Dask")
+    sb.add_argument("--runs", type=int, default=200, help="number of draws (default 200)")
+    sb.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
+    sb.add_argument("--scheduler", help="address of an existing Dask scheduler (the workers "
+                                        "must see --out, where the seabed files are written)")
+    sb.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    sb.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sb.add_argument("--dist", type=Path, default=ROOT / "dist",
+                    help="folder with the .fmu files")
+    sb.add_argument("--out", type=Path, default=ROOT / "out" / "seabed-campaign",
+                    help="output folder")
     args = ap.parse_args(argv)
+    if args.cmd == "seabed-campaign":
+        from . import seabed_campaign as sc
+        runs, results, wall = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
+                                              args.workers, args.scheduler,
+                                              progress=not args.no_progress)
+        s = sc.write_report(runs, results, args.out, wall,
+                            args.scheduler or args.workers or os.cpu_count())
+        print((args.out / "summary.md").read_text())
+        print(f"written to {args.out}")
+        return 0 if s["failed"] == 0 else 1
     if args.cmd == "baselines":
         from . import baselines
         results = baselines.run_table(args.dist, args.seeds, args.robust_seeds, args.workers)

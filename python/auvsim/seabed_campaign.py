@@ -1,0 +1,209 @@
+"""Monte-Carlo campaign of the six-FMU bottom follower over random seabeds
+(issue #14), on Dask.
+
+* Draws: run ``i`` takes the plant parameters, the disturbances and the
+  sensor seed of run ``i`` of the robustness campaign (``campaign.draw`` in
+  realistic mode: every Table 1 parameter x U(0.8, 1.2), buoyancy +/-1 %,
+  disturbances up to twice the paper's), and a seabed of its own from
+  ``default_rng(SeedSequence([seed, 14, i]))``: a fractal profile (spectral
+  synthesis, amplitude spectrum ~ k^-(H + 1/2) with Hurst exponent H = 0.7,
+  wavelengths 8-400 m) of 3 m RMS around 25 m, its slope limited to 15 deg
+  (the gradient clipped and integrated again), flat for the first 60 m
+  (where the vehicle dives from the surface), as a CSV file of points every
+  0.5 m that AuvSonar reads (``seabed_profile = 5``); the sonar's seed is
+  ``i + 1``.
+* Runs: each draw is one Dask task running the six FMUs through the
+  project's fmpy master (``scenarios._bottom``, 10 ms, 120 s).
+* Metrics: the closest approach to the seabed after 5 s (the true
+  altitude), the altitude error after 45 s (RMS, max, 99th percentile over
+  the run), funnel breaches, the largest guidance mode.
+* Report (``--out``): runs.csv, seabeds/ (the CSV of every draw, so a run
+  can be replayed), summary.md with the fraction of runs that never came
+  closer than 1 m and the altitude-error distribution, histograms.png.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .campaign import draw
+
+#: Per-run metrics, in CSV order.
+METRICS = ["closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "breaches", "mode_max",
+           "slope_max_deg"]
+
+SLOPE_MAX = math.radians(15.0)
+X0, X1, DX = -50.0, 400.0, 0.5
+
+
+def fractal_seabed(rng, depth=25.0, rms=3.0, hurst=0.7, flat_until=60.0):
+    """Points ``(x, depth)`` of a random seabed (module docstring)."""
+    x = np.arange(X0, X1 + DX / 2, DX)
+    n = len(x)
+    k = np.fft.rfftfreq(n, DX)  # cycles per metre
+    amp = np.zeros_like(k)
+    band = (k >= 1.0 / 400.0) & (k <= 1.0 / 8.0)
+    amp[band] = k[band] ** -(hurst + 0.5)
+    spectrum = amp * np.exp(2j * np.pi * rng.uniform(size=len(k)))
+    h = np.fft.irfft(spectrum, n)
+    h *= rms / max(h.std(), 1e-12)
+    # Slope limit: clip the gradient, integrate again, re-centre.
+    grad = np.clip(np.diff(h) / DX, -math.tan(SLOPE_MAX), math.tan(SLOPE_MAX))
+    h = np.concatenate([[0.0], np.cumsum(grad) * DX])
+    h -= h.mean()
+    # Flat where the vehicle dives, joined by the slope-limited profile.
+    start = np.searchsorted(x, flat_until)
+    h = h - h[start]
+    h[:start] = 0.0
+    return np.column_stack([x, depth - h])
+
+
+def draws(n: int, seed: int) -> list[dict]:
+    """The ``n`` runs: the robustness campaign's realistic draws plus a
+    seabed seed each."""
+    runs = draw(n, seed, duration=120.0, realistic=True)
+    for r in runs:
+        r["seabed_seed"] = [seed, 14, r["index"]]
+    return runs
+
+
+def write_seabed(run: dict, directory: Path) -> Path:
+    rng = np.random.default_rng(np.random.SeedSequence(run["seabed_seed"]))
+    pts = fractal_seabed(rng)
+    path = directory / f"seabed-{run['index']:04d}.csv"
+    lines = ["# random seabed of the issue #14 campaign: "
+             f"SeedSequence({run['seabed_seed']}), module auvsim.seabed_campaign", "x, depth"]
+    lines += [f"{float(x)!r}, {float(d)!r}" for x, d in pts]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def run_one(run: dict, dist: str, seabeds: str) -> dict:
+    """One draw through the six FMUs (a Dask task)."""
+    from .scenarios import _bottom
+    file = write_seabed(run, Path(seabeds))
+    z_h, m_p = run["z_h"], run["m_p"]
+    system = _bottom({"seabed_profile": 5, "seabed_file": str(file), "seed": run["index"] + 1},
+                     controller=None)(Path(dist))
+    system.start_values["plant"].update(run["plant"])
+    system.start_values["sensor"]["seed"] = run["sensor_seed"]
+    system.signals["plant"] = {"Z_H": lambda t: z_h[0] * math.sin(t + z_h[1]),
+                               "M_P": lambda t: m_p[0] * math.cos(1.5 * t + m_p[1])}
+    try:
+        d = system.run(run["duration"], 0.01)
+    except Exception as e:  # a failed run is a result: reported, not hidden
+        return {"index": run["index"], "failed": " | ".join(str(e).split("\n"))}
+    t, a = d["time"], d["sonar.altitude_true"]
+    err = a[t >= 45.0] - 5.0
+    pts = np.loadtxt(file, delimiter=",", comments="#", skiprows=2)
+    slope = np.degrees(np.arctan(np.abs(np.diff(pts[:, 1]) / np.diff(pts[:, 0]))).max())
+    return {"index": run["index"], "failed": None,
+            "closest_m": float(a[t >= 5.0].min()),
+            "alt_rms_m": float(np.sqrt(np.mean(err ** 2))),
+            "alt_max_m": float(np.abs(err).max()),
+            "alt_p99_m": float(np.percentile(np.abs(err), 99)),
+            "breaches": int(d["controller.funnel_breaches"][-1]),
+            "mode_max": int(d["guidance.mode"][t >= 1.0].max()),
+            "slope_max_deg": float(slope)}
+
+
+def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
+                 scheduler: str | None = None, progress: bool = True):
+    """Run on Dask (a local cluster, one worker process per core, unless a
+    scheduler address is given: the seabed files are written to ``out``,
+    which the workers must see)."""
+    from dask.distributed import Client, LocalCluster
+    runs = draws(n, seed)
+    seabeds = out / "seabeds"
+    seabeds.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futures = client.map(run_one, runs, dist=str(dist.resolve()),
+                             seabeds=str(seabeds.resolve()), pure=False)
+        if progress:
+            from dask.distributed import progress as bar
+            bar(futures)
+            print()
+        results = client.gather(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - t0
+    results.sort(key=lambda r: r["index"])
+    return runs, results, wall
+
+
+def summary(results: list[dict]) -> dict:
+    ok = [r for r in results if r.get("failed") is None]
+    n = len(results)
+    arr = {m: np.array([r[m] for r in ok], dtype=float) for m in METRICS}
+    s = {"runs": n, "failed": n - len(ok)}
+    if ok:
+        s.update({
+            "never_closer_than_1m_fraction": float(np.mean(arr["closest_m"] >= 1.0)),
+            "never_closer_than_2m_fraction": float(np.mean(arr["closest_m"] >= 2.0)),
+            "no_breach_fraction": float(np.mean(arr["breaches"] == 0)),
+            "climbed_fraction": float(np.mean(arr["mode_max"] == 2)),
+        })
+        for m in ("closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "slope_max_deg"):
+            s[f"{m}_min"] = float(arr[m].min())
+            s[f"{m}_median"] = float(np.median(arr[m]))
+            s[f"{m}_p95"] = float(np.percentile(arr[m], 95))
+            s[f"{m}_max"] = float(arr[m].max())
+    return s
+
+
+def write_report(runs, results, out: Path, wall: float, workers) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    header = ["index", "seed", "sensor_seed", "z_h_amp", "m_p_amp", "failed", *METRICS]
+    lines = [",".join(header)]
+    for d, r in zip(runs, results):
+        row = [d["index"], d["seed"], d["sensor_seed"], d["z_h"][0], d["m_p"][0],
+               json.dumps(r.get("failed") or ""), *[r.get(m, "") for m in METRICS]]
+        lines.append(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
+    (out / "runs.csv").write_text("\n".join(lines) + "\n")
+    s = summary(results)
+    ok = [r for r in results if r.get("failed") is None]
+    worst = sorted(ok, key=lambda r: r["closest_m"])[:10]
+    md = ["# Bottom-following campaign over random seabeds", "",
+          f"{s['runs']} runs of 120 s, seed {runs[0]['seed'] if runs else '-'}, {workers} "
+          f"workers, {wall:.1f} s wall. Six FMUs, altitude_ref 5 m, fractal seabeds (slopes up "
+          "to 15 deg), the robustness campaign's plant and disturbance draws "
+          "(`python/auvsim/seabed_campaign.py`).", "", "| quantity | value |", "|---|---|"]
+    md += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
+           for k, v in s.items()]
+    md += ["", "Closest approaches (seabed files in `seabeds/`):", "",
+           "| index | closest [m] | altitude RMS after 45 s [m] | max [m] | steepest [deg] |",
+           "|---|---|---|---|---|"]
+    md += [f"| {r['index']} | {r['closest_m']:.2f} | {r['alt_rms_m']:.3f} | "
+           f"{r['alt_max_m']:.3f} | {r['slope_max_deg']:.1f} |" for r in worst]
+    (out / "summary.md").write_text("\n".join(md) + "\n")
+    if ok:
+        fig, ax = plt.subplots(1, 3, figsize=(12, 3.5))
+        for a, (m, label) in zip(ax, [("closest_m", "closest approach [m]"),
+                                      ("alt_rms_m", "altitude error RMS after 45 s [m]"),
+                                      ("alt_max_m", "max abs altitude error after 45 s [m]")]):
+            a.hist([r[m] for r in ok], bins=30)
+            a.set_xlabel(label)
+            a.set_ylabel("runs")
+            a.grid(True, alpha=0.3)
+        fig.suptitle(f"{len(ok)} runs over random seabeds")
+        fig.tight_layout()
+        fig.savefig(out / "histograms.png", dpi=110)
+        plt.close(fig)
+    return s

@@ -150,7 +150,8 @@ def test_default_experiment_carries_the_designed_step(exported):
     10 ms communication step it is designed for (issue #12)."""
     from fmpy import read_model_description
     paths = FMUS + [exported / "baseline" / "AuvBaseline.fmu",
-                    exported / "thirdparty" / "RemusVehicle.fmu"]
+                    exported / "thirdparty" / "RemusVehicle.fmu",
+                    exported / "thirdparty" / "EchoSounder.fmu"]
     for path in paths:
         d = read_model_description(str(path)).defaultExperiment
         assert d is not None and float(d.stepSize) == 0.01, path.name

@@ -105,3 +105,20 @@ def test_an_altimeter_without_flags_reporting_its_maximum_range(run):
     assert b["sonar.range_down"][(b["time"] > 61.0) & (b["time"] < 64.0)].min() == 50.0
     for col in ["plant.z", "guidance.z_ref", "guidance.mode"]:
         assert np.array_equal(a[col], b[col]), col
+
+
+def test_a_third_party_altimeter_with_its_own_names(plant_fmu, exported):
+    """EchoSounder, a PythonFMU altimeter with other names (``altitude_m``,
+    ``pos_down``, ...), one beam, no valid flag and 0 for no echo, mapped
+    onto AuvGuidance by a connection table (ALTIMETER_CONNECTIONS) in
+    AuvSonar's place, over a 10 deg ramp: the guidance estimates the slope
+    from the single beam along the path and follows it (AuvSonar, ideal
+    and unconnected, gives the true altitude)."""
+    sc = SCENARIOS["bottom-third-party-altimeter"]
+    system = sc.build(plant_fmu.parent)
+    system.fmus["altimeter"] = exported / "thirdparty" / "EchoSounder.fmu"
+    d = system.run(sc.stop_time, sc.step)
+    m = bottom_metrics(d, window_x=sc.window_x)
+    assert m["alt_min"] >= 3.5 and m["mode_max"] <= 1, m
+    assert m["win_max"] <= 0.5 and m["win_rms"] <= 0.25, m
+    assert abs(np.degrees(d["guidance.seabed_slope_hat"][-1]) - 10.0) < 1.0

@@ -102,11 +102,12 @@ def main(argv=None):
                                       "configuration and a container FMU (all from the same "
                                       "system description), the four-FMU vehicle as an SSP "
                                       "archive and an OSP-IS configuration, and build the "
-                                      "third-party PythonFMU plant")
+                                      "third-party PythonFMU plant and altimeter")
     e.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     e.add_argument("--out", type=Path, default=ROOT / "dist",
                    help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu, AuvVehicle.ssp, "
-                        "osp-vehicle/ and thirdparty/RemusVehicle.fmu are written")
+                        "osp-vehicle/, thirdparty/RemusVehicle.fmu and "
+                        "thirdparty/EchoSounder.fmu are written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")

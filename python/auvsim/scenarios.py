@@ -278,6 +278,33 @@ def _bottom(sonar=None, guidance=None, controller=None, flags=True):
     return build
 
 
+#: EchoSounder (python/thirdparty), a third-party single-beam altimeter with
+#: other names and conventions (no valid flag, 0 for no echo): mapped onto
+#: AuvGuidance by this connection table, the guidance without its forward
+#: beam. The rest of the six-FMU loop is as in BOTTOM_LOOP.
+ALTIMETER_CONNECTIONS = [
+    "plant.x -> altimeter.pos_north",
+    "plant.z -> altimeter.pos_down",
+    "plant.theta -> altimeter.pitch_rad",
+    "altimeter.altitude_m -> guidance.range_down",
+]
+ALTIMETER_PARAMETERS = {"ramp_start": 100.0, "ramp_slope_deg": 10.0}
+
+
+def _bottom_third_party(dist: Path) -> System:
+    """The six-FMU loop with EchoSounder feeding the guidance; AuvSonar stays
+    in the loop over the same seabed, ideal and unconnected, as the
+    independent truth (``sonar.altitude_true``) the metrics use."""
+    truth = {"ideal": True, "seabed_profile": 1, "seabed_x0": 100.0, "seabed_length": 1000.0,
+             "seabed_slope": 10.0 * DEG_RAD}
+    base = _bottom(truth, {"use_forward": False, "half_width_down": 0.0})(dist)
+    fmus = {"altimeter": dist / "thirdparty" / "EchoSounder.fmu", **base.fmus}
+    loop = ALTIMETER_CONNECTIONS + [c for c in BOTTOM_LOOP if not c.startswith("sonar.")]
+    start = {"altimeter": dict(ALTIMETER_PARAMETERS), **base.start_values}
+    record = {"altimeter": ["altitude_m"], **base.record}
+    return System(fmus, loop, ["altimeter", *base.order], start, base.signals, record)
+
+
 #: Seabeds of the bottom-following scenarios (AuvSonar start values).
 SEABED_RAMP_UP = {"seabed_profile": 1, "seabed_x0": 100.0, "seabed_length": 100.0,
                   "seabed_slope": 10.0 * DEG_RAD}
@@ -438,7 +465,8 @@ SCENARIOS: dict[str, Scenario] = {
                           controller=BASELINE_FMU),
                  ["speed", "depth", "controls"], closed_loop=True),
         *[Scenario(name, description, stop, build, BOTTOM_PLOTS, bottom=True,
-                   window_x=window if name.startswith("bottom-ramp") else None,
+                   window_x=window if name.startswith("bottom-ramp") or "third" in name
+                   else None,
                    window_t=window if "outage" in name or "no-echo" in name else None)
           for name, description, stop, build, window in [
               ("bottom-flat", "Six FMUs, bottom following at 5 m over a flat seabed at 25 m, "
@@ -471,6 +499,10 @@ SCENARIOS: dict[str, Scenario] = {
                _bottom({"seabed_profile": 5, "seabed_file": "ramp10.csv"}), None),
               ("bottom-file-builtin", "The built-in ramp that ramp10.csv describes", 90.0,
                _bottom(SEABED_RAMP_FILE), None),
+              ("bottom-third-party-altimeter", "Six FMUs with EchoSounder, a third-party "
+               "PythonFMU altimeter (one beam, other names, 0 for no echo) in AuvSonar's place, "
+               "mapped by a connection table, over a 10 deg ramp from x = 100 m", 110.0,
+               _bottom_third_party, (120.0, 200.0)),
               ("bottom-no-echo-max", "Flat seabed, 5 s outage, an altimeter without valid "
                "flags reporting range_max for no echo (equals bottom-outage-5s)", 90.0,
                _bottom({"outage_start": 60.0, "outage_duration": 5.0, "no_echo": 1},

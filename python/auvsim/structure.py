@@ -388,8 +388,10 @@ def _pythonfmu(script: Path, out: Path, extra: list[Path] = ()) -> Path:
 
 
 def build_third_party(out: Path) -> Path:
-    """Build the PythonFMU RemusVehicle into ``out``."""
+    """Build the PythonFMUs RemusVehicle (a plant) and EchoSounder (an
+    altimeter) into ``out``; returns the plant's path."""
     root = Path(__file__).resolve().parents[2] / "python"
+    _pythonfmu(root / "thirdparty" / "EchoSounder.py", out)
     return _pythonfmu(root / "thirdparty" / "RemusVehicle.py", out)
 
 

@@ -13,7 +13,9 @@
 //! 2. An estimator of the seabed depth under the vehicle `d` and its rise
 //!    per metre `g` (slope `atan g`): `d' = -g x'` between pings with
 //!    `x' = u cos theta`, corrected toward each measurement at the rates
-//!    `k_d`, `k_g`; the slope measured from the two beams' points. A
+//!    `k_d`, `k_g`; the slope measured from the two beams' points, or with
+//!    one beam from the innovation `e = d_m - d` along the path (`g' =
+//!    -k_d^2 e / (4 x')`, a critically damped observer in distance). A
 //!    measurement farther than `gate` from the prediction is rejected, unless
 //!    the rejections last `gate_time` (a real step of the seabed: the
 //!    estimate restarts there).
@@ -340,16 +342,18 @@ impl Guidance {
         self.estimate = match (predicted, accepted) {
             (None, Some(d)) => Some((d, 0.0)),
             (Some((d, g)), Some(dm)) => {
-                let d = d + (p.k_depth * h).min(1.0) * (dm - d);
+                let e = dm - d;
+                let gmax = p.slope_max.tan();
                 let g = match (down, forward) {
                     (Some(a), Some(b)) if b.ahead - a.ahead > 1.0 => {
                         let gm = (a.depth - b.depth) / (b.ahead - a.ahead);
-                        let gmax = p.slope_max.tan();
-                        (g + (p.k_slope * h).min(1.0) * (gm - g)).clamp(-gmax, gmax)
+                        g + (p.k_slope * h).min(1.0) * (gm - g)
                     }
-                    _ => g,
+                    // One beam: the slope from the depth's innovation along
+                    // the path (critically damped in distance).
+                    _ => g - p.k_depth * p.k_depth / (4.0 * x_dot.max(0.5)) * h * e,
                 };
-                Some((d, g))
+                Some((d + (p.k_depth * h).min(1.0) * e, g.clamp(-gmax, gmax)))
             }
             (estimate, None) => estimate,
         };

@@ -88,7 +88,14 @@ def export(dist: Path, out: Path):
                             VEHICLE_SSP_PARAMETER_SETS, 90.0, 0.01)
     vehicle_osp = write_osp(four, out / "osp-vehicle", VEHICLE_SSP_PARAMETER_SETS["realistic"],
                             0.01, 90.0)
-    return [ssp, osp, container, vehicle, baseline, vehicle_ssp, vehicle_osp]
+    from .scenarios import BOTTOM_SSP_PARAMETER_SETS, bottom_file_system
+    six = bottom_file_system(dist)
+    bottom_ssp = write_ssp(six, out / "AuvBottomFollower.ssp", "AuvBottomFollower",
+                           BOTTOM_SSP_PARAMETER_SETS, 90.0, 0.01)
+    bottom_osp = write_osp(six, out / "osp-bottom", BOTTOM_SSP_PARAMETER_SETS["flat"], 0.01,
+                           90.0)
+    return [ssp, osp, container, vehicle, baseline, vehicle_ssp, vehicle_osp, bottom_ssp,
+            bottom_osp]
 
 
 def main(argv=None):
@@ -106,8 +113,9 @@ def main(argv=None):
     e.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     e.add_argument("--out", type=Path, default=ROOT / "dist",
                    help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu, AuvVehicle.ssp, "
-                        "osp-vehicle/, thirdparty/RemusVehicle.fmu and "
-                        "thirdparty/EchoSounder.fmu are written")
+                        "osp-vehicle/, AuvBottomFollower.ssp, osp-bottom/, "
+                        "thirdparty/RemusVehicle.fmu and thirdparty/EchoSounder.fmu are "
+                        "written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")

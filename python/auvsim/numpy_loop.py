@@ -775,7 +775,7 @@ class Controller:
         self.layer_z = p["layer_sigma"] * std_s
         self.layer_u = p["layer_sigma"] * std_u
         self.shaper = (Shaper(p["z_rate_max"], p["shaper_bandwidth"], m.z)
-                       if p["shape_reference"] else None)
+                       if p["shape_reference"] and p["shaper_bandwidth"] > 0 else None)
         self.robust = p["reaching_law"] != 0
         self.armed = False
         self.zeta = 0.0          # integral correction [m]

@@ -556,6 +556,30 @@ VEHICLE_SSP_PARAMETER_SETS = {
                    "plant": {"u0": 1.0}, "sensor": _SENSOR_OFF},
 }
 
+#: The six-FMU bottom follower as files (dist/AuvBottomFollower.ssp,
+#: dist/osp-bottom/): the loop without the valid flags (AuvSonar reports 0
+#: for no echo, which the guidance reads as no echo), so that every
+#: connection and every parameter value is a Real; the controller tracks the
+#: guidance's reference as given through shaper_bandwidth = 0 (its Real way
+#: of saying shape_reference = false). ``flat``: the default seabed;
+#: ``outage``: no echo from 60 to 65 s.
+BOTTOM_SSP_PARAMETER_SETS = {
+    "flat": {"controller": {"u_ref": 2.0, "shaper_bandwidth": 0.0}, "plant": {"u0": 1.0},
+             "sonar": {"seabed_depth": 25.0}},
+    "outage": {"controller": {"u_ref": 2.0, "shaper_bandwidth": 0.0}, "plant": {"u0": 1.0},
+               "sonar": {"seabed_depth": 25.0, "outage_start": 60.0, "outage_duration": 5.0}},
+}
+
+
+def bottom_file_system(dist: Path) -> System:
+    """The system the bottom-follower files describe (no disturbances: SSP
+    1.0 has no signal sources)."""
+    system = _bottom(flags=False, controller={"shaper_bandwidth": 0.0})(dist)
+    system.start_values["controller"].pop("shape_reference")
+    system.signals.pop("plant")
+    return system
+
+
 #: What the container FMU (dist/AuvClosedLoop.fmu) exposes.
 CONTAINER_INPUTS = {"u_ref": "controller.u_ref", "z_ref": "controller.z_ref",
                     "plant_u0": "plant.u0", "plant_z0": "plant.z0"}

@@ -99,7 +99,8 @@ pub struct ControllerParams {
     /// A jump of `z_ref` larger than this re-arms the depth funnel [m]
     /// (only without reference shaping; a shaped reference is continuous).
     pub rearm_threshold_z: f64,
-    /// Shape the depth reference ([`ShaperParams`]); `false` to track
+    /// Shape the depth reference ([`ShaperParams`]); `false` (or a shaper
+    /// bandwidth of 0, the same said with a Real for SSP files) to track
     /// `z_ref` (with `z_ref_dot`, `z_ref_ddot`) as given.
     pub shape_reference: bool,
     /// The depth reference shaper, used when `shape_reference`.
@@ -579,7 +580,8 @@ impl Controller {
         };
         let depth_shape = floored(p.depth.funnel, std_y);
         let speed_shape = floored(p.speed.funnel, std_u);
-        let shaper = p.shape_reference.then(|| Shaper::new(p.shaper, m.z));
+        let shaping = p.shape_reference && p.shaper.omega > 0.0;
+        let shaper = shaping.then(|| Shaper::new(p.shaper, m.z));
         Ok(Controller {
             speed_funnel: Funnel::armed(speed_shape, t0, 0.0, p.arm_margin),
             depth_funnel: Funnel::armed(depth_shape, t0, 0.0, p.arm_margin),

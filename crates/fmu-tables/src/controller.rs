@@ -73,9 +73,9 @@ model_description::parameter_table! {
     real rearm_threshold_u [rearm_threshold_u] "A jump of u_ref larger than this re-arms the speed funnel" .unit("m/s").min(0.0);
     real rearm_threshold_z [rearm_threshold_z] "A jump of z_ref larger than this re-arms the depth funnel (without shaping)" .unit("m").min(0.0);
     // --- reference shaping ------------------------------------------------------
-    boolean shape_reference [shape_reference] "Shape z_ref by a slew-rate limit and a 3rd-order filter (false: track z_ref, z_ref_dot, z_ref_ddot as given)";
+    boolean shape_reference [shape_reference] "Shape z_ref by a slew-rate limit and a 3rd-order filter (false, or shaper_bandwidth = 0: track z_ref, z_ref_dot, z_ref_ddot as given)";
     real z_rate_max [shaper.rate_max] "Largest depth rate of the shaped reference" .unit("m/s").min(1e-6);
-    real shaper_bandwidth [shaper.omega] "Bandwidth of the 3rd-order reference filter (integrated with omega h <= 0.5 per substep)" .unit("1/s").range(1e-6, 1e3);
+    real shaper_bandwidth [shaper.omega] "Bandwidth of the 3rd-order reference filter (integrated with omega h <= 0.5 per substep); 0: no shaping, as shape_reference = false (for SSP files, which carry Real values only)" .unit("1/s").range(0.0, 1e3);
     // --- estimator: the sensors (AuvDepthSensor's names and defaults) ----------
     real sigma_z [estimator.channels[Sensor::Depth as usize].sigma] "Depth sensor: noise standard deviation per sample" .unit("m").range(0.0, 1e3);
     real resolution_z [estimator.channels[Sensor::Depth as usize].resolution] "Depth sensor: quantisation step (0: none)" .unit("m").range(0.0, 1e3);

@@ -149,32 +149,25 @@ pub const INFO: FmuInfo = FmuInfo::project(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Store, changed_everywhere, starts_match};
+    use crate::testing::{changed_everywhere, check_table};
 
     /// The table covers every field of `ControllerParams` but the vehicle
-    /// (which `vehicle-params` reads), each once: a parameter set with every
-    /// field changed, written through the table and read back into the
-    /// defaults, comes back whole. A field without a row, or a row bound to
-    /// another row's field, leaves a default behind and fails.
+    /// (which `vehicle-params` reads), each once, and its start values are
+    /// the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
         let changed = changed_everywhere(&ControllerParams::DEFAULT);
-        let mut store = Store::default();
-        write_params(&changed, &mut store);
-        let mut back = ControllerParams {
-            vehicle: changed.vehicle,
-            ..ControllerParams::DEFAULT
-        };
-        read_params(&store, &mut back);
-        assert_eq!(back, changed);
-        assert_eq!(store.len(), TAIL.len());
-    }
-
-    /// Each row's start value is the model's default.
-    #[test]
-    fn the_start_values_are_the_defaults() {
-        let mut store = Store::default();
-        write_params(&ControllerParams::DEFAULT, &mut store);
-        starts_match(VARIABLES, &store);
+        check_table(
+            &ControllerParams::DEFAULT,
+            &changed,
+            ControllerParams {
+                vehicle: changed.vehicle,
+                ..ControllerParams::DEFAULT
+            },
+            TAIL.len(),
+            write_params,
+            read_params,
+            VARIABLES,
+        );
     }
 }

@@ -80,25 +80,21 @@ pub const INFO: FmuInfo = FmuInfo::project(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Store, changed_everywhere, starts_match};
+    use crate::testing::{changed_everywhere, check_table};
 
-    /// Every field of `GuidanceParams` has its row, each its own.
+    /// Every field of `GuidanceParams` has its row, each its own, and the
+    /// start values are the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
         let changed = changed_everywhere(&D);
-        let mut store = Store::default();
-        write_params(&changed, &mut store);
-        let mut back = D;
-        read_params(&store, &mut back);
-        assert_eq!(back, changed);
-        assert_eq!(store.len(), PARAMS.len());
-    }
-
-    /// Each row's start value is the model's default.
-    #[test]
-    fn the_start_values_are_the_defaults() {
-        let mut store = Store::default();
-        write_params(&D, &mut store);
-        starts_match(VARIABLES, &store);
+        check_table(
+            &D,
+            &changed,
+            D,
+            PARAMS.len(),
+            write_params,
+            read_params,
+            VARIABLES,
+        );
     }
 }

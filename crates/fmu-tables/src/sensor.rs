@@ -103,25 +103,21 @@ pub const INFO: FmuInfo = FmuInfo::project(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Store, changed_everywhere, starts_match};
+    use crate::testing::{changed_everywhere, check_table};
 
-    /// Every field of `SensorSettings` has its row, each its own.
+    /// Every field of `SensorSettings` has its row, each its own, and the
+    /// start values are the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
         let changed = changed_everywhere(&DEFAULT_SETTINGS);
-        let mut store = Store::default();
-        write_params(&changed, &mut store);
-        let mut back = DEFAULT_SETTINGS;
-        read_params(&store, &mut back);
-        assert_eq!(back, changed);
-        assert_eq!(store.len(), PARAMS.len());
-    }
-
-    /// Each row's start value is the model's default.
-    #[test]
-    fn the_start_values_are_the_defaults() {
-        let mut store = Store::default();
-        write_params(&DEFAULT_SETTINGS, &mut store);
-        starts_match(VARIABLES, &store);
+        check_table(
+            &DEFAULT_SETTINGS,
+            &changed,
+            DEFAULT_SETTINGS,
+            PARAMS.len(),
+            write_params,
+            read_params,
+            VARIABLES,
+        );
     }
 }

@@ -3,6 +3,8 @@
 
 use std::collections::BTreeMap;
 
+use std::fmt::Debug;
+
 use model_description::{ValueSink, ValueSource, VarType, Variable, value_reference};
 use serde::{Serialize, de::DeserializeOwned};
 
@@ -102,4 +104,30 @@ pub fn starts_match(table: &[Variable], store: &Store) {
         checked += usize::from(same.is_some());
     }
     assert_eq!(checked, store.len());
+}
+
+/// The checks every parameter table gets. `changed` (every field different
+/// from the defaults) written through the table with `write` and read back
+/// with `read` into `fresh` (the defaults, or what the table does not
+/// cover) comes back whole, with one value per row (`rows`): a field
+/// without a row, or a row bound to another row's field, leaves a default
+/// behind and fails. And `default` written through the table gives each
+/// row's start value in `variables`.
+pub fn check_table<P: PartialEq + Debug>(
+    default: &P,
+    changed: &P,
+    mut fresh: P,
+    rows: usize,
+    write: impl Fn(&P, &mut Store),
+    read: impl Fn(&Store, &mut P),
+    variables: &[Variable],
+) {
+    let mut store = Store::default();
+    write(changed, &mut store);
+    read(&store, &mut fresh);
+    assert_eq!(&fresh, changed);
+    assert_eq!(store.len(), rows);
+    let mut store = Store::default();
+    write(default, &mut store);
+    starts_match(variables, &store);
 }

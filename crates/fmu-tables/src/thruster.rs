@@ -68,25 +68,21 @@ pub const INFO: FmuInfo = FmuInfo::project(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Store, changed_everywhere, starts_match};
+    use crate::testing::{changed_everywhere, check_table};
 
-    /// Every field of `ThrusterParams` has its row, each its own.
+    /// Every field of `ThrusterParams` has its row, each its own, and the
+    /// start values are the defaults, rpm x 60 (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
         let changed = changed_everywhere(&ThrusterParams::REMUS);
-        let mut store = Store::default();
-        write_params(&changed, &mut store);
-        let mut back = ThrusterParams::REMUS;
-        read_params(&store, &mut back);
-        assert_eq!(back, changed);
-        assert_eq!(store.len(), PARAMS.len());
-    }
-
-    /// Each row's start value is the model's default (rpm: x 60).
-    #[test]
-    fn the_start_values_are_the_defaults() {
-        let mut store = Store::default();
-        write_params(&ThrusterParams::REMUS, &mut store);
-        starts_match(VARIABLES, &store);
+        check_table(
+            &ThrusterParams::REMUS,
+            &changed,
+            ThrusterParams::REMUS,
+            PARAMS.len(),
+            write_params,
+            read_params,
+            VARIABLES,
+        );
     }
 }

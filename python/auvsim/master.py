@@ -171,6 +171,8 @@ class CoSimulation:
                             for c in connections]
         self.order = order or list(fmus)
         self.coupling = coupling
+        #: Output readers by (FMU, variable names), built on first use.
+        self._readers: dict[tuple, Callable[[], list[float]]] = {}
         for c in self.connections:
             for fmu, var in ((c.src, c.src_var), (c.dst, c.dst_var)):
                 if fmu not in fmus or var not in fmus[fmu].variables:
@@ -257,12 +259,11 @@ class CoSimulation:
         by_fmu: dict[str, list[str]] = {}
         for src, var in sources:
             by_fmu.setdefault(src, []).append(var)
-        cache = self.__dict__.setdefault("_readers", {})
         for src, names in by_fmu.items():
             key = (src, tuple(names))
-            if key not in cache:
-                cache[key] = self.fmus[src].reader(names)
-            for var, x in zip(names, cache[key]()):
+            if key not in self._readers:
+                self._readers[key] = self.fmus[src].reader(names)
+            for var, x in zip(names, self._readers[key]()):
                 latest[(src, var)] = x
 
     def close(self):

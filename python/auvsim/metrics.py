@@ -123,22 +123,29 @@ TABLE = [
 ]
 
 
-def markdown_table(rows: dict[str, dict]) -> str:
-    head = "| scenario | " + " | ".join(label for _, label, _ in TABLE) + " |"
-    sep = "|---" * (len(TABLE) + 1) + "|"
-    lines = [head, sep]
+def _table(rows: dict[str, dict], columns, missing: str, infinite: str) -> str:
+    """``rows`` (scenario -> metrics) as a Markdown table of ``columns``
+    ``(key, label, format)``; NaN or absent values print as ``missing``,
+    infinite ones as ``infinite``."""
+    head = "| scenario | " + " | ".join(label for _, label, _ in columns) + " |"
+    lines = [head, "|---" * (len(columns) + 1) + "|"]
     for name, m in rows.items():
         cells = []
-        for key, _, fmt in TABLE:
+        for key, _, fmt in columns:
             v = m.get(key)
             if v is None or (isinstance(v, float) and math.isnan(v)):
-                cells.append("n/a")
+                cells.append(missing)
             elif isinstance(v, float) and math.isinf(v):
-                cells.append("inf")
+                cells.append(infinite)
             else:
                 cells.append(fmt.format(v))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def markdown_table(rows: dict[str, dict]) -> str:
+    """The closed-loop metrics as a Markdown table."""
+    return _table(rows, TABLE, "n/a", "inf")
 
 
 def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10.0, tol=0.10):
@@ -196,17 +203,4 @@ BOTTOM_TABLE = [
 
 def bottom_table(rows: dict[str, dict]) -> str:
     """The bottom-following metrics as a Markdown table."""
-    head = "| scenario | " + " | ".join(label for _, label, _ in BOTTOM_TABLE) + " |"
-    lines = [head, "|---" * (len(BOTTOM_TABLE) + 1) + "|"]
-    for name, m in rows.items():
-        cells = []
-        for key, _, fmt in BOTTOM_TABLE:
-            v = m.get(key)
-            if v is None or (isinstance(v, float) and math.isnan(v)):
-                cells.append("-")
-            elif isinstance(v, float) and math.isinf(v):
-                cells.append("never")
-            else:
-                cells.append(fmt.format(v))
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return _table(rows, BOTTOM_TABLE, "-", "never")

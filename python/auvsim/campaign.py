@@ -94,20 +94,15 @@ def check_binary(binary: Path = BINARY) -> Path:
     return binary
 
 
-def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
-                 scheduler: str | None = None, workers: int | None = None,
-                 chunk: int = 25, progress: bool = True, realistic: bool = False,
-                 ahrs: bool = False,
-                 controller: dict | None = None) -> tuple[list[dict], list[dict], dict]:
-    """Run a campaign on Dask; returns (draws, results sorted by index,
-    timing): ``timing`` holds ``wall_s`` (everything, cluster start and close
-    included), ``startup_s`` (until the client is connected) and
-    ``compute_s`` (from submitting the chunks to having every result: the
-    part that parallelises)."""
+def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, progress: bool,
+                **kwargs) -> tuple[list, dict]:
+    """``[fn(item, **kwargs) for item in items]`` as Dask tasks, on the
+    scheduler at ``scheduler`` or a local cluster of ``workers`` processes
+    (default one per core); returns the results in order and the timing:
+    ``wall_s`` (everything, cluster start and close included), ``startup_s``
+    (until the client is connected) and ``compute_s`` (from submitting the
+    tasks to having every result: the part that parallelises)."""
     from dask.distributed import Client, LocalCluster
-    binary = str(check_binary())
-    runs = draw(n, seed, duration, realistic, ahrs, controller)
-    chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
     t0 = time.perf_counter()
     if scheduler:
         client, cluster = Client(scheduler), None
@@ -117,19 +112,34 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
         client = Client(cluster)
     t_ready = time.perf_counter()
     try:
-        futures = client.map(run_chunk, chunks, dist=str(dist), binary=binary, pure=False)
+        futures = client.map(fn, items, pure=False, **kwargs)
         if progress:
             from dask.distributed import progress as bar
             bar(futures)
             print()
-        results = [r for part in client.gather(futures) for r in part]
+        results = client.gather(futures)
         t_done = time.perf_counter()
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    timing = {"wall_s": time.perf_counter() - t0, "startup_s": t_ready - t0,
-              "compute_s": t_done - t_ready}
+    return results, {"wall_s": time.perf_counter() - t0, "startup_s": t_ready - t0,
+                     "compute_s": t_done - t_ready}
+
+
+def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
+                 scheduler: str | None = None, workers: int | None = None,
+                 chunk: int = 25, progress: bool = True, realistic: bool = False,
+                 ahrs: bool = False,
+                 controller: dict | None = None) -> tuple[list[dict], list[dict], dict]:
+    """Run a campaign on Dask; returns (draws, results sorted by index,
+    timing) with the timing of :func:`map_on_dask`."""
+    binary = str(check_binary())
+    runs = draw(n, seed, duration, realistic, ahrs, controller)
+    chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
+    parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress,
+                                dist=str(dist), binary=binary)
+    results = [r for part in parts for r in part]
     results.sort(key=lambda r: r["index"])
     return runs, results, timing
 

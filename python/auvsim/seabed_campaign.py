@@ -26,13 +26,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import time
 from pathlib import Path
 
 import numpy as np
 
-from .campaign import draw
+from .campaign import draw, map_on_dask
 
 #: Per-run metrics, in CSV order.
 METRICS = ["closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "breaches", "mode_max",
@@ -118,32 +116,13 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given: the seabed files are written to ``out``,
     which the workers must see)."""
-    from dask.distributed import Client, LocalCluster
     runs = draws(n, seed)
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None)
-        client = Client(cluster)
-    try:
-        futures = client.map(run_one, runs, dist=str(dist.resolve()),
-                             seabeds=str(seabeds.resolve()), pure=False)
-        if progress:
-            from dask.distributed import progress as bar
-            bar(futures)
-            print()
-        results = client.gather(futures)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    wall = time.perf_counter() - t0
+    results, timing = map_on_dask(run_one, runs, scheduler, workers, progress,
+                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()))
     results.sort(key=lambda r: r["index"])
-    return runs, results, wall
+    return runs, results, timing["wall_s"]
 
 
 def summary(results: list[dict]) -> dict:

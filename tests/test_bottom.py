@@ -33,15 +33,31 @@ def metrics(run, name):
 
 
 def test_flat_seabed_settles_and_holds_the_altitude(run):
-    """Flat seabed at 25 m: within 10 cm of 5 m by 45 s, no funnel breach.
-    The last-10-s bound of the issue (5 cm) holds with the AHRS-using
-    controller; the depth-only default reaches about 5.2 cm (its own depth
-    tracking error with the realistic sensor, docs/guidance.md)."""
+    """Flat seabed at 25 m: within 10 cm of 5 m by 45 s, max |altitude - 5|
+    over the last 10 s <= 5 cm, no funnel breach; with the AHRS-using
+    controller too."""
     m = metrics(run, "bottom-flat")
     assert m["settle_10cm"] <= 45.0 and m["breaches"] == 0, m
-    assert m["alt_err_last"] <= 0.07, m
+    assert m["alt_err_last"] <= 0.05, m
     a = metrics(run, "bottom-flat-ahrs")
     assert a["settle_10cm"] <= 45.0 and a["alt_err_last"] <= 0.05, a
+
+
+def test_flat_seabed_bound_holds_on_every_seed(plant_fmu):
+    """The flat-seabed bound is not one lucky noise sequence: with the depth
+    sensor's and the sonar's seeds 1-10 (the same seed for both) the
+    depth-only default keeps max |altitude - 5| over the last 10 s <= 5 cm
+    in every run, within 10 cm by 45 s and with no breach."""
+    sc = SCENARIOS["bottom-flat"]
+    worst = []
+    for seed in range(1, 11):
+        system = sc.build(plant_fmu.parent)
+        system.start_values["sonar"]["seed"] = seed
+        system.start_values["sensor"]["seed"] = seed
+        m = bottom_metrics(system.run(sc.stop_time, sc.step))
+        assert m["settle_10cm"] <= 45.0 and m["breaches"] == 0, (seed, m)
+        worst.append(m["alt_err_last"])
+    assert max(worst) <= 0.05, worst
 
 
 @pytest.mark.parametrize("name", ["bottom-ramp-up", "bottom-ramp-down"])

@@ -59,6 +59,11 @@ pub struct GuidanceParams {
     /// Use the forward beam for preview (the target also clears the seabed
     /// ahead) and for the slope.
     pub use_forward: bool,
+    /// The preview acts only when the seabed ahead rises more than this
+    /// above the estimated plane [m]: a few standard deviations of the
+    /// forward beam's noise, so that the noise of single pings (the
+    /// minimum of a noisy sample is biased up) does not move the target.
+    pub preview_margin: f64,
     /// Ranges at or below this are no echo (an altimeter reporting 0) [m].
     pub range_valid_min: f64,
     /// Ranges at or above this are no echo (one reporting its maximum) [m].
@@ -71,8 +76,12 @@ pub struct GuidanceParams {
     pub dropout_timeout: f64,
     /// Correction rate of the seabed depth estimate [1/s].
     pub k_depth: f64,
-    /// Correction rate of the slope estimate [1/s].
+    /// Correction rate of the slope estimate from both beams [1/s].
     pub k_slope: f64,
+    /// Bandwidth of the one-beam observer of depth and slope along the
+    /// path (no forward echo, or a single-beam altimeter) [1/s]: its depth
+    /// correction rate, the slope's following from the innovation.
+    pub k_path: f64,
     /// Largest slope the estimate takes [rad].
     pub slope_max: f64,
 }
@@ -100,13 +109,15 @@ impl GuidanceParams {
             },
         ],
         use_forward: true,
+        preview_margin: 0.1,
         range_valid_min: 0.01,
         range_valid_max: 50.0,
         gate: 1.0,
         gate_time: 0.5,
         dropout_timeout: 10.0,
-        k_depth: 2.0,
+        k_depth: 1.0,
         k_slope: 0.5,
+        k_path: 2.0,
         slope_max: std::f64::consts::FRAC_PI_6,
     };
 
@@ -120,6 +131,7 @@ impl GuidanceParams {
             ("gate", self.gate),
             ("dropout_timeout", self.dropout_timeout),
             ("k_depth", self.k_depth),
+            ("k_path", self.k_path),
             ("range_valid_max", self.range_valid_max),
         ];
         for (name, value) in positive {
@@ -130,6 +142,7 @@ impl GuidanceParams {
         for (name, value) in [
             ("altitude_min", self.altitude_min),
             ("gate_time", self.gate_time),
+            ("preview_margin", self.preview_margin),
             ("k_slope", self.k_slope),
             ("range_valid_min", self.range_valid_min),
             ("slope_max", self.slope_max),
@@ -267,6 +280,11 @@ pub fn seabed_point(beam: &BeamGeometry, r: f64, z: f64, theta: f64, g: f64) -> 
     }
 }
 
+/// A forward point off the predicted plane on this many consecutive pings
+/// is real, not a multipath spike (spikes are single pings: at 5 % of the
+/// pings, two in a row off the same plane are one ping in 400).
+pub const FORWARD_CONFIRM_PINGS: u32 = 2;
+
 /// The follower's state.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Guidance {
@@ -278,6 +296,10 @@ pub struct Guidance {
     since_echo: f64,
     /// How long the measurements have been rejected [s].
     rejected_for: f64,
+    /// Consecutive forward pings off the predicted plane, and the last
+    /// forward range (a new ping is a new value).
+    forward_off: u32,
+    forward_range: Option<f64>,
     mode: GuidanceMode,
     out: GuidanceOutput,
 }
@@ -291,6 +313,8 @@ impl Guidance {
             estimate: None,
             since_echo: 0.0,
             rejected_for: 0.0,
+            forward_off: 0,
+            forward_range: None,
             mode: GuidanceMode::Holding,
             out: GuidanceOutput {
                 z_ref: z,
@@ -332,7 +356,8 @@ impl Guidance {
         let g_now = predicted.map_or(0.0, |(_, g)| g);
         let down = self.point(0, inp.down, inp, g_now);
         let forward = if p.use_forward {
-            self.point(1, inp.forward, inp, g_now)
+            let seen = self.point(1, inp.forward, inp, g_now);
+            self.gate_forward(seen, inp.forward.0, predicted)
         } else {
             None
         };
@@ -344,16 +369,19 @@ impl Guidance {
             (Some((d, g)), Some(dm)) => {
                 let e = dm - d;
                 let gmax = p.slope_max.tan();
-                let g = match (down, forward) {
+                let (g, k) = match (down, forward) {
                     (Some(a), Some(b)) if b.ahead - a.ahead > 1.0 => {
                         let gm = (a.depth - b.depth) / (b.ahead - a.ahead);
-                        g + (p.k_slope * h).min(1.0) * (gm - g)
+                        (g + (p.k_slope * h).min(1.0) * (gm - g), p.k_depth)
                     }
                     // One beam: the slope from the depth's innovation along
                     // the path (critically damped in distance).
-                    _ => g - p.k_depth * p.k_depth / (4.0 * x_dot.max(0.5)) * h * e,
+                    _ => (
+                        g - p.k_path * p.k_path / (4.0 * x_dot.max(0.5)) * h * e,
+                        p.k_path,
+                    ),
                 };
-                Some((d + (p.k_depth * h).min(1.0) * e, g.clamp(-gmax, gmax)))
+                Some((d + (k * h).min(1.0) * e, g.clamp(-gmax, gmax)))
             }
             (estimate, None) => estimate,
         };
@@ -406,6 +434,33 @@ impl Guidance {
         (None, false)
     }
 
+    /// The forward beam's point for the slope and the preview (item 2): a
+    /// point off the predicted plane by more than `gate` is taken for a
+    /// multipath spike on its first ping and for real (rough seabed, an
+    /// obstacle ahead) from the [`FORWARD_CONFIRM_PINGS`]th consecutive
+    /// ping off the plane; a ping is a change of the range (the input is
+    /// held between pings).
+    fn gate_forward(
+        &mut self,
+        forward: Option<SeabedPoint>,
+        range: f64,
+        predicted: Option<(f64, f64)>,
+    ) -> Option<SeabedPoint> {
+        let (Some(pt), Some((d, g))) = (forward, predicted) else {
+            self.forward_off = 0;
+            return forward;
+        };
+        if (pt.depth + g * pt.ahead - d).abs() <= self.p.gate {
+            self.forward_off = 0;
+            return Some(pt);
+        }
+        if self.forward_range != Some(range) {
+            self.forward_off = self.forward_off.saturating_add(1);
+        }
+        self.forward_range = Some(range);
+        (self.forward_off >= FORWARD_CONFIRM_PINGS).then_some(pt)
+    }
+
     /// The target depth and rate (item 3).
     fn target(&self, forward: Option<SeabedPoint>, x_dot: f64) -> (f64, f64) {
         let p = &self.p;
@@ -417,7 +472,7 @@ impl Guidance {
                     // plane it is `d`; an obstacle rising above the slope
                     // makes the target climb before the vehicle is over it.
                     r = r
-                        .min(ahead.depth + g * ahead.ahead - p.altitude_ref)
+                        .min(ahead.depth + g * ahead.ahead - p.altitude_ref + p.preview_margin)
                         .min(ahead.depth - p.altitude_min);
                 }
                 (r, -g * x_dot)
@@ -561,6 +616,81 @@ mod tests {
             "{:?}",
             g.output()
         );
+    }
+
+    /// A multipath spike on the forward beam (a return 1.5 m short for one
+    /// ping) moves neither the slope estimate nor the target: the forward
+    /// point is gated as the downward one is.
+    #[test]
+    fn forward_spikes_move_neither_slope_nor_target() {
+        let p = GuidanceParams::DEFAULT;
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let f = |a: f64| a / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+        for _ in 0..3000 {
+            g.step(0.01, &level(5.0, f(5.0), 20.0));
+        }
+        let before = g.output();
+        assert!((before.z_ref - 20.0).abs() < 1e-6, "{before:?}");
+        for _ in 0..10 {
+            g.step(0.01, &level(5.0, f(5.0) - 1.5, 20.0));
+        }
+        let after = g.output();
+        assert_eq!(after.seabed_slope, before.seabed_slope, "{after:?}");
+        assert!((after.z_ref - before.z_ref).abs() < 1e-9, "{after:?}");
+    }
+
+    /// An obstacle ahead that lasts (the forward beam 3 m short from now
+    /// on, the range changing from ping to ping) is real from its second
+    /// ping: the target climbs before the vehicle is over it.
+    #[test]
+    fn a_lasting_obstacle_ahead_is_previewed_from_its_second_ping() {
+        let p = GuidanceParams::DEFAULT;
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let f = |a: f64| a / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+        for _ in 0..3000 {
+            g.step(0.01, &level(5.0, f(5.0), 20.0));
+        }
+        for _ in 0..10 {
+            g.step(0.01, &level(5.0, f(2.0), 20.0)); // first ping: a spike?
+        }
+        assert!((g.output().z_ref - 20.0).abs() < 1e-6, "{:?}", g.output());
+        for _ in 0..10 {
+            g.step(0.01, &level(5.0, f(2.0) + 0.01, 20.0)); // second ping
+        }
+        assert!(g.output().z_ref_dot < 0.0, "{:?}", g.output());
+    }
+
+    /// One beam (`use_forward = false`, as a single-beam altimeter): the
+    /// slope comes from the depth's innovation along the path, with the
+    /// observer's bandwidth `k_path`.
+    #[test]
+    fn one_beam_follows_a_ramp_with_its_own_bandwidth() {
+        let p = GuidanceParams {
+            use_forward: false,
+            ..GuidanceParams::DEFAULT
+        };
+        let t = 10f64.to_radians().tan();
+        let mut g = Guidance::new(p, 20.0).unwrap();
+        let (h, u) = (0.01, 2.0);
+        let mut z = 20.0;
+        for k in 0..4000 {
+            let x = u * k as f64 * h;
+            let a = t.atan();
+            let range = (25.0 - t * x - z) * a.cos() / (a - p.beams[0].half_width).cos();
+            g.step(
+                h,
+                &GuidanceInputs {
+                    down: (range, true),
+                    forward: (0.0, false),
+                    z,
+                    theta: 0.0,
+                    u,
+                },
+            );
+            z = g.output().z_ref;
+        }
+        let o = g.output();
+        assert!((o.seabed_slope - 10f64.to_radians()).abs() < 1e-3, "{o:?}");
     }
 
     /// Echo lost: hold, then after the timeout climb to the safe depth.

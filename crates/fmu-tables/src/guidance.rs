@@ -47,14 +47,16 @@ model_description::parameter_table! {
     real angle_forward [beams[1].angle] "Forward beam: tilt from the body's z axis toward its x axis" .unit("rad").display("deg").range(-1.5, 1.5);
     real half_width_forward [beams[1].half_width] "Forward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
     boolean use_forward [use_forward] "Use the forward beam: preview (the target also clears the seabed ahead) and slope";
+    real preview_margin [preview_margin] "The preview acts only when the seabed ahead rises more than this above the estimated plane (about 3 standard deviations of the forward beam's noise)" .unit("m").range(0.0, 1e3);
     real range_valid_min [range_valid_min] "Ranges at or below this are no echo (an altimeter that reports 0)" .unit("m").range(0.0, 1e4);
     real range_valid_max [range_valid_max] "Ranges at or above this are no echo (one that reports its maximum range)" .unit("m").range(1e-3, 1e5);
     // --- the seabed estimate -------------------------------------------------------------
     real gate [gate] "A measurement farther than this from the prediction is rejected (multipath)" .unit("m").range(1e-3, 1e3);
     real gate_time [gate_time] "Rejections lasting this long are a real change of the seabed: accepted" .unit("s").range(0.0, 100.0);
     real dropout_timeout [dropout_timeout] "Echo lost this long: climb to depth_safe" .unit("s").range(1e-3, 1e4);
-    real k_depth [k_depth] "Correction rate of the seabed depth estimate" .unit("1/s").range(1e-3, 1e3);
+    real k_depth [k_depth] "Correction rate of the seabed depth estimate with both beams" .unit("1/s").range(1e-3, 1e3);
     real k_slope [k_slope] "Correction rate of the slope estimate" .unit("1/s").range(0.0, 1e3);
+    real k_path [k_path] "Bandwidth of the one-beam observer of depth and slope along the path (no forward echo, or a single-beam altimeter)" .unit("1/s").range(1e-3, 1e3);
     real slope_max [slope_max] "Largest slope the estimate takes" .unit("rad").display("deg").range(0.0, 1.5);
 }
 

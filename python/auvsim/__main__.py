@@ -29,6 +29,13 @@ def _real_setting(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}")
 
 
+def _known(arg: str | None) -> bool | list[str]:
+    """``campaign --known-model [NAMES]``: all (True), none, or the names."""
+    if arg is None:
+        return False
+    return True if arg == "all" else [n for n in arg.split(",") if n]
+
+
 def write_csv(data, path: Path):
     names = list(data.dtype.names)
     np.savetxt(path, np.column_stack([data[n] for n in names]), delimiter=",",
@@ -155,6 +162,10 @@ def main(argv=None):
                    type=_real_setting,
                    help="set an AuvController Real parameter in every draw (repeatable), "
                         "e.g. --set model_uncertainty=0.07")
+    c.add_argument("--known-model", nargs="?", const="all", metavar="NAMES",
+                   help="a diagnostic: the controller's internal vehicle model set to each "
+                        "draw's plant (or only the comma-separated AuvPlant parameters "
+                        "NAMES), so the runs show what the model error costs")
     c.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     c.add_argument("--out", type=Path, default=ROOT / "out" / "campaign", help="output folder")
     sb = sub.add_parser("seabed-campaign",
@@ -193,13 +204,14 @@ def main(argv=None):
         if args.replay is not None:
             print(json.dumps(campaign.replay(args.seed, args.replay, args.replay + 1, args.dist,
                                              args.duration, args.realistic, args.ahrs,
-                                             dict(args.set)),
+                                             dict(args.set), _known(args.known_model)),
                              indent=1))
             return 0
         draws, results, timing = campaign.run_campaign(
             args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
             args.chunk, progress=not args.no_progress, realistic=args.realistic,
-            ahrs=args.ahrs, controller=dict(args.set))
+            ahrs=args.ahrs, controller=dict(args.set),
+            known_model=_known(args.known_model))
         s = campaign.write_report(draws, results, args.out, args.duration, timing,
                                   args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())

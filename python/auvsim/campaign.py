@@ -50,11 +50,19 @@ METRICS = ["z_settle", "overshoot", "final_error", "last_error", "delta_peak_deg
 
 
 def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
-         ahrs: bool = False, controller: dict | None = None) -> list[dict]:
+         ahrs: bool = False, controller: dict | None = None,
+         known_model: bool | list[str] = False) -> list[dict]:
     """The ``n`` runs of a campaign, each a pure function of (seed, index)
     (the plant and disturbance draws do not depend on the mode);
-    ``controller`` sets AuvController Real parameters by name in every run."""
+    ``controller`` sets AuvController Real parameters by name in every run;
+    ``known_model`` also sets the controller's internal vehicle model to
+    each draw's plant (``True``), or only the named parameters of it (a
+    diagnostic: what the model error costs)."""
     names = [k for k in ref.TABLE1 if k != "B"]
+    if known_model is not True and known_model:
+        unknown = [k for k in known_model if k not in ref.TABLE1]
+        if unknown:
+            raise ValueError(f"known_model: no AuvPlant parameter {', '.join(unknown)}")
     runs = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
         rng = np.random.default_rng(child)
@@ -74,6 +82,11 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
             runs[-1]["controller_flags"] = {"ideal_sensors": True}
         if controller:
             runs[-1]["controller"] = {k: float(v) for k, v in controller.items()}
+        if known_model:
+            known = runs[-1]["plant"] if known_model is True else {
+                k: runs[-1]["plant"][k] for k in known_model}
+            runs[-1]["known_model"] = True if known_model is True else list(known_model)
+            runs[-1]["controller"] = {**runs[-1].get("controller", {}), **known}
     return runs
 
 
@@ -130,12 +143,13 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
 def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
                  chunk: int = 25, progress: bool = True, realistic: bool = False,
-                 ahrs: bool = False,
-                 controller: dict | None = None) -> tuple[list[dict], list[dict], dict]:
+                 ahrs: bool = False, controller: dict | None = None,
+                 known_model: bool | list[str] = False
+                 ) -> tuple[list[dict], list[dict], dict]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
     timing) with the timing of :func:`map_on_dask`."""
     binary = str(check_binary())
-    runs = draw(n, seed, duration, realistic, ahrs, controller)
+    runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
     parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress,
                                 dist=str(dist), binary=binary)
@@ -202,7 +216,16 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
             "per draw), controller defaults" + (" with the AHRS" if ahrs else ", depth only")
             if realistic else "two FMUs, exact measurements (ideal_sensors)")
     flags = (" --realistic" + (" --ahrs" if ahrs else "")) if realistic else ""
-    overrides = runs[0].get("controller", {}) if runs else {}
+    known = runs[0].get("known_model") if runs else None
+    overrides = {k: v for k, v in (runs[0].get("controller", {}) if runs else {}).items()
+                 if not (known and k in runs[0]["plant"])}
+    if known is True:
+        mode += "; the controller's internal vehicle model set to each draw's plant"
+        flags += " --known-model"
+    elif known:
+        mode += ("; the controller's internal vehicle model given each draw's "
+                 + ", ".join(known))
+        flags += " --known-model " + ",".join(known)
     if overrides:
         mode += "; controller parameters set: " + ", ".join(
             f"{k} = {v:g}" for k, v in overrides.items())
@@ -249,7 +272,7 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
 
 def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0,
            realistic: bool = False, ahrs: bool = False,
-           controller: dict | None = None) -> dict:
+           controller: dict | None = None, known_model: bool | list[str] = False) -> dict:
     """Rerun draw ``index`` of a campaign of ``n`` draws with ``seed``."""
-    runs = draw(n, seed, duration, realistic, ahrs, controller)
+    runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     return run_chunk([runs[index]], str(dist), str(check_binary()))[0]

@@ -12,16 +12,18 @@
 //!    `depth + g ahead`.
 //! 2. An estimator of the seabed depth under the vehicle `d` and its rise
 //!    per metre `g` (slope `atan g`): `d' = -g x'` between pings with
-//!    `x' = u cos theta`, corrected toward each measurement at the rates
-//!    `k_d`, `k_g`; the slope measured from the two beams' points, or with
-//!    one beam from the innovation `e = d_m - d` along the path (`g' =
-//!    -k_d^2 e / (4 x')`, a critically damped observer in distance). A
-//!    measurement farther than `gate` from the prediction is rejected, unless
-//!    the rejections last `gate_time` (a real step of the seabed: the
-//!    estimate restarts there).
+//!    `x' = u cos theta`, corrected toward each measurement: with both
+//!    beams at `k_depth`, the slope measured from the two beams' points at
+//!    `k_slope`; with one beam at `k_path`, the slope from the innovation
+//!    `e = d_m - d` along the path (`g' = -k_path^2 e / (4 x')`, a critically
+//!    damped observer in distance). A measurement farther than `gate` from
+//!    the prediction is rejected, unless the rejections last `gate_time` (a
+//!    real step of the seabed: the estimate restarts there); a forward point
+//!    that far off the predicted plane is used from its second consecutive
+//!    ping (a spike is one ping; rough seabed and obstacles last).
 //! 3. The target `r = d - altitude_ref` (with the forward beam: the
-//!    shallower of the seabed under the vehicle and ahead), its rate `r' =
-//!    -g x'`, bounded to `[0, depth_max]`; echo lost: hold the depth; lost
+//!    shallower of that and of the seabed ahead less `preview_margin`), its
+//!    rate `r' = -g x'`, bounded to `[0, depth_max]`; echo lost: hold the depth; lost
 //!    longer than `dropout_timeout`: climb to `depth_safe`.
 //! 4. The reference: `z_ref'' = clamp(w^2 (r - z_ref) + 2 w (r' - z_ref'),
 //!    +/-accel_max)`, `|z_ref'| <= rate_max`, integrated exactly per step
@@ -74,7 +76,8 @@ pub struct GuidanceParams {
     pub gate_time: f64,
     /// Echo lost this long: climb to `depth_safe` [s].
     pub dropout_timeout: f64,
-    /// Correction rate of the seabed depth estimate [1/s].
+    /// Correction rate of the seabed depth estimate with both beams [1/s]
+    /// (one beam: `k_path`).
     pub k_depth: f64,
     /// Correction rate of the slope estimate from both beams [1/s].
     pub k_slope: f64,

@@ -4,6 +4,8 @@ results; the report files are written; replaying a draw reproduces it. The
 runs execute the packaged FMUs through target/release/auv-campaign."""
 
 import json
+import math
+import random
 import subprocess
 import sys
 from pathlib import Path
@@ -108,3 +110,25 @@ def test_known_model_sets_the_internal_model_to_each_draws_plant(binary, plant_f
     assert all(r["controller"] == {k: r["plant"][k] for k in ("M_uw", "Z_uw")} for r in part)
     with pytest.raises(ValueError, match="no AuvPlant parameter M_ww"):
         campaign.draw(1, 1, known_model=["M_ww"])
+
+
+def test_campaign_search_scores_the_defaults_first_then_draws_around_them(binary, plant_fmu,
+                                                                        tmp_path):
+    """`python -m auvsim.campaign_search` (docs/controller.md §13): the first
+    line is the defaults, scored as the campaign scores the same draws; the
+    others vary every listed parameter within its range, reproducibly."""
+    from auvsim import campaign_search as cs
+    out = tmp_path / "search.jsonl"
+    assert cs.main(["--evals", "2", "--draws", "10", "--dist", str(plant_fmu.parent),
+                    "--out", str(out)]) == 0
+    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    assert len(lines) == 2 and lines[0]["p"] == {}
+    direct = campaign.summary(campaign.run_chunk(campaign.draw(10, 1, 60.0, realistic=True),
+                                                 str(plant_fmu.parent), str(binary)), 60.0)
+    assert lines[0]["m"] == {k: direct[k] for k in cs.KEYS}
+    p = lines[1]["p"]
+    assert set(p) == set(cs.DEFAULTS) | {"model_uncertainty"}
+    for k, v in cs.DEFAULTS.items():
+        w = 1.0 if k in cs.WIDE else 0.4
+        assert v * math.exp(-w) <= p[k] <= v * math.exp(w), k
+    assert p == cs.setting(random.Random(7))

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Instructions per step of each benchmark workload, natively and through the
-# C ABI of the packaged FMUs, by callgrind (stable on a shared machine where
+# C ABI of the packaged FMUs (and of the sonar and guidance models natively),
+# by callgrind (stable on a shared machine where
 # times are not): each workload runs at 1000 and 3000 steps and the
 # difference is divided by 2000, so that loading, extraction and
 # instantiation cancel. Prints a table with the C ABI / native ratios.
@@ -42,3 +43,12 @@ done
 echo
 echo "plant: one 10 ms doStep; controller: set u, z, doStep, get F_P, delta on the"
 echo "recorded closed-loop measurements; loop: both FMUs, four value exchanges per step"
+echo
+echo "| device model, native | Ir/step |"
+echo "|---|---|"
+for w in sonar guidance; do
+    echo "| $w | $(per_step "native-$w") |"
+done
+echo
+echo "sonar: the default AuvSonar model over the built-in seamount, 10 ms steps (a ping"
+echo "every tenth); guidance: the default AuvGuidance model over a flat seabed"

@@ -4,7 +4,7 @@
 //! prints the instructions per step (the difference, so that loading and
 //! instantiation cancel).
 //!
-//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop> STEPS`
+//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop|native-sonar|native-guidance> STEPS`
 
 use std::hint::black_box;
 
@@ -12,6 +12,9 @@ use auv_bench::{
     FmuLoop, H, Loaded, PLANT_STEP_INPUTS, PLANT_STEP_STATE, native_closed_loop, native_controller,
     native_controller_replay, plant_step_instance, recorded_measurements,
 };
+use auv_control::guidance::{Guidance, GuidanceInputs, GuidanceParams};
+use auv_devices::seabed::Profile;
+use auv_devices::sonar::{Pose, Sonar, SonarParams};
 use auv_dynamics::{Integrator, Vehicle, VehicleParams};
 use fmi2_testkit::{Host, OK};
 
@@ -27,7 +30,7 @@ fn main() {
         args.get(2).and_then(|s| s.parse::<usize>().ok()),
     ) else {
         eprintln!(
-            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop> STEPS"
+            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop|native-sonar|native-guidance> STEPS"
         );
         std::process::exit(2);
     };
@@ -49,6 +52,8 @@ fn main() {
             native_controller_replay(&mut native_controller(), &record[..steps.min(RECORDED)])
         }
         "native-loop" => native_closed_loop(steps),
+        "native-sonar" => native_sonar(steps),
+        "native-guidance" => native_guidance(steps),
         "abi-plant" | "abi-controller" | "abi-loop" => {
             // `AUV_DIST`: another folder of packaged FMUs (e.g. built with line
             // tables for `callgrind_annotate`), default the workspace's dist/.
@@ -85,4 +90,56 @@ fn main() {
     };
     let _ = std::fs::remove_dir_all(work);
     println!("{result}");
+}
+
+/// The default sonar (10 Hz pings, 50 ms latency, noise, dropouts) over
+/// the built-in seamount, stepped at `H` along a level path at 2 m/s and
+/// 20 m depth across the mount: the sum of both beams' ranges.
+fn native_sonar(steps: usize) -> f64 {
+    let seabed = Profile::Seamount {
+        depth: 25.0,
+        x0: 30.0,
+        length: 60.0,
+        height: 8.0,
+    };
+    let pose = |t: f64| Pose {
+        x: 2.0 * t,
+        z: 20.0,
+        theta: 0.0,
+    };
+    let mut sonar = Sonar::new(SonarParams::SURVEY_ALTIMETER, seabed, 1, 0.0, pose(0.0))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut acc = 0.0;
+    for k in 1..=steps {
+        let t = k as f64 * H;
+        sonar
+            .step(t, black_box(pose(t)))
+            .unwrap_or_else(|e| panic!("{e}"));
+        acc += sonar.readings().iter().map(|r| r.range).sum::<f64>();
+    }
+    acc
+}
+
+/// The default bottom follower at `H` over a flat seabed at 25 m, both
+/// beams valid, the ranges changing at 10 Hz as pings do: the sum of
+/// `z_ref`.
+fn native_guidance(steps: usize) -> f64 {
+    let p = GuidanceParams::DEFAULT;
+    let mut g = Guidance::new(p, 20.0).unwrap_or_else(|e| panic!("{e}"));
+    let forward = 5.0 / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
+    let mut acc = 0.0;
+    for k in 0..steps {
+        let ping = (k / 10) as f64;
+        let wobble = 0.01 * (0.7 * ping).sin();
+        let inp = GuidanceInputs {
+            down: (5.0 + wobble, true),
+            forward: (forward - wobble, true),
+            z: 20.0,
+            theta: 0.0,
+            u: 2.0,
+        };
+        g.step(H, black_box(&inp));
+        acc += g.output().z_ref;
+    }
+    acc
 }

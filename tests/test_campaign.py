@@ -127,8 +127,9 @@ def test_campaign_search_scores_the_defaults_first_then_draws_around_them(binary
                                                  str(plant_fmu.parent), str(binary)), 60.0)
     assert lines[0]["m"] == {k: direct[k] for k in cs.KEYS}
     p = lines[1]["p"]
-    assert set(p) == set(cs.DEFAULTS) | {"model_uncertainty"}
-    for k, v in cs.DEFAULTS.items():
+    defaults = cs.controller_defaults(plant_fmu.parent / "AuvController.fmu")
+    assert set(p) == set(cs.VARIED) | {"model_uncertainty"}
+    for k in cs.VARIED:
         w = 1.0 if k in cs.WIDE else 0.4
-        assert v * math.exp(-w) <= p[k] <= v * math.exp(w), k
-    assert p == cs.setting(random.Random(7))
+        assert defaults[k] * math.exp(-w) <= p[k] <= defaults[k] * math.exp(w), k
+    assert p == cs.setting(random.Random(7), defaults)

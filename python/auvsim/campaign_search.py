@@ -4,7 +4,7 @@ the first ``--draws`` draws of the realistic depth-only campaign (seed 1),
 one JSON line per setting (the settings and the campaign's summary).
 About 13 s per setting on two cores at 400 draws.
 
-    PYTHONPATH=python python -m auvsim.campaign_search --evals 160 --draws 400 --seed 7 \\
+    PYTHONPATH=python python -m auvsim.campaign_search --evals 120 --draws 400 --seed 7 \\
         --out out/campaign-search.jsonl
 """
 
@@ -15,22 +15,25 @@ import random
 from pathlib import Path
 
 from . import campaign
+from .numpy_loop import controller_defaults
 
-#: Real parameters varied, with their defaults (AuvController's start values).
-DEFAULTS = {"k_z": 0.88, "alpha_z": 3.0, "lookahead": 4.5, "ki_z": 0.026, "kappa": 0.022,
-            "dist_bias_w": 2e-8, "dist_bias_q": 3.7e-4, "process_w": 1.7e-6,
-            "process_q": 2.5e-5, "layer_sigma": 0.23, "fin_bandwidth": 20.0}
+#: AuvController Real parameters varied around their start values (read
+#: from the packaged FMU's modelDescription.xml).
+VARIED = ("k_z", "alpha_z", "lookahead", "ki_z", "kappa", "dist_bias_w", "dist_bias_q",
+          "process_w", "process_q", "layer_sigma", "fin_bandwidth")
 #: Noise intensities are varied over a decade (factor e^+-1), gains by e^+-0.4.
 WIDE = {"dist_bias_w", "dist_bias_q", "process_w", "process_q"}
 KEYS = ("within_10cm_fraction", "within_5cm_fraction", "no_breach_fraction",
         "last_error_max", "fin_std_deg_median")
 
 
-def setting(rng: random.Random) -> dict:
-    """One setting: every gain scaled log-uniformly around its default, and
-    ``model_uncertainty`` left 0 in two of three draws."""
-    p = {k: v * math.exp(rng.uniform(-1.0, 1.0) if k in WIDE else rng.uniform(-0.4, 0.4))
-         for k, v in DEFAULTS.items()}
+def setting(rng: random.Random, defaults: dict) -> dict:
+    """One setting: every parameter of VARIED scaled log-uniformly around
+    its value in ``defaults``, and ``model_uncertainty`` left 0 in two of
+    three draws."""
+    p = {k: defaults[k] * math.exp(rng.uniform(-1.0, 1.0) if k in WIDE
+                                   else rng.uniform(-0.4, 0.4))
+         for k in VARIED}
     p["model_uncertainty"] = rng.choice([0.0, 0.0, rng.uniform(0.0, 0.08)])
     return p
 
@@ -44,17 +47,14 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=campaign.ROOT / "out" / "campaign-search.jsonl")
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
-    binary = str(campaign.check_binary())
-    draws = campaign.draw(args.draws, 1, 60.0, realistic=True)
+    defaults = controller_defaults(args.dist / "AuvController.fmu")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with args.out.open("w") as out:
         for i in range(args.evals):
-            p = setting(rng) if i else {}
-            runs = [{**r, "controller": dict(p)} for r in draws]
-            chunks = [runs[k:k + 25] for k in range(0, len(runs), 25)]
-            parts, _ = campaign.map_on_dask(campaign.run_chunk, chunks, None, None, False,
-                                            dist=str(args.dist), binary=binary)
-            s = campaign.summary([x for part in parts for x in part], 60.0)
+            p = setting(rng, defaults) if i else {}
+            _, results, _ = campaign.run_campaign(args.draws, 1, args.dist, 60.0,
+                                                  progress=False, realistic=True, controller=p)
+            s = campaign.summary(results, 60.0)
             out.write(json.dumps({"p": p, "m": {k: s[k] for k in KEYS}}) + "\n")
             out.flush()
     return 0

@@ -59,10 +59,10 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
     each draw's plant (``True``), or only the named parameters of it (a
     diagnostic: what the model error costs)."""
     names = [k for k in ref.TABLE1 if k != "B"]
-    if known_model is not True and known_model:
-        unknown = [k for k in known_model if k not in ref.TABLE1]
-        if unknown:
-            raise ValueError(f"known_model: no AuvPlant parameter {', '.join(unknown)}")
+    known = list(ref.TABLE1) if known_model is True else list(known_model or [])
+    unknown = [k for k in known if k not in ref.TABLE1]
+    if unknown:
+        raise ValueError(f"known_model: no AuvPlant parameter {', '.join(unknown)}")
     runs = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
         rng = np.random.default_rng(child)
@@ -82,11 +82,10 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
             runs[-1]["controller_flags"] = {"ideal_sensors": True}
         if controller:
             runs[-1]["controller"] = {k: float(v) for k, v in controller.items()}
-        if known_model:
-            known = runs[-1]["plant"] if known_model is True else {
-                k: runs[-1]["plant"][k] for k in known_model}
-            runs[-1]["known_model"] = True if known_model is True else list(known_model)
-            runs[-1]["controller"] = {**runs[-1].get("controller", {}), **known}
+        if known:
+            runs[-1]["known_model"] = True if known_model is True else known
+            runs[-1]["controller"] = {**runs[-1].get("controller", {}),
+                                      **{k: runs[-1]["plant"][k] for k in known}}
     return runs
 
 
@@ -243,19 +242,11 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
            f"{r['z_settle']:.1f} | {r['breaches']} |" for r in worst]
     (out / "summary.md").write_text("\n".join(md) + "\n")
     if ok:
-        fig, ax = plt.subplots(2, 2, figsize=(10, 7))
-        for a, (m, label) in zip(ax.flat, [("z_settle", "2 % settling time [s]"),
-                                           ("overshoot", "depth overshoot [m]"),
-                                           ("delta_peak_deg", "peak fin angle [deg]"),
-                                           ("delta_chatter_deg", "fin chatter RMS [deg]")]):
-            a.hist([r[m] for r in ok], bins=40)
-            a.set_xlabel(label)
-            a.set_ylabel("runs")
-            a.grid(True, alpha=0.3)
-        fig.suptitle(f"{len(ok)} runs")
-        fig.tight_layout()
-        fig.savefig(out / "histograms.png", dpi=110)
-        plt.close(fig)
+        write_histograms(ok, [("z_settle", "2 % settling time [s]"),
+                              ("overshoot", "depth overshoot [m]"),
+                              ("delta_peak_deg", "peak fin angle [deg]"),
+                              ("delta_chatter_deg", "fin chatter RMS [deg]")],
+                         out / "histograms.png", f"{len(ok)} runs", (2, 2), (10, 7), 40)
         fig, a = plt.subplots(figsize=(7, 5))
         b = np.array([r["breaches"] for r in ok])
         sc = a.scatter([r["z_settle"] for r in ok], [r["delta_peak_deg"] for r in ok],
@@ -268,6 +259,25 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
         fig.savefig(out / "scatter.png", dpi=110)
         plt.close(fig)
     return s
+
+
+def write_histograms(rows: list[dict], panels: list[tuple[str, str]], path: Path, title: str,
+                     grid: tuple[int, int], size: tuple[float, float], bins: int):
+    """One histogram per ``(metric, axis label)`` of ``panels`` over ``rows``,
+    on a ``grid`` of subplots, saved to ``path``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(*grid, figsize=size)
+    for a, (m, label) in zip(np.atleast_1d(ax).flat, panels):
+        a.hist([r[m] for r in rows], bins=bins)
+        a.set_xlabel(label)
+        a.set_ylabel("runs")
+        a.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0,

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import draw, map_on_dask
+from .campaign import draw, map_on_dask, write_histograms
 
 #: Per-run metrics, in CSV order.
 METRICS = ["closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "breaches", "mode_max",
@@ -146,9 +146,6 @@ def summary(results: list[dict]) -> dict:
 
 
 def write_report(runs, results, out: Path, wall: float, workers) -> dict:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     header = ["index", "seed", "sensor_seed", "z_h_amp", "m_p_amp", "failed", *METRICS]
     lines = [",".join(header)]
     for d, r in zip(runs, results):
@@ -173,16 +170,9 @@ def write_report(runs, results, out: Path, wall: float, workers) -> dict:
            f"{r['alt_max_m']:.3f} | {r['slope_max_deg']:.1f} |" for r in worst]
     (out / "summary.md").write_text("\n".join(md) + "\n")
     if ok:
-        fig, ax = plt.subplots(1, 3, figsize=(12, 3.5))
-        for a, (m, label) in zip(ax, [("closest_m", "closest approach [m]"),
-                                      ("alt_rms_m", "altitude error RMS after 45 s [m]"),
-                                      ("alt_max_m", "max abs altitude error after 45 s [m]")]):
-            a.hist([r[m] for r in ok], bins=30)
-            a.set_xlabel(label)
-            a.set_ylabel("runs")
-            a.grid(True, alpha=0.3)
-        fig.suptitle(f"{len(ok)} runs over random seabeds")
-        fig.tight_layout()
-        fig.savefig(out / "histograms.png", dpi=110)
-        plt.close(fig)
+        write_histograms(ok, [("closest_m", "closest approach [m]"),
+                              ("alt_rms_m", "altitude error RMS after 45 s [m]"),
+                              ("alt_max_m", "max abs altitude error after 45 s [m]")],
+                         out / "histograms.png", f"{len(ok)} runs over random seabeds",
+                         (1, 3), (12, 3.5), 30)
     return s

@@ -122,3 +122,117 @@ macro_rules! parameter_table {
     (@write boolean $dst:ident, $vr:path, $value:expr) => { $dst.set_boolean($vr, $value) };
     (@write integer $dst:ident, $vr:path, $value:expr) => { $dst.set_integer($vr, $value as i32) };
 }
+
+/// [`parameter_table!`](crate::parameter_table) from a parameter tree (the
+/// grammar of the `parameter-tree` crate): the callback of a model crate's
+/// X-macro, which passes the table's head first.
+///
+/// ```text
+/// auv_control::controller_parameter_table!(parameter_tree, {
+///     params ControllerParams = D, in VARIABLES;
+///     rows TAIL, vr param_vr, read read_params, write write_params;
+/// });
+/// ```
+///
+/// Each row of the tree becomes a row of `parameter_table!` whose path is
+/// the row's place in the tree (`speed.funnel.gamma0`,
+/// `estimator.channels[0].sigma`), in the tree's order; opaque fields (no
+/// row) are left out; a field `=> rows table` walks that table's tree
+/// under its path. The walk keeps a stack of the groups it is inside.
+#[macro_export]
+macro_rules! parameter_tree {
+    // --- back from an included table (below), then the entry ----------------
+    ({ @resume $head:tt $rows:tt $stack:tt $prefix:tt }
+        $(#[$sattr:meta])* pub struct $name:ident { $($items:tt)* }
+        $(#[$cattr:meta])* pub const $default:ident;
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows $stack $prefix $($items)*);
+    };
+    ({ $($head:tt)* }
+        $(#[$sattr:meta])* pub struct $name:ident { $($items:tt)* }
+        $(#[$cattr:meta])* pub const $default:ident;
+    ) => {
+        $crate::parameter_tree!(@walk { $($head)* } [] [] [] $($items)*);
+    };
+
+    // --- the end: every group walked ----------------------------------------
+    (@walk { $($head:tt)* } [$($rows:tt)*] [] [$($prefix:tt)*]) => {
+        $crate::parameter_table! { $($head)* $($rows)* }
+    };
+    // the end of a group: back to the one that holds it
+    (@walk $head:tt $rows:tt [[{$($outer:tt)*} {$($rest:tt)*}] $($stack:tt)*] [$($prefix:tt)*]) => {
+        $crate::parameter_tree!(@walk $head $rows [$($stack)*] [$($outer)*] $($rest)*);
+    };
+
+    // --- groups: walk their items under the longer path --------------------
+    (@walk $head:tt $rows:tt [$($stack:tt)*] [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : $(#[$nattr:meta])* struct $inner:ident { $($items:tt)* }
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows [[{$($prefix)*} {$($rest)*}] $($stack)*]
+            [$($prefix)* $field .] $($items)*);
+    };
+    (@walk $head:tt $rows:tt [$($stack:tt)*] [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : $ty:ident $(from $base:path)? { $($members:tt)* }
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows [[{$($prefix)*} {$($rest)*}] $($stack)*]
+            [$($prefix)* $field .] $($members)*);
+    };
+    (@walk $head:tt $rows:tt [$($stack:tt)*] [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : [$ty:ident; $n:expr] { $($elements:tt)* }
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows [[{$($prefix)*} {$($rest)*}] $($stack)*]
+            [$($prefix)* $field] $($elements)*);
+    };
+    (@walk $head:tt $rows:tt [$($stack:tt)*] [$($prefix:tt)*]
+        [$index:expr] $(from $base:path)? { $($members:tt)* }
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows [[{$($prefix)*} {$($rest)*}] $($stack)*]
+            [$($prefix)* [$index] .] $($members)*);
+    };
+
+    // a parameter set of its own table: walk that table's tree under this
+    // field (its X-macro calls back with the walk's state as its head)
+    (@walk $head:tt $rows:tt [$($stack:tt)*] [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : $ty:ty = $value:expr => rows $table:path ;
+        $($rest:tt)*
+    ) => {
+        $table!($crate::parameter_tree, { @resume $head $rows
+            [[{$($prefix)*} {$($rest)*}] $($stack)*] [$($prefix)* $field .] });
+    };
+
+    // --- rows ------------------------------------------------------------------
+    (@walk $head:tt [$($rows:tt)*] $stack:tt [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : $ty:ty = $value:expr
+            => $kind:ident $fmi:ident $(x $factor:literal)? $desc:literal $(. $method:ident ($($arg:tt)*))* ;
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head [$($rows)*
+            $kind $fmi [$($prefix)* $field] $(x $factor)? $desc $(. $method ($($arg)*))* ;] $stack [$($prefix)*] $($rest)*);
+    };
+    (@walk $head:tt $rows:tt $stack:tt [$($prefix:tt)*]
+        $(#[$fattr:meta])* $field:ident : $ty:ty = $value:expr ;
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head $rows $stack [$($prefix)*] $($rest)*);
+    };
+    (@walk $head:tt [$($rows:tt)*] $stack:tt [$($prefix:tt)*]
+        $field:ident $(= $value:expr)?
+            => $kind:ident $fmi:ident $(x $factor:literal)? $desc:literal $(. $method:ident ($($arg:tt)*))* ;
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head [$($rows)*
+            $kind $fmi [$($prefix)* $field] $(x $factor)? $desc $(. $method ($($arg)*))* ;] $stack [$($prefix)*] $($rest)*);
+    };
+    (@walk $head:tt [$($rows:tt)*] $stack:tt [$($prefix:tt)*]
+        [$index:expr] = $value:expr
+            => $kind:ident $fmi:ident $(x $factor:literal)? $desc:literal $(. $method:ident ($($arg:tt)*))* ;
+        $($rest:tt)*
+    ) => {
+        $crate::parameter_tree!(@walk $head [$($rows)*
+            $kind $fmi [$($prefix)* [$index]] $(x $factor)? $desc $(. $method ($($arg)*))* ;] $stack [$($prefix)*] $($rest)*);
+    };
+}

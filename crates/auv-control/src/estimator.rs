@@ -150,53 +150,11 @@ impl Sensor {
     }
 }
 
-/// The lumped-disturbance model (the extended states).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct DisturbanceModel {
-    /// Random-walk intensities of `d_u`, `b_w`, `b_q`
-    /// [(m/s²)²/s, (m/s²)²/s, (rad/s²)²/s].
-    pub bias: [f64; 3],
-    /// Oscillator frequencies for heave and pitch [rad/s]; 0 switches the
-    /// oscillator off.
-    pub omega: [f64; 2],
-    /// Relative damping of both oscillators.
-    pub zeta: f64,
-    /// Stationary amplitude of the oscillators' acceleration [m/s², rad/s²]
-    /// (driving intensity `2 zeta omega^3 amplitude^2`).
-    pub amplitude: [f64; 2],
-    /// White-noise intensities on `u'`, `w'`, `q'` (unmodelled fast
-    /// dynamics) [(m/s²)²/s, (m/s²)²/s, (rad/s²)²/s].
-    pub process: [f64; 3],
-    /// Relative uncertainty `eps` of the internal model's coefficients:
-    /// each of `u'`, `w'`, `q'` gets the extra white-noise intensity
-    /// `(eps a)^2 tau`, with `a` the sum of the magnitudes of its
-    /// linearised terms away from the design point (`sum_j |A_ij (x_j -
-    /// x_op,j)| + |B_i (delta - delta_op)|`) and `tau` =
-    /// [`UNCERTAINTY_CORRELATION`]: a parameter error of that size acting
-    /// on the present deviation from trim. The filter then trusts its model
-    /// less in a manoeuvre than in steady flight.
-    pub model_uncertainty: f64,
-}
+pub use crate::params::{DisturbanceModel, EstimatorParams};
 
 /// Correlation time [s] of the model-error noise of
 /// [`DisturbanceModel::model_uncertainty`] (the vehicle's own time scale).
 pub const UNCERTAINTY_CORRELATION: f64 = 1.0;
-
-/// Estimator settings.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EstimatorParams {
-    /// Depth, speed, pitch, pitch-rate channels, in [`Sensor`] order.
-    pub channels: [Channel; 4],
-    /// Whether pitch and pitch rate are measured (an attitude sensor).
-    pub attitude: bool,
-    /// Every channel exact and at every communication point (the paper's
-    /// setting): noise at the floor of [`Sensor::floor`], no latency.
-    pub ideal: bool,
-    /// The lumped-disturbance model.
-    pub disturbance: DisturbanceModel,
-    /// Largest prediction substep [s].
-    pub max_substep: f64,
-}
 
 impl EstimatorParams {
     /// The channel of `sensor` as the estimator uses it.

@@ -38,92 +38,91 @@ pub struct BeamGeometry {
     pub half_width: f64,
 }
 
-/// The bottom follower's settings.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GuidanceParams {
-    /// Altitude to keep [m].
-    pub altitude_ref: f64,
-    /// Never closer to the seabed than this: the target is at least this
-    /// high above the seabed under and ahead of the vehicle [m].
-    pub altitude_min: f64,
-    /// Deepest reference [m].
-    pub depth_max: f64,
-    /// Depth to climb to when the echo is lost for `dropout_timeout` [m].
-    pub depth_safe: f64,
-    /// Largest `|z_ref'|` [m/s].
-    pub rate_max: f64,
-    /// Largest `|z_ref''|` [m/s^2].
-    pub accel_max: f64,
-    /// Bandwidth `w` of the reference (critically damped) [rad/s].
-    pub bandwidth: f64,
-    /// The downward and the forward beam.
-    pub beams: [BeamGeometry; 2],
-    /// Use the forward beam for preview (the target also clears the seabed
-    /// ahead) and for the slope.
-    pub use_forward: bool,
-    /// The preview acts only when the seabed ahead rises more than this
-    /// above the estimated plane [m]: a few standard deviations of the
-    /// forward beam's noise, so that the noise of single pings (the
-    /// minimum of a noisy sample is biased up) does not move the target.
-    pub preview_margin: f64,
-    /// Ranges at or below this are no echo (an altimeter reporting 0) [m].
-    pub range_valid_min: f64,
-    /// Ranges at or above this are no echo (one reporting its maximum) [m].
-    pub range_valid_max: f64,
-    /// Rejection distance of a measurement from the prediction [m].
-    pub gate: f64,
-    /// Rejections lasting this long are a real change: accepted [s].
-    pub gate_time: f64,
-    /// Echo lost this long: climb to `depth_safe` [s].
-    pub dropout_timeout: f64,
-    /// Correction rate of the seabed depth estimate with both beams [1/s]
-    /// (one beam: `k_path`).
-    pub k_depth: f64,
-    /// Correction rate of the slope estimate from both beams [1/s].
-    pub k_slope: f64,
-    /// Bandwidth of the one-beam observer of depth and slope along the
-    /// path (no forward echo, or a single-beam altimeter) [1/s]: its depth
-    /// correction rate, the slope's following from the innovation.
-    pub k_path: f64,
-    /// Largest slope the estimate takes [rad].
-    pub slope_max: f64,
+/// The one declaration of the bottom follower's settings, as an X-macro
+/// (the grammar of the `parameter-tree` crate):
+/// `guidance_parameter_table!(callback! { head })` expands to `callback! {
+/// { head } tree }`, here into [`GuidanceParams`] and its `DEFAULT`, in
+/// `fmu-tables` into AuvGuidance's parameters. Adding a setting is one
+/// row; the rows are in modelDescription order.
+#[macro_export]
+#[rustfmt::skip]
+macro_rules! guidance_parameter_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The bottom follower's settings.
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct GuidanceParams {
+                // --- what to fly ---------------------------------------------------
+                /// Altitude to keep [m].
+                altitude_ref: f64 = 5.0 => real altitude_ref "Altitude to keep above the seabed" .unit("m").range(0.1, 1e3);
+                /// Never closer to the seabed than this: the target is at least this
+                /// high above the seabed under and ahead of the vehicle [m].
+                altitude_min: f64 = 2.0 => real altitude_min "Never closer: the target clears the seabed under and ahead by at least this" .unit("m").range(0.0, 1e3);
+                /// Deepest reference [m].
+                depth_max: f64 = 100.0 => real depth_max "Deepest reference" .unit("m").range(0.0, 1e5);
+                /// Depth to climb to when the echo is lost for `dropout_timeout` [m].
+                depth_safe: f64 = 2.0 => real depth_safe "Depth to climb to when the echo is lost longer than dropout_timeout" .unit("m").range(0.0, 1e5);
+                /// Largest `|z_ref'|` [m/s].
+                rate_max: f64 = 0.8 => real rate_max "Largest depth rate of the reference" .unit("m/s").range(1e-3, 10.0);
+                /// Largest `|z_ref''|` [m/s^2].
+                accel_max: f64 = 0.15 => real accel_max "Largest depth acceleration of the reference" .unit("m/s2").range(1e-4, 10.0);
+                /// Bandwidth `w` of the reference (critically damped) [rad/s].
+                bandwidth: f64 = 0.5 => real bandwidth "Bandwidth of the (critically damped) reference" .unit("1/s").range(1e-3, 100.0);
+                // --- the beams (as the sonar mounts them) --------------------------
+                /// The downward and the forward beam (AuvSonar's default beams:
+                /// 3 deg half-width, the forward one tilted 45 deg).
+                beams: [BeamGeometry; 2] {
+                    [0] {
+                        angle = 0.0 => real angle_down "Downward beam: tilt from the body's z axis toward its x axis (as AuvSonar's angle_down)" .unit("rad").display("deg").range(-1.5, 1.5);
+                        half_width = 0.052_359_877_559_829_88 => real half_width_down "Downward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
+                    }
+                    [1] {
+                        angle = core::f64::consts::FRAC_PI_4 => real angle_forward "Forward beam: tilt from the body's z axis toward its x axis" .unit("rad").display("deg").range(-1.5, 1.5);
+                        half_width = 0.052_359_877_559_829_88 => real half_width_forward "Forward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
+                    }
+                }
+                /// Use the forward beam for preview (the target also clears the seabed
+                /// ahead) and for the slope.
+                use_forward: bool = true => boolean use_forward "Use the forward beam: preview (the target also clears the seabed ahead) and slope";
+                /// The preview acts only when the seabed ahead rises more than this
+                /// above the estimated plane [m]: a few standard deviations of the
+                /// forward beam's noise, so that the noise of single pings (the
+                /// minimum of a noisy sample is biased up) does not move the target.
+                preview_margin: f64 = 0.1 => real preview_margin "The preview acts only when the seabed ahead rises more than this above the estimated plane (about 3 standard deviations of the forward beam's noise)" .unit("m").range(0.0, 1e3);
+                /// Ranges at or below this are no echo (an altimeter reporting 0) [m].
+                range_valid_min: f64 = 0.01 => real range_valid_min "Ranges at or below this are no echo (an altimeter that reports 0)" .unit("m").range(0.0, 1e4);
+                /// Ranges at or above this are no echo (one reporting its maximum) [m].
+                range_valid_max: f64 = 50.0 => real range_valid_max "Ranges at or above this are no echo (one that reports its maximum range)" .unit("m").range(1e-3, 1e5);
+                // --- the seabed estimate -------------------------------------------
+                /// Rejection distance of a measurement from the prediction [m].
+                gate: f64 = 1.0 => real gate "A measurement farther than this from the prediction is rejected (multipath)" .unit("m").range(1e-3, 1e3);
+                /// Rejections lasting this long are a real change: accepted [s].
+                gate_time: f64 = 0.5 => real gate_time "Rejections lasting this long are a real change of the seabed: accepted" .unit("s").range(0.0, 100.0);
+                /// Echo lost this long: climb to `depth_safe` [s].
+                dropout_timeout: f64 = 10.0 => real dropout_timeout "Echo lost this long: climb to depth_safe" .unit("s").range(1e-3, 1e4);
+                /// Correction rate of the seabed depth estimate with both beams [1/s]
+                /// (one beam: `k_path`).
+                k_depth: f64 = 1.0 => real k_depth "Correction rate of the seabed depth estimate with both beams" .unit("1/s").range(1e-3, 1e3);
+                /// Correction rate of the slope estimate from both beams [1/s].
+                k_slope: f64 = 0.5 => real k_slope "Correction rate of the slope estimate" .unit("1/s").range(0.0, 1e3);
+                /// Bandwidth of the one-beam observer of depth and slope along the
+                /// path (no forward echo, or a single-beam altimeter) [1/s]: its depth
+                /// correction rate, the slope's following from the innovation.
+                k_path: f64 = 2.0 => real k_path "Bandwidth of the one-beam observer of depth and slope along the path (no forward echo, or a single-beam altimeter)" .unit("1/s").range(1e-3, 1e3);
+                /// Largest slope the estimate takes [rad].
+                slope_max: f64 = core::f64::consts::FRAC_PI_6 => real slope_max "Largest slope the estimate takes" .unit("rad").display("deg").range(0.0, 1.5);
+            }
+            /// The defaults (`docs/guidance.md`): 5 m altitude, never closer than
+            /// 2 m, the AuvSonar's default beams, 0.8 m/s and 0.15 m/s^2 (what the
+            /// vehicle flies at 2 m/s without saturating its fin), preview on.
+            pub const DEFAULT;
+        }
+    };
 }
 
-impl GuidanceParams {
-    /// The defaults (`docs/guidance.md`): 5 m altitude, never closer than
-    /// 2 m, the AuvSonar's default beams, 0.8 m/s and 0.15 m/s^2 (what the
-    /// vehicle flies at 2 m/s without saturating its fin), preview on.
-    pub const DEFAULT: GuidanceParams = GuidanceParams {
-        altitude_ref: 5.0,
-        altitude_min: 2.0,
-        depth_max: 100.0,
-        depth_safe: 2.0,
-        rate_max: 0.8,
-        accel_max: 0.15,
-        bandwidth: 0.5,
-        beams: [
-            BeamGeometry {
-                angle: 0.0,
-                half_width: 0.052_359_877_559_829_88,
-            },
-            BeamGeometry {
-                angle: std::f64::consts::FRAC_PI_4,
-                half_width: 0.052_359_877_559_829_88,
-            },
-        ],
-        use_forward: true,
-        preview_margin: 0.1,
-        range_valid_min: 0.01,
-        range_valid_max: 50.0,
-        gate: 1.0,
-        gate_time: 0.5,
-        dropout_timeout: 10.0,
-        k_depth: 1.0,
-        k_slope: 0.5,
-        k_path: 2.0,
-        slope_max: std::f64::consts::FRAC_PI_6,
-    };
+guidance_parameter_table!(parameter_tree::parameter_structs, {});
 
+impl GuidanceParams {
     /// Check the settings (names are the FMU's parameter names).
     pub fn validate(&self) -> Result<(), GuidanceError> {
         let positive = [

@@ -28,6 +28,7 @@ pub mod events;
 pub mod funnel;
 pub mod guidance;
 pub mod model;
+pub mod params;
 pub mod reaching;
 pub mod reference;
 

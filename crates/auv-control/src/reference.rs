@@ -12,14 +12,7 @@
 //! rate_max`. The funnel then shapes the tracking error around a feasible
 //! trajectory and can be tight.
 
-/// Shaper settings.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ShaperParams {
-    /// Largest depth rate of the shaped reference [m/s].
-    pub rate_max: f64,
-    /// Bandwidth of the third-order filter [rad/s].
-    pub omega: f64,
-}
+pub use crate::params::ShaperParams;
 
 /// The shaped reference and its first three derivatives.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

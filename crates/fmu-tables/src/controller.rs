@@ -3,8 +3,7 @@
 //! the documentation tables.
 
 use auv_control::ControllerParams;
-use auv_control::estimator::Sensor;
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 use vehicle_params::VEHICLE_PARAMETERS;
 
 const D: ControllerParams = ControllerParams::DEFAULT;
@@ -43,84 +42,15 @@ const HEAD: &[Variable] = &[
     Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from_all(),
 ];
 
-// Gains, funnels, observer, limits: each row binds an FMI parameter to
-// its field of `ControllerParams` (default `D.<field>`); the macro emits
-// `TAIL`, the value references `param_vr` and `read_params`/`write_params`.
-model_description::parameter_table! {
+// Gains, funnels, observer, limits: the rows of AuvController's one
+// parameter table (`auv_control::controller_parameter_table!`, where each
+// setting is declared with its field, type and default), each bound to its
+// field of `ControllerParams` (default `D.<field>`); the macro emits `TAIL`,
+// the value references `param_vr` and `read_params`/`write_params`.
+auv_control::controller_parameter_table!(parameter_tree, {
     params ControllerParams = D, in VARIABLES;
     rows TAIL, vr param_vr, read read_params, write write_params;
-    // --- speed loop (eq. 25-40) ----------------------------------------------
-    real k_u [speed.k] "Speed reaching gain k = 1/beta (eq. 39)" .min(0.0);
-    real rho_u [speed.rho] "Speed reaching exponent p/q (eq. 39; < 1 for finite time, the paper prints q/p)" .range(0.01, 5.0);
-    real gamma0_u [speed.funnel.gamma0] "Speed funnel gamma_0 (eq. 35)" .unit("m/s").min(0.0);
-    real gamma_inf_u [speed.funnel.gamma_inf] "Speed funnel gamma_inf (eq. 35)" .unit("m/s").min(1e-9);
-    real a0_u [speed.funnel.a0] "Speed funnel decay a_0 (eq. 35)" .unit("1/s").min(0.0);
-    // --- depth loop (eq. 54-67) ----------------------------------------------
-    real k_z [depth.k] "Depth reaching gain k = 1/beta_2 (eq. 66)" .min(0.0);
-    real rho_z [depth.rho] "Depth reaching exponent p_2/q_2 (eq. 66)" .range(0.01, 5.0);
-    real alpha_z [depth.alpha] "Sliding surface s_2 = sigma_2' + alpha_2 sigma_2 (eq. 56)" .unit("1/s").min(0.0);
-    real gamma0_z [depth.funnel.gamma0] "Depth funnel gamma_0 (eq. 35)" .unit("m").min(0.0);
-    real gamma_inf_z [depth.funnel.gamma_inf] "Depth funnel gamma_inf (eq. 35)" .unit("m").min(1e-9);
-    real a0_z [depth.funnel.a0] "Depth funnel decay a_0 (eq. 35)" .unit("1/s").min(0.0);
-    real lookahead [depth.lookahead] "Look-ahead l of the depth output y = z - l sin(theta); 0 = the paper's y = z (non-minimum phase)" .unit("m").range(0.0, 10.0);
-    real ki_z [depth.integral_gain] "Integral gain on z - z_d (removes the offset model error leaves in the look-ahead trim)" .unit("1/s").min(0.0);
-    real zeta_max [depth.integral_limit] "Bound on the integral correction" .unit("m").min(0.0);
-    real zeta_band [depth.integral_band] "Integral runs only while |z - z_d| is below this" .unit("m").min(0.0);
-    // --- both loops -----------------------------------------------------------
-    integer reaching_law [law] "0 = paper (eq. 40/67: corrective term divided by F Phi), 1 = robust (multiplied by F Phi)" .int_range(0, 1);
-    real kappa [kappa] "Largest fraction of a sliding variable removed per step (bandwidth kappa/h)" .range(1e-6, 1.0);
-    real arm_margin [arm_margin] "A (re-)armed funnel starts with |e| <= arm_margin F" .range(0.01, 0.99);
-    real rearm_threshold_u [rearm_threshold_u] "A jump of u_ref larger than this re-arms the speed funnel" .unit("m/s").min(0.0);
-    real rearm_threshold_z [rearm_threshold_z] "A jump of z_ref larger than this re-arms the depth funnel (without shaping)" .unit("m").min(0.0);
-    // --- reference shaping ------------------------------------------------------
-    boolean shape_reference [shape_reference] "Shape z_ref by a slew-rate limit and a 3rd-order filter (false, or shaper_bandwidth = 0: track z_ref, z_ref_dot, z_ref_ddot as given)";
-    real z_rate_max [shaper.rate_max] "Largest depth rate of the shaped reference" .unit("m/s").min(1e-6);
-    real shaper_bandwidth [shaper.omega] "Bandwidth of the 3rd-order reference filter (integrated with omega h <= 0.5 per substep); 0: no shaping, as shape_reference = false (for SSP files, which carry Real values only)" .unit("1/s").range(0.0, 1e3);
-    // --- estimator: the sensors (AuvDepthSensor's names and defaults) ----------
-    real sigma_z [estimator.channels[Sensor::Depth as usize].sigma] "Depth sensor: noise standard deviation per sample" .unit("m").range(0.0, 1e3);
-    real resolution_z [estimator.channels[Sensor::Depth as usize].resolution] "Depth sensor: quantisation step (0: none)" .unit("m").range(0.0, 1e3);
-    real rate_z [estimator.channels[Sensor::Depth as usize].rate] "Depth sensor: sample rate, samples at start time + k / rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_z [estimator.channels[Sensor::Depth as usize].latency] "Depth sensor: delay from the true depth to its measurement" .unit("s").range(0.0, 10.0);
-    real sigma_u [estimator.channels[Sensor::Speed as usize].sigma] "Speed sensor (DVL): noise standard deviation per sample" .unit("m/s").range(0.0, 1e3);
-    real resolution_u [estimator.channels[Sensor::Speed as usize].resolution] "Speed sensor: quantisation step (0: none)" .unit("m/s").range(0.0, 1e3);
-    real rate_u [estimator.channels[Sensor::Speed as usize].rate] "Speed sensor: sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_u [estimator.channels[Sensor::Speed as usize].latency] "Speed sensor: delay" .unit("s").range(0.0, 10.0);
-    real sigma_theta [estimator.channels[Sensor::Pitch as usize].sigma] "Pitch sensor (AHRS): noise standard deviation per sample" .unit("rad").display("deg").range(0.0, 10.0);
-    real resolution_theta [estimator.channels[Sensor::Pitch as usize].resolution] "Pitch sensor: quantisation step (0: none)" .unit("rad").display("deg").range(0.0, 10.0);
-    real rate_theta [estimator.channels[Sensor::Pitch as usize].rate] "Pitch sensor: sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_theta [estimator.channels[Sensor::Pitch as usize].latency] "Pitch sensor: delay" .unit("s").range(0.0, 10.0);
-    real sigma_q [estimator.channels[Sensor::PitchRate as usize].sigma] "Pitch-rate sensor (AHRS): noise standard deviation per sample" .unit("rad/s").display("deg/s").range(0.0, 10.0);
-    real resolution_q [estimator.channels[Sensor::PitchRate as usize].resolution] "Pitch-rate sensor: quantisation step (0: none)" .unit("rad/s").display("deg/s").range(0.0, 10.0);
-    real rate_q [estimator.channels[Sensor::PitchRate as usize].rate] "Pitch-rate sensor: sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_q [estimator.channels[Sensor::PitchRate as usize].latency] "Pitch-rate sensor: delay" .unit("s").range(0.0, 10.0);
-    boolean ideal_sensors [estimator.ideal] "Exact measurements at every communication point (the paper's setting): the sensor settings above are ignored";
-    boolean use_attitude_sensor [estimator.attitude] "Measured pitch and pitch rate (theta_meas, q_meas) enter the estimator";
-    // --- estimator: the lumped disturbances (extended states) -------------------
-    real dist_bias_u [estimator.disturbance.bias[0]] "Random-walk intensity of the lumped surge acceleration d_u" .unit("m2/s5").range(0.0, 1e6);
-    real dist_bias_w [estimator.disturbance.bias[1]] "Random-walk intensity of the lumped heave acceleration bias b_w" .unit("m2/s5").range(0.0, 1e6);
-    real dist_bias_q [estimator.disturbance.bias[2]] "Random-walk intensity of the lumped pitch acceleration bias b_q" .unit("rad2/s5").range(0.0, 1e6);
-    real wave_omega_w [estimator.disturbance.omega[0]] "Heave disturbance oscillator frequency, rad/s (0: no oscillator)" .unit("1/s").range(0.0, 100.0);
-    real wave_omega_q [estimator.disturbance.omega[1]] "Pitch disturbance oscillator frequency, rad/s (0: no oscillator)" .unit("1/s").range(0.0, 100.0);
-    real wave_zeta [estimator.disturbance.zeta] "Relative damping of both disturbance oscillators" .range(0.0, 10.0);
-    real wave_amp_w [estimator.disturbance.amplitude[0]] "Heave oscillator: expected amplitude of the heave acceleration" .unit("m/s2").range(0.0, 1e3);
-    real wave_amp_q [estimator.disturbance.amplitude[1]] "Pitch oscillator: expected amplitude of the pitch acceleration" .unit("rad/s2").range(0.0, 1e3);
-    real process_u [estimator.disturbance.process[0]] "White-noise intensity on u' (unmodelled fast dynamics)" .unit("m2/s3").range(0.0, 1e6);
-    real process_w [estimator.disturbance.process[1]] "White-noise intensity on w'" .unit("m2/s3").range(0.0, 1e6);
-    real process_q [estimator.disturbance.process[2]] "White-noise intensity on q'" .unit("rad2/s3").range(0.0, 1e6);
-    real model_uncertainty [estimator.disturbance.model_uncertainty] "Relative uncertainty of the internal model's coefficients, as state-dependent process noise (0: none)" .range(0.0, 10.0);
-    real observer_max_substep [estimator.max_substep] "Largest estimator prediction substep" .unit("s").range(1e-6, 1.0);
-    real observer_design_step [design_step] "Communication step the estimator's resolution (funnel floors, boundary layers) is computed for" .unit("s").range(1e-5, 1.0);
-    boolean compensate_drift [compensate_drift] "Feed the estimated lumped disturbances forward into both laws";
-    // --- what the estimate resolves --------------------------------------------
-    real funnel_sigma [resolution.funnel_sigma] "Each funnel floor is at least this many standard deviations of its error's estimate" .range(0.0, 1e3);
-    real layer_sigma [resolution.layer_sigma] "Boundary layer of each reaching law: this many standard deviations of its sliding variable's estimate (0: none)" .range(0.0, 1e3);
-    real fin_bandwidth [fin_bandwidth] "Bandwidth of the first-order fin-command filter, rad/s (0: none; not used with exact measurements: ideal_sensors or all channel settings 0)" .unit("1/s").range(0.0, 1e4);
-    // --- limits ------------------------------------------------------------------
-    real delta_max [limits.delta_max] "Fin angle limit" .unit("rad").display("deg").range(1e-6, core::f64::consts::FRAC_PI_2);
-    real F_P_min [limits.f_p_min] "Lowest thrust command" .unit("N");
-    real F_P_max [limits.f_p_max] "Highest thrust command" .unit("N");
-    real u_min [u_min] "Depth control engages at u >= u_min (fin authority ~ u^2)" .unit("m/s").min(1e-3);
-}
+});
 
 /// The table's parts in modelDescription order; no length is written by hand.
 const PARTS: &[&[Variable]] = &[HEAD, &VEHICLE_PARAMETERS, TAIL];

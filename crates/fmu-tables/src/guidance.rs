@@ -3,7 +3,7 @@
 //! the documentation tables (`docs/guidance.md` has the design).
 
 use auv_control::guidance::GuidanceParams;
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 
 /// Inputs and outputs.
 #[rustfmt::skip]
@@ -29,36 +29,13 @@ const HEAD: &[Variable] = &[
 
 const D: GuidanceParams = GuidanceParams::DEFAULT;
 
-// Each row binds an FMI parameter to its field of `GuidanceParams`.
-model_description::parameter_table! {
+// The rows of AuvGuidance's one parameter table
+// (`auv_control::guidance_parameter_table!`), each bound to its field of
+// `GuidanceParams`.
+auv_control::guidance_parameter_table!(parameter_tree, {
     params GuidanceParams = D, in VARIABLES;
     rows PARAMS, vr param_vr, read read_params, write write_params;
-    // --- what to fly ------------------------------------------------------------
-    real altitude_ref [altitude_ref] "Altitude to keep above the seabed" .unit("m").range(0.1, 1e3);
-    real altitude_min [altitude_min] "Never closer: the target clears the seabed under and ahead by at least this" .unit("m").range(0.0, 1e3);
-    real depth_max [depth_max] "Deepest reference" .unit("m").range(0.0, 1e5);
-    real depth_safe [depth_safe] "Depth to climb to when the echo is lost longer than dropout_timeout" .unit("m").range(0.0, 1e5);
-    real rate_max [rate_max] "Largest depth rate of the reference" .unit("m/s").range(1e-3, 10.0);
-    real accel_max [accel_max] "Largest depth acceleration of the reference" .unit("m/s2").range(1e-4, 10.0);
-    real bandwidth [bandwidth] "Bandwidth of the (critically damped) reference" .unit("1/s").range(1e-3, 100.0);
-    // --- the beams (as the sonar mounts them) -------------------------------------------
-    real angle_down [beams[0].angle] "Downward beam: tilt from the body's z axis toward its x axis (as AuvSonar's angle_down)" .unit("rad").display("deg").range(-1.5, 1.5);
-    real half_width_down [beams[0].half_width] "Downward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
-    real angle_forward [beams[1].angle] "Forward beam: tilt from the body's z axis toward its x axis" .unit("rad").display("deg").range(-1.5, 1.5);
-    real half_width_forward [beams[1].half_width] "Forward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
-    boolean use_forward [use_forward] "Use the forward beam: preview (the target also clears the seabed ahead) and slope";
-    real preview_margin [preview_margin] "The preview acts only when the seabed ahead rises more than this above the estimated plane (about 3 standard deviations of the forward beam's noise)" .unit("m").range(0.0, 1e3);
-    real range_valid_min [range_valid_min] "Ranges at or below this are no echo (an altimeter that reports 0)" .unit("m").range(0.0, 1e4);
-    real range_valid_max [range_valid_max] "Ranges at or above this are no echo (one that reports its maximum range)" .unit("m").range(1e-3, 1e5);
-    // --- the seabed estimate -------------------------------------------------------------
-    real gate [gate] "A measurement farther than this from the prediction is rejected (multipath)" .unit("m").range(1e-3, 1e3);
-    real gate_time [gate_time] "Rejections lasting this long are a real change of the seabed: accepted" .unit("s").range(0.0, 100.0);
-    real dropout_timeout [dropout_timeout] "Echo lost this long: climb to depth_safe" .unit("s").range(1e-3, 1e4);
-    real k_depth [k_depth] "Correction rate of the seabed depth estimate with both beams" .unit("1/s").range(1e-3, 1e3);
-    real k_slope [k_slope] "Correction rate of the slope estimate" .unit("1/s").range(0.0, 1e3);
-    real k_path [k_path] "Bandwidth of the one-beam observer of depth and slope along the path (no forward echo, or a single-beam altimeter)" .unit("1/s").range(1e-3, 1e3);
-    real slope_max [slope_max] "Largest slope the estimate takes" .unit("rad").display("deg").range(0.0, 1.5);
-}
+});
 
 /// The table's parts in modelDescription order; no length is written by hand.
 const PARTS: &[&[Variable]] = &[HEAD, PARAMS];

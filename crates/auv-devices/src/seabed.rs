@@ -106,35 +106,43 @@ impl From<i32> for ProfileKind {
     }
 }
 
-/// The parameters of the built-in profiles (each profile uses some).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ProfileParams {
-    /// Which profile.
-    pub kind: ProfileKind,
-    /// Base depth [m].
-    pub depth: f64,
-    /// Start (ramp, step), centre (seamount) or phase origin (sinusoid) [m].
-    pub x0: f64,
-    /// Ramp length, sinusoid wavelength, seamount base width [m].
-    pub length: f64,
-    /// Step or seamount height, sinusoid crest-to-trough [m].
-    pub height: f64,
-    /// Ramp slope angle, positive = rising ahead [rad].
-    pub slope: f64,
+/// The one declaration of the built-in seabed profiles' settings, as an
+/// X-macro (the grammar of the `parameter-tree` crate):
+/// `seabed_parameter_table!(callback, { head })` expands to `callback! {
+/// { head } tree }`, here into [`ProfileParams`] and
+/// [`ProfileParams::DEFAULT`], in `fmu-tables` into AuvSonar's `seabed_*`
+/// parameters. Adding a setting is one row.
+#[macro_export]
+#[rustfmt::skip]
+macro_rules! seabed_parameter_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The parameters of the built-in profiles (each profile uses some).
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct ProfileParams {
+                /// Which profile.
+                kind: ProfileKind = ProfileKind::Flat => integer seabed_profile "0 flat, 1 ramp, 2 sinusoid, 3 step, 4 seamount, 5 points from seabed_file" .int_range(0, 5);
+                /// Base depth [m].
+                depth: f64 = 25.0 => real seabed_depth "Base depth of the built-in profile" .unit("m").range(-1e4, 1e5);
+                /// Start (ramp, step), centre (seamount) or phase origin (sinusoid) [m].
+                x0: f64 = 50.0 => real seabed_x0 "Start of a ramp or step, centre of a seamount, phase origin of a sinusoid" .unit("m").range(-1e7, 1e7);
+                /// Ramp length, sinusoid wavelength, seamount base width [m].
+                length: f64 = 100.0 => real seabed_length "Ramp length, sinusoid wavelength, seamount base width" .unit("m").range(1e-3, 1e7);
+                /// Step or seamount height, sinusoid crest-to-trough [m].
+                height: f64 = 3.0 => real seabed_height "Step or seamount height (positive: up), sinusoid crest-to-trough" .unit("m").range(-1e4, 1e4);
+                /// Ramp slope angle, positive = rising ahead [rad].
+                slope: f64 = 0.174_532_925_199_432_95 /* 10 deg */ => real seabed_slope "Ramp slope angle, positive = the seabed rises ahead" .unit("rad").display("deg").range(-1.5, 1.5);
+            }
+            /// A flat seabed at 25 m (the other settings for when another profile
+            /// is chosen: features at x0 = 50 m, 100 m long, 3 m high, 10 deg).
+            pub const DEFAULT;
+        }
+    };
 }
 
-impl ProfileParams {
-    /// A flat seabed at 25 m (the other settings for when another profile
-    /// is chosen: features at x0 = 50 m, 100 m long, 3 m high, 10 deg).
-    pub const DEFAULT: ProfileParams = ProfileParams {
-        kind: ProfileKind::Flat,
-        depth: 25.0,
-        x0: 50.0,
-        length: 100.0,
-        height: 3.0,
-        slope: 0.174_532_925_199_432_95,
-    };
+seabed_parameter_table!(parameter_tree::parameter_structs, {});
 
+impl ProfileParams {
     /// The built-in profile, or `None` for [`ProfileKind::File`].
     pub fn profile(&self) -> Option<Profile> {
         let ProfileParams {

@@ -40,75 +40,78 @@ impl From<i32> for NoEcho {
     }
 }
 
-/// The sonar's settings, shared by its two beams.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SonarParams {
-    /// The downward beam and the forward-down beam.
-    pub beams: [BeamParams; 2],
-    /// Blanking distance: nearer returns are not seen [m].
-    pub range_min: f64,
-    /// Maximum range [m].
-    pub range_max: f64,
-    /// Range resolution (quantisation step; 0: none) [m].
-    pub resolution: f64,
-    /// Fixed part of the noise standard deviation [m].
-    pub sigma: f64,
-    /// Part of the noise standard deviation proportional to the range.
-    pub sigma_rel: f64,
-    /// Ping rate [Hz] (0: every communication point).
-    pub rate: f64,
-    /// From the ping to its output [s].
-    pub latency: f64,
-    /// What a beam reports without an echo.
-    pub no_echo: NoEcho,
-    /// Probability that a ping returns no echo although the seabed is in
-    /// range (aeration, soft sediment).
-    pub dropout: f64,
-    /// Probability of a spurious return (multipath, fish, bubbles).
-    pub spike_probability: f64,
-    /// Size of a spurious return: the range is off by `+/- (0.5..1) x`
-    /// this [m].
-    pub spike_size: f64,
-    /// Start of an echo outage: no ping has an echo in `[outage_start,
-    /// outage_start + outage_duration)` (aeration in a passing wake, a
-    /// patch of soft mud; for lost-echo tests) [s].
-    pub outage_start: f64,
-    /// Length of the outage (0: none) [s].
-    pub outage_duration: f64,
+/// The one declaration of the sonar's settings, as an X-macro (the grammar
+/// of the `parameter-tree` crate): `sonar_parameter_table!(callback, {
+/// head })` expands to `callback! { { head } tree }`, here into
+/// [`SonarParams`] and [`SonarParams::SURVEY_ALTIMETER`], in `fmu-tables`
+/// into AuvSonar's parameters. Adding a setting is one row; the rows are in
+/// modelDescription order.
+#[macro_export]
+#[rustfmt::skip]
+macro_rules! sonar_parameter_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The sonar's settings, shared by its two beams.
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct SonarParams {
+                // --- the beams ------------------------------------------------------
+                /// The downward beam and the forward-down beam (3 deg half-width,
+                /// the forward one tilted 45 deg).
+                beams: [BeamParams; 2] {
+                    [0] {
+                        angle = 0.0 => real angle_down "Downward beam: tilt from the body's z axis toward its x axis (forward)" .unit("rad").display("deg").range(-1.5, 1.5);
+                        half_width = 0.052_359_877_559_829_88 /* 3 deg */ => real half_width_down "Downward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
+                    }
+                    [1] {
+                        angle = core::f64::consts::FRAC_PI_4 => real angle_forward "Forward beam: tilt from the body's z axis toward its x axis (forward)" .unit("rad").display("deg").range(-1.5, 1.5);
+                        half_width = 0.052_359_877_559_829_88 => real half_width_forward "Forward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
+                    }
+                }
+                // --- the measurement -------------------------------------------------
+                /// Blanking distance: nearer returns are not seen [m].
+                range_min: f64 = 0.5 => real range_min "Blanking distance: nearer returns are not seen" .unit("m").range(0.0, 1e3);
+                /// Maximum range [m].
+                range_max: f64 = 50.0 => real range_max "Maximum range" .unit("m").range(1e-3, 1e4);
+                /// Range resolution (quantisation step; 0: none) [m].
+                resolution: f64 = 0.02 => real resolution "Range resolution (quantisation step; 0: none)" .unit("m").range(0.0, 10.0);
+                /// Fixed part of the noise standard deviation [m].
+                sigma: f64 = 0.02 => real sigma "Range noise: fixed part of the standard deviation per ping" .unit("m").range(0.0, 100.0);
+                /// Part of the noise standard deviation proportional to the range.
+                sigma_rel: f64 = 0.002 => real sigma_rel "Range noise: part of the standard deviation proportional to the range" .range(0.0, 1.0);
+                /// Ping rate [Hz] (0: every communication point).
+                rate: f64 = 10.0 => real rate "Ping rate, pings at start time + k / rate (0: every communication point)" .unit("1/s").range(0.0, 1e4);
+                /// From the ping to its output [s].
+                latency: f64 = 0.05 => real latency "From the ping to its output" .unit("s").range(0.0, 100.0);
+                /// What a beam reports without an echo.
+                no_echo: NoEcho = NoEcho::Zero => integer no_echo "Range reported without an echo: 0 = zero, 1 = range_max (valid_* = false either way)" .int_range(0, 1);
+                /// Probability that a ping returns no echo although the seabed is in
+                /// range (aeration, soft sediment).
+                dropout: f64 = 0.01 => real dropout "Probability that a ping has no echo although the seabed is in range" .range(0.0, 1.0);
+                /// Probability of a spurious return (multipath, fish, bubbles).
+                spike_probability: f64 = 0.0 => real spike_probability "Probability of a spurious return (multipath, fish, bubbles)" .range(0.0, 1.0);
+                /// Size of a spurious return: the range is off by `+/- (0.5..1) x`
+                /// this [m].
+                spike_size: f64 = 2.0 => real spike_size "A spurious return is off by +/- 0.5 to 1 times this" .unit("m").range(0.0, 1e3);
+                /// Start of an echo outage: no ping has an echo in `[outage_start,
+                /// outage_start + outage_duration)` (aeration in a passing wake, a
+                /// patch of soft mud; for lost-echo tests) [s].
+                outage_start: f64 = 0.0 => real outage_start "Start of an echo outage: no ping has an echo for outage_duration (a wake, soft mud; for lost-echo tests)" .unit("s").range(-1e9, 1e9);
+                /// Length of the outage (0: none) [s].
+                outage_duration: f64 = 0.0 => real outage_duration "Length of the echo outage (0: none)" .unit("s").range(0.0, 1e9);
+            }
+            /// A 500 kHz-class survey altimeter (Tritech PA500-class: 6 deg
+            /// conical beam, 0.5-50 m, 10 Hz) with a second transducer tilted
+            /// 45 deg forward, as on survey AUVs' obstacle-avoidance sonars; 2 cm
+            /// resolution, noise 2 cm + 0.2 % of range, 50 ms latency, 1 % dropouts,
+            /// no spikes.
+            pub const SURVEY_ALTIMETER;
+        }
+    };
 }
 
-impl SonarParams {
-    /// A 500 kHz-class survey altimeter (Tritech PA500-class: 6 deg
-    /// conical beam, 0.5-50 m, 10 Hz) with a second transducer tilted
-    /// 45 deg forward, as on survey AUVs' obstacle-avoidance sonars; 2 cm
-    /// resolution, noise 2 cm + 0.2 % of range, 50 ms latency, 1 % dropouts,
-    /// no spikes.
-    pub const SURVEY_ALTIMETER: SonarParams = SonarParams {
-        beams: [
-            BeamParams {
-                angle: 0.0,
-                half_width: 0.052_359_877_559_829_88, // 3 deg
-            },
-            BeamParams {
-                angle: std::f64::consts::FRAC_PI_4,
-                half_width: 0.052_359_877_559_829_88,
-            },
-        ],
-        range_min: 0.5,
-        range_max: 50.0,
-        resolution: 0.02,
-        sigma: 0.02,
-        sigma_rel: 0.002,
-        rate: 10.0,
-        latency: 0.05,
-        no_echo: NoEcho::Zero,
-        dropout: 0.01,
-        spike_probability: 0.0,
-        spike_size: 2.0,
-        outage_start: 0.0,
-        outage_duration: 0.0,
-    };
+sonar_parameter_table!(parameter_tree::parameter_structs, {});
 
+impl SonarParams {
     /// Check the settings (names are the FMU's parameter names).
     pub fn validate(&self) -> Result<(), DeviceError> {
         let named = [

@@ -21,49 +21,56 @@
 
 use crate::DeviceError;
 
-/// Thruster settings (SI units, `n` in rev/s).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ThrusterParams {
-    /// Water density [kg/m³].
-    pub rho: f64,
-    /// Propeller diameter [m].
-    pub diameter: f64,
-    /// Open-water thrust coefficient at `J = 0`.
-    pub k_t0: f64,
-    /// Slope of `K_T` in the advance ratio `J`.
-    pub k_t1: f64,
-    /// Wake fraction `w_t` (`u_a = (1 - w_t) u`).
-    pub wake: f64,
-    /// Motor/rpm time constant [s]; 0 follows the command at once.
-    pub tau: f64,
-    /// Lowest and highest shaft speed [rev/s].
-    pub n_min: f64,
-    /// Highest shaft speed [rev/s].
-    pub n_max: f64,
-    /// Lowest thrust demand passed to the rpm loop [N].
-    pub thrust_min: f64,
-    /// Highest thrust demand passed to the rpm loop [N].
-    pub thrust_max: f64,
+/// The one declaration of the thruster's settings, as an X-macro (the
+/// grammar of the `parameter-tree` crate):
+/// `thruster_parameter_table!(callback! { head })` expands to `callback! {
+/// { head } tree }`, here into [`ThrusterParams`] and
+/// [`ThrusterParams::REMUS`], in `fmu-tables` into AuvThruster's
+/// parameters (shaft speeds shown in rpm: `x 60.0`). Adding a setting is
+/// one row; the rows are in modelDescription order.
+#[macro_export]
+#[rustfmt::skip]
+macro_rules! thruster_parameter_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// Thruster settings (SI units, `n` in rev/s).
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct ThrusterParams {
+                // --- propeller ---------------------------------------------------------
+                /// Water density [kg/m³].
+                rho: f64 = 1025.0 => real rho "Water density" .unit("kg/m3").min(1e-3);
+                /// Propeller diameter [m].
+                diameter: f64 = 0.14 => real D_prop "Propeller diameter" .unit("m").range(1e-3, 10.0);
+                /// Open-water thrust coefficient at `J = 0`.
+                k_t0: f64 = 0.36 => real K_T0 "Open-water thrust coefficient at J = 0 (K_T = K_T0 - K_T1 J)" .range(1e-6, 2.0);
+                /// Slope of `K_T` in the advance ratio `J`.
+                k_t1: f64 = 0.33 => real K_T1 "Slope of K_T in the advance ratio J = (1 - w_t) u / (n D)" .range(0.0, 5.0);
+                /// Wake fraction `w_t` (`u_a = (1 - w_t) u`).
+                wake: f64 = 0.1 => real wake_fraction "Wake fraction w_t" .range(0.0, 0.99);
+                // --- motor and limits ----------------------------------------------------
+                /// Motor/rpm time constant [s]; 0 follows the command at once.
+                tau: f64 = 0.2 => real tau_motor "Motor/rpm first-order time constant (0: follows the command at once)" .unit("s").range(0.0, 100.0);
+                /// Lowest shaft speed [rev/s].
+                n_min: f64 = -750.0 / 60.0 => real rpm_min x 60.0 "Lowest shaft speed (reverse)" .unit("rpm").range(-1e5, 0.0);
+                /// Highest shaft speed [rev/s].
+                n_max: f64 = 1500.0 / 60.0 => real rpm_max x 60.0 "Highest shaft speed" .unit("rpm").range(0.0, 1e5);
+                /// Lowest thrust demand passed to the rpm loop [N].
+                thrust_min: f64 = -30.0 => real thrust_min "Lowest thrust demand passed to the rpm loop" .unit("N").range(-1e6, 0.0);
+                /// Highest thrust demand passed to the rpm loop [N].
+                thrust_max: f64 = 60.0 => real thrust_max "Highest thrust demand passed to the rpm loop" .unit("N").range(0.0, 1e6);
+            }
+            /// A REMUS-class thruster: 0.14 m propeller, 1500 rpm forward and 750
+            /// rpm reverse, `K_T = 0.36 - 0.33 J` (a typical small three-bladed
+            /// propeller), wake fraction 0.1, motor lag 0.2 s, thrust demand
+            /// limited to the controller's `[-30, 60] N`.
+            pub const REMUS;
+        }
+    };
 }
 
-impl ThrusterParams {
-    /// A REMUS-class thruster: 0.14 m propeller, 1500 rpm forward and 750
-    /// rpm reverse, `K_T = 0.36 - 0.33 J` (a typical small three-bladed
-    /// propeller), wake fraction 0.1, motor lag 0.2 s, thrust demand
-    /// limited to the controller's `[-30, 60] N`.
-    pub const REMUS: ThrusterParams = ThrusterParams {
-        rho: 1025.0,
-        diameter: 0.14,
-        k_t0: 0.36,
-        k_t1: 0.33,
-        wake: 0.1,
-        tau: 0.2,
-        n_min: -750.0 / 60.0,
-        n_max: 1500.0 / 60.0,
-        thrust_min: -30.0,
-        thrust_max: 60.0,
-    };
+thruster_parameter_table!(parameter_tree::parameter_structs, {});
 
+impl ThrusterParams {
     /// Check the settings: positive geometry and `K_T(0)`, non-negative
     /// slope, lag and wake fraction below 1, ordered limits.
     pub fn validate(&self) -> Result<(), DeviceError> {

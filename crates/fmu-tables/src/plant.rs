@@ -3,7 +3,7 @@
 //! documentation tables. Units are SI; angles in rad (displayed in deg).
 
 use auv_dynamics::{Integrator, State};
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 use vehicle_params::VEHICLE_PARAMETERS;
 
 /// Default fin-angle limit: 25 deg.
@@ -54,65 +54,61 @@ const HEAD: &[Variable] = &[
     .initially_from(&["x0"]),
 ];
 
-/// The AuvPlant's own settings, as its parameter table binds them: the
-/// initial state, the optional actuator limits and the integrator's
-/// largest substep.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PlantSettings {
-    /// The state at the start time.
-    pub initial: State,
-    /// Saturate the inputs to the limits below before use.
-    pub limit_actuators: bool,
-    /// Fin-angle limit [rad].
-    pub delta_max: f64,
-    /// Lowest thrust [N].
-    pub f_p_min: f64,
-    /// Highest thrust [N].
-    pub f_p_max: f64,
-    /// Largest RK4 substep [s].
-    pub max_substep: f64,
+// The AuvPlant's own settings (the vehicle is `vehicle-params`' table):
+// the initial state, the optional actuator limits, the integrator's
+// substep. Expanded twice: the struct and its defaults, and the rows, each
+// bound to its field of `PlantSettings`.
+#[rustfmt::skip]
+macro_rules! plant_settings_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The AuvPlant's own settings, as its parameter table binds them: the
+            /// initial state, the optional actuator limits and the integrator's
+            /// largest substep.
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct PlantSettings {
+                /// The state at the start time: at rest but for 1 m/s forward
+                /// (the fin has no authority at u = 0).
+                initial: State {
+                    u = 1.0 => real u0 "Initial surge velocity (the fin has no authority at u = 0)" .unit("m/s").range(-50.0, 50.0);
+                    w = 0.0 => real w0 "Initial heave velocity" .unit("m/s").range(-50.0, 50.0);
+                    q = 0.0 => real q0 "Initial pitch rate" .unit("rad/s").display("deg/s").range(-50.0, 50.0);
+                    theta = 0.0 => real theta0 "Initial pitch angle" .unit("rad").display("deg").range(-1e3, 1e3);
+                    z = 0.0 => real z0 "Initial depth" .unit("m").range(-1e6, 1e6);
+                    x = 0.0 => real x0 "Initial horizontal position" .unit("m").range(-1e6, 1e6);
+                }
+                // --- optional actuator limits -------------------------------------------
+                /// Saturate the inputs to the limits below before use.
+                limit_actuators: bool = false => boolean limit_actuators "Saturate delta to +/-delta_max and F_P to [F_P_min, F_P_max] before use";
+                /// Fin-angle limit [rad].
+                delta_max: f64 = DELTA_MAX_DEFAULT => real delta_max "Fin angle limit when limit_actuators (25 deg)" .unit("rad").display("deg").range(0.0, core::f64::consts::FRAC_PI_2);
+                /// Lowest thrust [N].
+                f_p_min: f64 = -20.0 => real F_P_min "Lowest thrust when limit_actuators" .unit("N");
+                /// Highest thrust [N].
+                f_p_max: f64 = 50.0 => real F_P_max "Highest thrust when limit_actuators" .unit("N");
+                // --- integrator -------------------------------------------------------------
+                /// Largest RK4 substep [s].
+                max_substep: f64 = Integrator::DEFAULT_MAX_SUBSTEP => real max_substep "Largest RK4 substep; a communication step h uses ceil(h / max_substep) equal substeps" .unit("s").range(1e-6, 1.0);
+            }
+            /// The defaults: at rest but for 1 m/s forward (the fin has no authority
+            /// at u = 0), no limits, the integrator's default substep.
+            pub const DEFAULT;
+        }
+    };
 }
 
-/// The defaults: at rest but for 1 m/s forward (the fin has no authority
-/// at u = 0), no limits, the integrator's default substep.
-pub const DEFAULT_SETTINGS: PlantSettings = PlantSettings {
-    initial: State {
-        u: 1.0,
-        w: 0.0,
-        q: 0.0,
-        theta: 0.0,
-        z: 0.0,
-        x: 0.0,
-    },
-    limit_actuators: false,
-    delta_max: DELTA_MAX_DEFAULT,
-    f_p_min: -20.0,
-    f_p_max: 50.0,
-    max_substep: Integrator::DEFAULT_MAX_SUBSTEP,
-};
+plant_settings_table!(parameter_tree::parameter_structs, {});
+
+/// The defaults: at rest but for 1 m/s forward, no limits, the
+/// integrator's default substep.
+pub const DEFAULT_SETTINGS: PlantSettings = PlantSettings::DEFAULT;
 
 const D: PlantSettings = DEFAULT_SETTINGS;
 
-// Initial state, actuator limits, integrator settings: each row binds an
-// FMI parameter to its field of `PlantSettings`.
-model_description::parameter_table! {
+plant_settings_table!(parameter_tree, {
     params PlantSettings = D, in VARIABLES;
     rows TAIL, vr param_vr, read read_params, write write_params;
-    // --- initial state ------------------------------------------------------
-    real u0 [initial.u] "Initial surge velocity (the fin has no authority at u = 0)" .unit("m/s").range(-50.0, 50.0);
-    real w0 [initial.w] "Initial heave velocity" .unit("m/s").range(-50.0, 50.0);
-    real q0 [initial.q] "Initial pitch rate" .unit("rad/s").display("deg/s").range(-50.0, 50.0);
-    real theta0 [initial.theta] "Initial pitch angle" .unit("rad").display("deg").range(-1e3, 1e3);
-    real z0 [initial.z] "Initial depth" .unit("m").range(-1e6, 1e6);
-    real x0 [initial.x] "Initial horizontal position" .unit("m").range(-1e6, 1e6);
-    // --- optional actuator limits ---------------------------------------------
-    boolean limit_actuators [limit_actuators] "Saturate delta to +/-delta_max and F_P to [F_P_min, F_P_max] before use";
-    real delta_max [delta_max] "Fin angle limit when limit_actuators (25 deg)" .unit("rad").display("deg").range(0.0, core::f64::consts::FRAC_PI_2);
-    real F_P_min [f_p_min] "Lowest thrust when limit_actuators" .unit("N");
-    real F_P_max [f_p_max] "Highest thrust when limit_actuators" .unit("N");
-    // --- integrator -------------------------------------------------------------
-    real max_substep [max_substep] "Largest RK4 substep; a communication step h uses ceil(h / max_substep) equal substeps" .unit("s").range(1e-6, 1.0);
-}
+});
 
 /// The table's parts in modelDescription order; no length is written by hand.
 const PARTS: &[&[Variable]] = &[HEAD, &VEHICLE_PARAMETERS, TAIL];

@@ -3,13 +3,7 @@
 //! the documentation tables.
 
 use auv_devices::sensor::ChannelParams;
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
-
-const Z: ChannelParams = ChannelParams::PRESSURE_DEPTH;
-const U: ChannelParams = ChannelParams::DVL_SPEED;
-
-const TH: ChannelParams = ChannelParams::AHRS_PITCH;
-const Q: ChannelParams = ChannelParams::AHRS_PITCH_RATE;
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 
 /// Inputs and outputs.
 #[rustfmt::skip]
@@ -26,60 +20,77 @@ const HEAD: &[Variable] = &[
     Variable::discrete_real_output("q_meas", "Measured pitch rate: AHRS with noise, bias, resolution, sample rate and latency").unit("rad/s").display("deg/s").initially_from_all(),
 ];
 
-/// The AuvDepthSensor's settings, as its parameter table binds them: the
-/// four channels (depth, speed, pitch, pitch rate, in the order of the
-/// FMU's arrays), the noise seed and the ideal switch.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SensorSettings {
-    /// Depth, speed, pitch and pitch-rate channel.
-    pub channels: [ChannelParams; 4],
-    /// Noise seed (the Integer parameter; its bits are the seed).
-    pub seed: i32,
-    /// Outputs equal the inputs exactly.
-    pub ideal: bool,
+// The AuvDepthSensor's settings: four channels of `ChannelParams` (the
+// default of each one of the named sensors of `auv_devices::sensor`), the
+// noise seed and the ideal switch. Expanded twice: the struct and its
+// defaults, and the rows, each bound to its field of `SensorSettings`.
+#[rustfmt::skip]
+macro_rules! sensor_settings_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The AuvDepthSensor's settings, as its parameter table binds them:
+            /// the four channels (depth, speed, pitch, pitch rate, in the order
+            /// of the FMU's arrays), the noise seed and the ideal switch.
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct SensorSettings {
+                /// Depth, speed, pitch and pitch-rate channel.
+                channels: [ChannelParams; 4] {
+                    // --- depth channel ------------------------------------------------
+                    [0] from ChannelParams::PRESSURE_DEPTH {
+                        sigma => real sigma_z "Depth noise standard deviation per sample" .unit("m").range(0.0, 1e3);
+                        bias => real bias_z "Depth bias" .unit("m").range(-1e3, 1e3);
+                        resolution => real resolution_z "Depth quantisation step (0: none)" .unit("m").range(0.0, 1e3);
+                        rate => real rate_z "Depth sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+                        latency => real latency_z "Depth measurement delay" .unit("s").range(0.0, 100.0);
+                    }
+                    // --- speed channel ------------------------------------------------
+                    [1] from ChannelParams::DVL_SPEED {
+                        sigma => real sigma_u "Speed noise standard deviation per sample" .unit("m/s").range(0.0, 1e3);
+                        bias => real bias_u "Speed bias" .unit("m/s").range(-1e3, 1e3);
+                        resolution => real resolution_u "Speed quantisation step (0: none)" .unit("m/s").range(0.0, 1e3);
+                        rate => real rate_u "Speed sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+                        latency => real latency_u "Speed measurement delay" .unit("s").range(0.0, 100.0);
+                    }
+                    // --- pitch channel (AHRS) -------------------------------------------
+                    [2] from ChannelParams::AHRS_PITCH {
+                        sigma => real sigma_theta "Pitch noise standard deviation per sample" .unit("rad").display("deg").range(0.0, 10.0);
+                        bias => real bias_theta "Pitch bias" .unit("rad").display("deg").range(-10.0, 10.0);
+                        resolution => real resolution_theta "Pitch quantisation step (0: none)" .unit("rad").display("deg").range(0.0, 10.0);
+                        rate => real rate_theta "Pitch sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+                        latency => real latency_theta "Pitch measurement delay" .unit("s").range(0.0, 100.0);
+                    }
+                    // --- pitch-rate channel (AHRS) --------------------------------------
+                    [3] from ChannelParams::AHRS_PITCH_RATE {
+                        sigma => real sigma_q "Pitch-rate noise standard deviation per sample" .unit("rad/s").display("deg/s").range(0.0, 10.0);
+                        bias => real bias_q "Pitch-rate bias" .unit("rad/s").display("deg/s").range(-10.0, 10.0);
+                        resolution => real resolution_q "Pitch-rate quantisation step (0: none)" .unit("rad/s").display("deg/s").range(0.0, 10.0);
+                        rate => real rate_q "Pitch-rate sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
+                        latency => real latency_q "Pitch-rate measurement delay" .unit("s").range(0.0, 100.0);
+                    }
+                }
+                // --- noise and switch -------------------------------------------------
+                /// Noise seed (the Integer parameter; its bits are the seed).
+                seed: i32 = 1 => integer seed "Noise seed: the same seed gives the same noise, whatever the step size or master" .int_range(0, i32::MAX);
+                /// Outputs equal the inputs exactly.
+                ideal: bool = false => boolean ideal "Ideal sensor: outputs equal the inputs exactly (reproduces a direct connection)";
+            }
+            /// The default sensors (docs/devices.md).
+            pub const DEFAULT;
+        }
+    };
 }
 
+sensor_settings_table!(parameter_tree::parameter_structs, {});
+
 /// The default sensors (docs/devices.md).
-pub const DEFAULT_SETTINGS: SensorSettings = SensorSettings {
-    channels: [Z, U, TH, Q],
-    seed: 1,
-    ideal: false,
-};
+pub const DEFAULT_SETTINGS: SensorSettings = SensorSettings::DEFAULT;
 
 const D: SensorSettings = DEFAULT_SETTINGS;
 
-// Each row binds an FMI parameter to its field of `SensorSettings`.
-model_description::parameter_table! {
+sensor_settings_table!(parameter_tree, {
     params SensorSettings = D, in VARIABLES;
     rows PARAMS, vr param_vr, read read_params, write write_params;
-    // --- depth channel -----------------------------------------------------------
-    real sigma_z [channels[0].sigma] "Depth noise standard deviation per sample" .unit("m").range(0.0, 1e3);
-    real bias_z [channels[0].bias] "Depth bias" .unit("m").range(-1e3, 1e3);
-    real resolution_z [channels[0].resolution] "Depth quantisation step (0: none)" .unit("m").range(0.0, 1e3);
-    real rate_z [channels[0].rate] "Depth sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_z [channels[0].latency] "Depth measurement delay" .unit("s").range(0.0, 100.0);
-    // --- speed channel -----------------------------------------------------------
-    real sigma_u [channels[1].sigma] "Speed noise standard deviation per sample" .unit("m/s").range(0.0, 1e3);
-    real bias_u [channels[1].bias] "Speed bias" .unit("m/s").range(-1e3, 1e3);
-    real resolution_u [channels[1].resolution] "Speed quantisation step (0: none)" .unit("m/s").range(0.0, 1e3);
-    real rate_u [channels[1].rate] "Speed sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_u [channels[1].latency] "Speed measurement delay" .unit("s").range(0.0, 100.0);
-    // --- pitch channel (AHRS) ----------------------------------------------------
-    real sigma_theta [channels[2].sigma] "Pitch noise standard deviation per sample" .unit("rad").display("deg").range(0.0, 10.0);
-    real bias_theta [channels[2].bias] "Pitch bias" .unit("rad").display("deg").range(-10.0, 10.0);
-    real resolution_theta [channels[2].resolution] "Pitch quantisation step (0: none)" .unit("rad").display("deg").range(0.0, 10.0);
-    real rate_theta [channels[2].rate] "Pitch sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_theta [channels[2].latency] "Pitch measurement delay" .unit("s").range(0.0, 100.0);
-    // --- pitch-rate channel (AHRS) -----------------------------------------------
-    real sigma_q [channels[3].sigma] "Pitch-rate noise standard deviation per sample" .unit("rad/s").display("deg/s").range(0.0, 10.0);
-    real bias_q [channels[3].bias] "Pitch-rate bias" .unit("rad/s").display("deg/s").range(-10.0, 10.0);
-    real resolution_q [channels[3].resolution] "Pitch-rate quantisation step (0: none)" .unit("rad/s").display("deg/s").range(0.0, 10.0);
-    real rate_q [channels[3].rate] "Pitch-rate sample rate (0: every communication point)" .unit("1/s").range(0.0, 1e6);
-    real latency_q [channels[3].latency] "Pitch-rate measurement delay" .unit("s").range(0.0, 100.0);
-    // --- noise and switch ----------------------------------------------------------
-    integer seed [seed] "Noise seed: the same seed gives the same noise, whatever the step size or master" .int_range(0, i32::MAX);
-    boolean ideal [ideal] "Ideal sensor: outputs equal the inputs exactly (reproduces a direct connection)";
-}
+});
 
 /// The table's parts in modelDescription order; no length is written by hand.
 const PARTS: &[&[Variable]] = &[HEAD, PARAMS];

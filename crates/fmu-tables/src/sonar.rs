@@ -4,7 +4,7 @@
 
 use auv_devices::seabed::ProfileParams;
 use auv_devices::sonar::SonarParams;
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 
 /// Inputs and outputs.
 #[rustfmt::skip]
@@ -21,63 +21,44 @@ const HEAD: &[Variable] = &[
     Variable::discrete_real_output("altitude_true", "TRUTH, not a measurement: seabed depth under the vehicle minus its depth, at the last communication point (for plots and metrics)").unit("m").initially_from_all(),
 ];
 
-/// The AuvSonar's settings, as its parameter table binds them.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SonarSettings {
-    /// The two beams and the measurement model.
-    pub sonar: SonarParams,
-    /// The built-in seabed profile (or the file switch).
-    pub seabed: ProfileParams,
-    /// Noise seed (the Integer parameter; its bits are the seed).
-    pub seed: i32,
-    /// Exact geometry at every communication point.
-    pub ideal: bool,
+// The AuvSonar's settings: the sonar's and the seabed's own tables
+// (`auv_devices::sonar_parameter_table!`, `seabed_parameter_table!`), the
+// noise seed and the ideal switch. Expanded twice: the struct and its
+// defaults, and the rows, each bound to its field of `SonarSettings`.
+#[rustfmt::skip]
+macro_rules! sonar_settings_table {
+    ($callback:path, { $($head:tt)* }) => {
+        $callback! { { $($head)* }
+            /// The AuvSonar's settings, as its parameter table binds them.
+            #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub struct SonarSettings {
+                /// The two beams and the measurement model.
+                sonar: SonarParams = SonarParams::SURVEY_ALTIMETER => rows auv_devices::sonar_parameter_table;
+                /// The built-in seabed profile (or the file switch).
+                seabed: ProfileParams = ProfileParams::DEFAULT => rows auv_devices::seabed_parameter_table;
+                // --- noise and switch ------------------------------------------------
+                /// Noise seed (the Integer parameter; its bits are the seed).
+                seed: i32 = 1 => integer seed "Noise seed: the same seed gives the same pings, whatever the step size or master" .int_range(0, i32::MAX);
+                /// Exact geometry at every communication point.
+                ideal: bool = false => boolean ideal "Ideal sonar: exact first-return ranges at every communication point (no noise, resolution, dropouts, spikes, rate or latency)";
+            }
+            /// The default sonar (`docs/sonar.md`) over a flat seabed at 25 m.
+            pub const DEFAULT;
+        }
+    };
 }
 
+sonar_settings_table!(parameter_tree::parameter_structs, {});
+
 /// The default sonar (`docs/sonar.md`) over a flat seabed at 25 m.
-pub const DEFAULT_SETTINGS: SonarSettings = SonarSettings {
-    sonar: SonarParams::SURVEY_ALTIMETER,
-    seabed: ProfileParams::DEFAULT,
-    seed: 1,
-    ideal: false,
-};
+pub const DEFAULT_SETTINGS: SonarSettings = SonarSettings::DEFAULT;
 
 const D: SonarSettings = DEFAULT_SETTINGS;
 
-// Each row binds an FMI parameter to its field of `SonarSettings`.
-model_description::parameter_table! {
+sonar_settings_table!(parameter_tree, {
     params SonarSettings = D, in VARIABLES;
     rows PARAMS, vr param_vr, read read_params, write write_params;
-    // --- the beams ---------------------------------------------------------------
-    real angle_down [sonar.beams[0].angle] "Downward beam: tilt from the body's z axis toward its x axis (forward)" .unit("rad").display("deg").range(-1.5, 1.5);
-    real half_width_down [sonar.beams[0].half_width] "Downward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
-    real angle_forward [sonar.beams[1].angle] "Forward beam: tilt from the body's z axis toward its x axis (forward)" .unit("rad").display("deg").range(-1.5, 1.5);
-    real half_width_forward [sonar.beams[1].half_width] "Forward beam: half-width of its cone" .unit("rad").display("deg").range(0.0, 1.5);
-    // --- the measurement ---------------------------------------------------------------
-    real range_min [sonar.range_min] "Blanking distance: nearer returns are not seen" .unit("m").range(0.0, 1e3);
-    real range_max [sonar.range_max] "Maximum range" .unit("m").range(1e-3, 1e4);
-    real resolution [sonar.resolution] "Range resolution (quantisation step; 0: none)" .unit("m").range(0.0, 10.0);
-    real sigma [sonar.sigma] "Range noise: fixed part of the standard deviation per ping" .unit("m").range(0.0, 100.0);
-    real sigma_rel [sonar.sigma_rel] "Range noise: part of the standard deviation proportional to the range" .range(0.0, 1.0);
-    real rate [sonar.rate] "Ping rate, pings at start time + k / rate (0: every communication point)" .unit("1/s").range(0.0, 1e4);
-    real latency [sonar.latency] "From the ping to its output" .unit("s").range(0.0, 100.0);
-    integer no_echo [sonar.no_echo] "Range reported without an echo: 0 = zero, 1 = range_max (valid_* = false either way)" .int_range(0, 1);
-    real dropout [sonar.dropout] "Probability that a ping has no echo although the seabed is in range" .range(0.0, 1.0);
-    real spike_probability [sonar.spike_probability] "Probability of a spurious return (multipath, fish, bubbles)" .range(0.0, 1.0);
-    real spike_size [sonar.spike_size] "A spurious return is off by +/- 0.5 to 1 times this" .unit("m").range(0.0, 1e3);
-    real outage_start [sonar.outage_start] "Start of an echo outage: no ping has an echo for outage_duration (a wake, soft mud; for lost-echo tests)" .unit("s").range(-1e9, 1e9);
-    real outage_duration [sonar.outage_duration] "Length of the echo outage (0: none)" .unit("s").range(0.0, 1e9);
-    // --- the seabed ----------------------------------------------------------------------
-    integer seabed_profile [seabed.kind] "0 flat, 1 ramp, 2 sinusoid, 3 step, 4 seamount, 5 points from seabed_file" .int_range(0, 5);
-    real seabed_depth [seabed.depth] "Base depth of the built-in profile" .unit("m").range(-1e4, 1e5);
-    real seabed_x0 [seabed.x0] "Start of a ramp or step, centre of a seamount, phase origin of a sinusoid" .unit("m").range(-1e7, 1e7);
-    real seabed_length [seabed.length] "Ramp length, sinusoid wavelength, seamount base width" .unit("m").range(1e-3, 1e7);
-    real seabed_height [seabed.height] "Step or seamount height (positive: up), sinusoid crest-to-trough" .unit("m").range(-1e4, 1e4);
-    real seabed_slope [seabed.slope] "Ramp slope angle, positive = the seabed rises ahead" .unit("rad").display("deg").range(-1.5, 1.5);
-    // --- noise and switch ---------------------------------------------------------------
-    integer seed [seed] "Noise seed: the same seed gives the same pings, whatever the step size or master" .int_range(0, i32::MAX);
-    boolean ideal [ideal] "Ideal sonar: exact first-return ranges at every communication point (no noise, resolution, dropouts, spikes, rate or latency)";
-}
+});
 
 /// The seabed file, a String (the parameter tables hold numbers).
 #[rustfmt::skip]

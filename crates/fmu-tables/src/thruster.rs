@@ -4,7 +4,7 @@
 //! rev/s).
 
 use auv_devices::thruster::ThrusterParams;
-use model_description::{FmuInfo, Icon, Variable, join, total_len};
+use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 
 const D: ThrusterParams = ThrusterParams::REMUS;
 
@@ -20,25 +20,13 @@ const HEAD: &[Variable] = &[
     Variable::discrete_real_output("rpm_cmd", "Shaft-speed command of the rpm loop (inverse propeller law, limited)").unit("rpm").initially_from(&["rpm0"]),
 ];
 
-// The propeller, motor and limits: each row binds an FMI parameter to its
-// field of `ThrusterParams` (default `D.<field>`; shaft speeds shown in rpm,
-// kept in rev/s).
-model_description::parameter_table! {
+// The propeller, motor and limits: the rows of AuvThruster's one parameter
+// table (`auv_devices::thruster_parameter_table!`), each bound to its field
+// of `ThrusterParams` (shaft speeds shown in rpm, kept in rev/s).
+auv_devices::thruster_parameter_table!(parameter_tree, {
     params ThrusterParams = D, in VARIABLES;
     rows PARAMS, vr param_vr, read read_params, write write_params;
-    // --- propeller ------------------------------------------------------------
-    real rho [rho] "Water density" .unit("kg/m3").min(1e-3);
-    real D_prop [diameter] "Propeller diameter" .unit("m").range(1e-3, 10.0);
-    real K_T0 [k_t0] "Open-water thrust coefficient at J = 0 (K_T = K_T0 - K_T1 J)" .range(1e-6, 2.0);
-    real K_T1 [k_t1] "Slope of K_T in the advance ratio J = (1 - w_t) u / (n D)" .range(0.0, 5.0);
-    real wake_fraction [wake] "Wake fraction w_t" .range(0.0, 0.99);
-    // --- motor and limits ---------------------------------------------------------
-    real tau_motor [tau] "Motor/rpm first-order time constant (0: follows the command at once)" .unit("s").range(0.0, 100.0);
-    real rpm_min [n_min] x 60.0 "Lowest shaft speed (reverse)" .unit("rpm").range(-1e5, 0.0);
-    real rpm_max [n_max] x 60.0 "Highest shaft speed" .unit("rpm").range(0.0, 1e5);
-    real thrust_min [thrust_min] "Lowest thrust demand passed to the rpm loop" .unit("N").range(-1e6, 0.0);
-    real thrust_max [thrust_max] "Highest thrust demand passed to the rpm loop" .unit("N").range(0.0, 1e6);
-}
+});
 
 /// The FMU's own settings: initial state and the ideal switch.
 #[rustfmt::skip]

@@ -1,4 +1,4 @@
-//! Every controller setting, declared once: [`controller_parameter_table!`]
+//! Every controller setting, declared once: [`controller_parameter_table!`](crate::controller_parameter_table)
 //! is the one table of [`ControllerParams`] and the structs it holds (each
 //! field with its documentation, type, default and FMI row). It is expanded
 //! here into the structs and [`ControllerParams::DEFAULT`]

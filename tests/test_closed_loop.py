@@ -118,7 +118,7 @@ def test_paper_reaching_law_leaves_the_funnel_where_the_robust_one_does_not(runs
     from auvsim.metrics import closed_loop_metrics
     from auvsim.scenarios import TIGHT_DEPTH_FUNNEL, _closed_loop, scaled_plant
     _, paper = runs("paper-reaching-law")
-    robust = closed_loop_metrics(_closed_loop(scaled_plant(0.8, "hydro"), TIGHT_DEPTH_FUNNEL,
+    robust = closed_loop_metrics(_closed_loop(scaled_plant(0.8, "all"), TIGHT_DEPTH_FUNNEL,
                                               disturbed=True)(plant_fmu.parent).run(90.0, 0.01))
     assert paper["funnel_breaches"] > 0 and robust["funnel_breaches"] == 0
     assert paper["z_last_error"] > robust["z_last_error"]

@@ -266,14 +266,15 @@ def level_trim(model, u, z_h=0.0, m_p=0.0):
 # Extended state estimator (estimator.rs)
 # ---------------------------------------------------------------------------
 
-#: State indices: u, w, q, theta, z, d_u, b_w, b_q, o_w1, o_w2, o_q1, o_q2.
-U, W, Q, THETA, Z, DU, BW, BQ, OW1, OW2, OQ1, OQ2 = range(12)
-N_STATES = 12
+#: State indices: u, w, q, theta, z, d_u, b_w, b_q, o_w1, o_w2, o_q1, o_q2,
+#: e_Zuw (the relative error of Z_uw, the model-error state).
+U, W, Q, THETA, Z, DU, BW, BQ, OW1, OW2, OQ1, OQ2, ZUW = range(13)
+N_STATES = 13
 #: Sensors in estimator order: (suffix of the parameters, measured state,
 #: noise floor of Sensor::floor).
 SENSORS = (("z", Z, 1e-4), ("u", U, 1e-4), ("theta", THETA, 1e-4), ("q", Q, 1e-4))
 #: Initial standard deviations (estimator.rs INITIAL_STD).
-INITIAL_STD = (1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03)
+INITIAL_STD = (1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03, 0.0)
 #: Correlation time of the model-error noise [s] (UNCERTAINTY_CORRELATION).
 UNCERTAINTY_CORRELATION = 1.0
 #: Seconds of the covariance run-in for the resolution (RESOLUTION_RUN_IN).
@@ -292,19 +293,29 @@ class DisturbanceModel:
         self.amplitude = (p["wave_amp_w"], p["wave_amp_q"])
         self.process = (p["process_u"], p["process_w"], p["process_q"])
         self.model_uncertainty = p["model_uncertainty"]
+        self.lift_error_std = p["lift_error_std"]
+        self.lift_error_walk = p["lift_error_walk"]
         self.on = tuple(1.0 if o > 0.0 else 0.0 for o in self.omega)
 
 
+def lift_error_acceleration(model, u, w, e):
+    """(w', q') of a relative error e of Z_uw: dZ = e Z_uw u w through M^-1
+    (estimator::lift_error_acceleration)."""
+    dz = e * model.p["Z_uw"] * u * w
+    return model.inv[1][1] * dz, model.inv[2][1] * dz
+
+
 def rates(model, dm, x, delta, f_p):
-    """The twelve states' rates with the commands held (estimator::rates)."""
+    """The states' rates with the commands held (estimator::rates)."""
     u, w, q, theta = x[U], x[W], x[Q], x[THETA]
     hp = model.heave_pitch(u, w, q, theta)
     d_w = x[BW] + dm.on[0] * x[OW1]
     d_q = x[BQ] + dm.on[1] * x[OQ1]
+    e_w, e_q = lift_error_acceleration(model, u, w, x[ZUW])
     r = np.zeros(N_STATES)
     r[U] = model.f_u(u, w, q, theta, delta) + model.g_u * f_p + x[DU]
-    r[W] = hp.f_w + hp.g_w * delta + d_w
-    r[Q] = hp.f_q + hp.g_q * delta + d_q
+    r[W] = hp.f_w + hp.g_w * delta + d_w + e_w
+    r[Q] = hp.f_q + hp.g_q * delta + d_q + e_q
     r[THETA] = q
     r[Z] = -u * math.sin(theta) + w * math.cos(theta)
     for k, (o1, o2) in enumerate(((OW1, OW2), (OQ1, OQ2))):
@@ -318,6 +329,7 @@ def noise_intensities(dm):
     q = np.zeros(N_STATES)
     q[U], q[W], q[Q] = dm.process
     q[DU], q[BW], q[BQ] = dm.bias
+    q[ZUW] = dm.lift_error_walk
     for k, o2 in enumerate((OW2, OQ2)):
         om = dm.omega[k]
         q[o2] = 2.0 * dm.zeta * om ** 3 * dm.amplitude[k] ** 2 if om > 0.0 else 0.0
@@ -325,9 +337,10 @@ def noise_intensities(dm):
 
 
 def jacobian(model, dm, x, delta, f_p):
-    """Central differences in (u, w, q, theta), the disturbance columns exact."""
+    """Central differences in (u, w, q, theta) and e_Zuw, the disturbance
+    columns exact."""
     a = np.zeros((N_STATES, N_STATES))
-    for k in range(4):
+    for k in (U, W, Q, THETA, ZUW):
         step = 1e-6 * (1.0 + abs(x[k]))
         xp, xm = x.copy(), x.copy()
         xp[k] += step
@@ -371,6 +384,14 @@ def predict_state(model, dm, x, delta, f_p, h, max_substep):
     for _ in range(n):
         x = x + rates(model, dm, x, delta, f_p) * hs
     return x
+
+
+def initial_covariance(dm):
+    """INITIAL_STD squared, lift_error_std squared for e_Zuw
+    (estimator::initial_covariance)."""
+    d = np.square(INITIAL_STD)
+    d[ZUW] = dm.lift_error_std * dm.lift_error_std
+    return np.diag(d)
 
 
 def _apply(x, p, i, y, r):
@@ -425,7 +446,7 @@ class Estimator:
     def restart(self, z, u):
         self.x = np.zeros(N_STATES)
         self.x[U], self.x[Z] = u, z
-        self.p = np.diag(np.square(INITIAL_STD))
+        self.p = initial_covariance(self.dm)
         self.history = []
 
     def redesign(self, model, op_x, op_c):
@@ -521,7 +542,7 @@ class Estimator:
         """What the estimate resolves (Estimator::stationary_std)."""
         ad, qd = discretise(self.a, self.noise, h)
         delay = int(round(self.max_latency() / h))
-        p = np.diag(np.square(INITIAL_STD))
+        p = initial_covariance(self.dm)
         clocks = [-1.0] * 4
         steps = int(_fmax(math.ceil(duration / h), 1.0))
         tail = min(int(math.ceil(1.0 / h)), steps)

@@ -13,7 +13,7 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``depth-profile``: a smooth dive to 20 m, hold, climb to 10 m, given with
   its derivatives (reference shaping off), 130 s;
 * ``paper-no-lookahead``, ``paper-reaching-law``: the paper's printed forms
-  (look-ahead l = 0; reaching term divided by F Phi, with hydro x0.8);
+  (look-ahead l = 0; reaching term divided by F Phi, with every parameter x0.8);
 * ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
   plant with other variable and parameter names;
 * ``vehicle-ideal``, ``vehicle-thruster``, ``vehicle-sensor``,
@@ -429,9 +429,9 @@ SCENARIOS: dict[str, Scenario] = {
                  "non-minimum phase, diverges", 6.0,
                  _closed_loop(controller_start={"lookahead": 0.0}), LOOP_PLOTS, closed_loop=True),
         Scenario("paper-reaching-law", "Paper's reaching law (divided by F Phi), disturbances, "
-                 "hydrodynamics x0.8, tight depth funnel: the depth error reaches its funnel "
+                 "every parameter x0.8, tight depth funnel: the depth error reaches its funnel "
                  "boundary", 90.0,
-                 _closed_loop(scaled_plant(0.8, "hydro"), {"reaching_law": 0, **TIGHT_DEPTH_FUNNEL},
+                 _closed_loop(scaled_plant(0.8, "all"), {"reaching_law": 0, **TIGHT_DEPTH_FUNNEL},
                               disturbed=True),
                  LOOP_PLOTS, closed_loop=True),
         Scenario("third-party-plant", "AuvController driving RemusVehicle, a PythonFMU plant "

@@ -323,6 +323,8 @@ fn apply_controller(c: &mut auv_control::ControllerParams, v: &Value) {
     set!("proc_w", d.process[1]);
     set!("proc_q", d.process[2]);
     set!("model_uncertainty", d.model_uncertainty);
+    set!("lift_error_std", d.lift_error_std);
+    set!("lift_error_walk", d.lift_error_walk);
 }
 
 /// `"plant": {"M_uw": 19.2, ...}` (AuvPlant's parameter names) and

@@ -2,18 +2,20 @@
 //! 10-17: estimate what is not measured, and the lumped disturbance) in a
 //! form that works with real sensors. Derivation: `docs/controller.md` §3.
 //!
-//! A discrete extended Kalman filter at the communication step on twelve
+//! A discrete extended Kalman filter at the communication step on thirteen
 //! states ([`Ix`]): the vehicle's `(u, w, q, theta, z)` and the lumped
 //! disturbance accelerations as extended states, a random walk per axis
-//! (`d_u`, `b_w`, `b_q`: model error, buoyancy and trim errors) and a
+//! (`d_u`, `b_w`, `b_q`: model error, buoyancy and trim errors), a
 //! lightly damped oscillator for heave and for pitch (a narrow-band sea:
-//! Fossen's linear wave model; off for a frequency of 0):
+//! Fossen's linear wave model; off for a frequency of 0), and the relative
+//! error `e` of the heave lift coefficient `Z_uw` (the model-error state,
+//! [`lift_error_acceleration`]):
 //!
 //! ```text
-//! u' = f_u + g_u F_P + d_u              d_u' = n_u
-//! w' = f_w + g_w delta + b_w + o_w1     b_w' = n_bw     o_w1' = o_w2,  o_w2' = -om_w^2 o_w1 - 2 zeta om_w o_w2 + n_ow
-//! q' = f_q + g_q delta + b_q + o_q1     b_q' = n_bq     (the same for pitch)
-//! theta' = q,   z' = -u sin(theta) + w cos(theta)                      (eq. 1)
+//! u' = f_u + g_u F_P + d_u                    d_u' = n_u
+//! w' = f_w + g_w delta + b_w + o_w1 + E_w e   b_w' = n_bw     o_w1' = o_w2,  o_w2' = -om_w^2 o_w1 - 2 zeta om_w o_w2 + n_ow
+//! q' = f_q + g_q delta + b_q + o_q1 + E_q e   b_q' = n_bq     (the same for pitch)
+//! theta' = q,   z' = -u sin(theta) + w cos(theta)             e' = n_e      (eq. 1)
 //! ```
 //!
 //! with `f`, `g` the internal model of eq. (5)-(9). The states are
@@ -39,7 +41,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::model::{InternalModel, z_dot};
 
 /// Number of estimator states.
-pub const N: usize = 12;
+pub const N: usize = 13;
 /// A state vector.
 pub type Vector = SVector<f64, N>;
 /// A state matrix.
@@ -73,6 +75,9 @@ pub enum Ix {
     Oq1,
     /// Pitch oscillator, rate part [rad/s³].
     Oq2,
+    /// Relative error `e_Zuw` of the heave lift coefficient `Z_uw` (a
+    /// random walk, usually constant): the model-error state.
+    Zuw,
 }
 
 /// One measured signal, described as AuvDepthSensor describes its channels
@@ -244,7 +249,7 @@ pub struct Commands {
     pub f_p: f64,
 }
 
-/// The continuous-time rates of the twelve states (the model of the module
+/// The continuous-time rates of the states (the model of the module
 /// documentation) with the commands held.
 pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Vector {
     let (u, w, q, theta) = (x[0], x[1], x[2], x[3]);
@@ -254,10 +259,11 @@ pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Comman
     let d_w = x[Ix::Bw as usize] + on_w * x[Ix::Ow1 as usize];
     let d_q = x[Ix::Bq as usize] + on_q * x[Ix::Oq1 as usize];
     let u_dot = model.f_u_at(u, w, q, theta, c.delta, trig) + model.g_u() * c.f_p + x[5];
+    let (e_w, e_q) = lift_error_acceleration(model, u, w, x[Ix::Zuw as usize]);
     let mut r = Vector::zeros();
     r[0] = u_dot;
-    r[1] = hp.f_w + hp.g_w * c.delta + d_w;
-    r[2] = hp.f_q + hp.g_q * c.delta + d_q;
+    r[1] = hp.f_w + hp.g_w * c.delta + d_w + e_w;
+    r[2] = hp.f_q + hp.g_q * c.delta + d_q + e_q;
     r[3] = q;
     r[4] = -u * trig.0 + w * trig.1;
     for (k, (o1, o2)) in [(Ix::Ow1, Ix::Ow2), (Ix::Oq1, Ix::Oq2)]
@@ -271,7 +277,17 @@ pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Comman
     r
 }
 
-/// Continuous white-noise intensities of the twelve states (diagonal).
+/// Heave and pitch accelerations of a relative error `e` of the heave lift
+/// coefficient: the heave force `dZ = e Z_uw u w` through the inverse
+/// inertia (eq. 4; the added mass couples it into pitch).
+pub fn lift_error_acceleration(model: &InternalModel, u: f64, w: f64, e: f64) -> (f64, f64) {
+    let v = model.vehicle();
+    let dz = e * v.params().z_uw * u * w;
+    let inv = v.inertia_inv();
+    (inv[(1, 1)] * dz, inv[(2, 1)] * dz)
+}
+
+/// Continuous white-noise intensities of the states (diagonal).
 pub fn noise_intensities(dm: &DisturbanceModel) -> Vector {
     let mut q = Vector::zeros();
     q[0] = dm.process[0];
@@ -280,6 +296,7 @@ pub fn noise_intensities(dm: &DisturbanceModel) -> Vector {
     q[5] = dm.bias[0];
     q[6] = dm.bias[1];
     q[7] = dm.bias[2];
+    q[Ix::Zuw as usize] = dm.lift_error_walk;
     for (k, o2) in [Ix::Ow2, Ix::Oq2].into_iter().enumerate() {
         let om = dm.omega[k];
         q[o2 as usize] = if om > 0.0 {
@@ -292,11 +309,12 @@ pub fn noise_intensities(dm: &DisturbanceModel) -> Vector {
 }
 
 /// Jacobian of [`rates`] at `x` with commands `c`: central differences in
-/// the vehicle states `(u, w, q, theta)` (the rates do not depend on `z`),
-/// the disturbance columns exactly (the disturbances enter linearly).
+/// the vehicle states `(u, w, q, theta)` (the rates do not depend on `z`)
+/// and in the model-error state, the disturbance columns exactly (the
+/// disturbances enter linearly).
 pub fn jacobian(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Matrix {
     let mut a = Matrix::zeros();
-    for k in 0..4 {
+    for k in [0, 1, 2, 3, Ix::Zuw as usize] {
         let step = 1e-6 * (1.0 + x[k].abs());
         let (mut xp, mut xm) = (*x, *x);
         xp[k] += step;
@@ -366,7 +384,7 @@ pub fn discretise(a: &Matrix, q: &Vector, h: f64) -> Discrete {
     Discrete { h, ad, qd }
 }
 
-/// Where the covariance model is linearised: a state of the twelve
+/// Where the covariance model is linearised: a state of the thirteen
 /// (usually the level trim at `u_ref`) and the commands there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignPoint {
@@ -435,8 +453,16 @@ pub struct Estimator {
 /// (wide, the first sample sets them), attitude and rates of a vehicle at
 /// rest, disturbances of the size of the paper's.
 const INITIAL_STD: [f64; N] = [
-    1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03,
+    1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03, 0.0,
 ];
+
+/// The initial covariance: [`INITIAL_STD`], and `lift_error_std` for the
+/// model-error state.
+fn initial_covariance(dm: &DisturbanceModel) -> Matrix {
+    let mut d = Vector::from(INITIAL_STD.map(|s| s * s));
+    d[Ix::Zuw as usize] = dm.lift_error_std * dm.lift_error_std;
+    Matrix::from_diagonal(&d)
+}
 
 /// One explicit-Euler prediction of the states over `h` with substeps of
 /// at most `max_substep` and the commands held.
@@ -536,6 +562,8 @@ impl Estimator {
             ("process_u", d.process[0]),
             ("process_w", d.process[1]),
             ("process_q", d.process[2]),
+            ("lift_error_std", d.lift_error_std),
+            ("lift_error_walk", d.lift_error_walk),
         ]);
         for (name, value) in checks {
             if !(value.is_finite() && value >= 0.0) {
@@ -563,7 +591,7 @@ impl Estimator {
         self.x = Vector::zeros();
         self.x[Ix::U as usize] = u;
         self.x[Ix::Z as usize] = z;
-        self.p = Matrix::from_diagonal(&Vector::from(INITIAL_STD.map(|s| s * s)));
+        self.p = initial_covariance(&self.params.disturbance);
         self.history.clear();
     }
 
@@ -798,7 +826,7 @@ impl Estimator {
     ) -> [f64; R] {
         let d = discretise(&self.a, &self.noise, h);
         let delay = (self.params.max_latency() / h).round() as usize;
-        let mut p = Matrix::from_diagonal(&Vector::from(INITIAL_STD.map(|s| s * s)));
+        let mut p = initial_covariance(&self.params.disturbance);
         let mut clocks = [-1.0f64; 4];
         let steps = (duration / h).ceil().max(1.0) as usize;
         let tail = ((1.0 / h).ceil() as usize).min(steps);

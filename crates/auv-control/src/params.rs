@@ -186,6 +186,13 @@ macro_rules! controller_parameter_table {
                         /// from trim. The filter then trusts its model less in a manoeuvre
                         /// than in steady flight.
                         model_uncertainty: f64 = 0.0 => real model_uncertainty "Relative uncertainty of the internal model's coefficients, as state-dependent process noise (0: none)" .range(0.0, 10.0);
+                        /// Prior standard deviation of the relative error of the heave
+                        /// lift `Z_uw`, the model-error state (`docs/controller.md` §3);
+                        /// with `lift_error_walk` 0, 0 leaves it out.
+                        lift_error_std: f64 = 0.1 => real lift_error_std "Prior standard deviation of the estimated relative error of the heave lift Z_uw (a model-error state; 0 with lift_error_walk = 0: not estimated)" .range(0.0, 10.0);
+                        /// Random-walk intensity of that error [1/s]: it may drift,
+                        /// so that it follows the manoeuvres after the dive.
+                        lift_error_walk: f64 = 1e-3 => real lift_error_walk "Random-walk intensity of the estimated relative error of Z_uw (0: a constant error)" .unit("1/s").range(0.0, 1e3);
                     }
                     /// Largest prediction substep [s].
                     max_substep: f64 = 0.001 => real observer_max_substep "Largest estimator prediction substep" .unit("s").range(1e-6, 1.0);

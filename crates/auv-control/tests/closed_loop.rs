@@ -276,30 +276,36 @@ fn paper_output_without_lookahead_diverges() {
 }
 
 /// The printed reaching law (corrective term divided by F Phi), all else
-/// equal, lets the depth error leave its funnel under +/-20 % model error.
+/// equal, lets the depth error leave its funnel under +/-20 % model error,
+/// where the robust form (multiplied by F Phi) keeps it inside.
 #[test]
 fn paper_reaching_law_breaches_the_funnel_under_model_error() {
-    let mut p = tight_depth_funnel(PAPER);
-    p.law = ReachingLaw::Paper;
     let cases = [
         hydro(0.8),
         hydro(1.2),
         VehicleParams::REMUS.scale_all(0.8),
         VehicleParams::REMUS.scale_all(1.2),
     ];
-    let breached = cases
-        .iter()
-        .filter(|plant| {
-            simulate(**plant, true, p, 90.0)
-                .out
-                .last()
-                .expect("ran")
-                .breaches
-                > 0
-        })
-        .count();
-    println!("paper reaching law: {breached} of 4 parameter-error cases breach the funnel");
-    assert!(breached >= 3);
+    let breaches = |law: ReachingLaw| {
+        let mut p = tight_depth_funnel(PAPER);
+        p.law = law;
+        cases
+            .iter()
+            .filter(|plant| {
+                simulate(**plant, true, p, 90.0)
+                    .out
+                    .last()
+                    .expect("ran")
+                    .breaches
+                    > 0
+            })
+            .count()
+    };
+    let (paper, robust) = (breaches(ReachingLaw::Paper), breaches(ReachingLaw::Robust));
+    println!(
+        "of 4 parameter-error cases, the paper's reaching law breaches the funnel in {paper}, the robust one in {robust}"
+    );
+    assert!(paper >= 2 && robust == 0);
 }
 
 /// Without reference shaping the funnel must contain the 20 m step error;

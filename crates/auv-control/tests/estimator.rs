@@ -36,15 +36,22 @@ fn trim() -> (Vector, Commands) {
 }
 
 /// The vehicle rows of the estimator's rates are the plant's eq. (1) plus
-/// the lumped disturbances, which enter w' and q' as accelerations.
+/// the lumped disturbances, which enter w' and q' as accelerations, with
+/// the model-error state's `Z_uw (1 + e_Zuw)` in the plant.
 #[test]
 fn rates_are_the_plant_equations_plus_the_lumped_disturbances() {
     let m = model();
-    let v = Vehicle::new(VehicleParams::REMUS).expect("vehicle");
     let mut x = Vector::zeros();
     x.copy_from_slice(&[
-        1.8, 0.05, -0.02, -0.1, 12.0, 0.003, 0.004, -0.006, 0.002, 0.01, -0.003, 0.02,
+        1.8, 0.05, -0.02, -0.1, 12.0, 0.003, 0.004, -0.006, 0.002, 0.01, -0.003, 0.02, 0.15,
     ]);
+    // The model-error state is a relative error of Z_uw: the plant with
+    // Z_uw (1 + e_Zuw) has the model's rates.
+    let v = Vehicle::new(VehicleParams {
+        z_uw: VehicleParams::REMUS.z_uw * (1.0 + x[Ix::Zuw as usize]),
+        ..VehicleParams::REMUS
+    })
+    .expect("vehicle");
     let c = Commands {
         delta: 0.07,
         f_p: 4.0,
@@ -143,7 +150,8 @@ fn van_loan(
     q: &Vector,
     h: f64,
 ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
-    let mut big = SMatrix::<f64, 24, 24>::zeros();
+    const N2: usize = 2 * N;
+    let mut big = SMatrix::<f64, N2, N2>::zeros();
     big.fixed_view_mut::<N, N>(0, 0).copy_from(&(-a * h));
     big.fixed_view_mut::<N, N>(0, N)
         .copy_from(&(SMatrix::<f64, N, N>::from_diagonal(q) * h));

@@ -75,8 +75,8 @@ pub enum Ix {
     Oq1,
     /// Pitch oscillator, rate part [rad/s³].
     Oq2,
-    /// Relative error `e_Zuw` of the heave lift coefficient `Z_uw` (a
-    /// random walk, usually constant): the model-error state.
+    /// Relative error `e_Zuw` of the heave lift coefficient `Z_uw` (a slow
+    /// random walk, `lift_error_walk`): the model-error state.
     Zuw,
 }
 
@@ -451,7 +451,8 @@ pub struct Estimator {
 
 /// Initial standard deviations: speed and depth from a first measurement
 /// (wide, the first sample sets them), attitude and rates of a vehicle at
-/// rest, disturbances of the size of the paper's.
+/// rest, disturbances of the size of the paper's; the model-error state's
+/// is `lift_error_std` ([`initial_covariance`]).
 const INITIAL_STD: [f64; N] = [
     1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03, 0.0,
 ];

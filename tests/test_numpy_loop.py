@@ -6,7 +6,7 @@ controller first) and ``nominal`` in Jacobi coupling.
 
 The two loops share no code, only the equations; they differ in the last
 bits (the plant's M^-1 f by np.linalg.solve instead of a precomputed
-inverse, the estimator's 12x12 products summed in NumPy's order, the trim's
+inverse, the estimator's 13x13 products summed in NumPy's order, the trim's
 linear solves). The loop does not amplify such differences (perturbing an
 FMU parameter by one ulp moves z by ~3e-13 m), so agreement to 1e-8 on
 every recorded signal means the port is faithful, not merely similar. A

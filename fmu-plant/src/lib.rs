@@ -68,7 +68,7 @@ impl FmuModel for Plant {
         let params = vehicle_params::vehicle_params(variables::VARIABLES, |vr| v.real(vr))
             .map_err(ModelError::model)?;
         let vehicle = Vehicle::new(params).map_err(ModelError::model)?;
-        let mut s = variables::DEFAULT_SETTINGS;
+        let mut s = variables::PlantSettings::DEFAULT;
         variables::read_params(v, &mut s);
         let limits = if s.limit_actuators {
             if s.f_p_min > s.f_p_max {

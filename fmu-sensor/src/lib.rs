@@ -113,7 +113,7 @@ pub struct SensorFmu {
 /// The settings, each field from its row of the table
 /// (`variables::read_params`), every channel validated.
 fn settings(v: &Values) -> Result<SensorSettings, ModelError> {
-    let mut s = variables::DEFAULT_SETTINGS;
+    let mut s = variables::SensorSettings::DEFAULT;
     variables::read_params(v, &mut s);
     for (p, c) in s.channels.iter().zip(&CHANNELS) {
         p.validate(c.name).map_err(ModelError::model)?;

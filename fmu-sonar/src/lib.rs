@@ -111,7 +111,7 @@ pub struct SonarFmu {
 }
 
 fn settings(v: &Values) -> SonarSettings {
-    let mut s = variables::DEFAULT_SETTINGS;
+    let mut s = variables::SonarSettings::DEFAULT;
     variables::read_params(v, &mut s);
     s
 }

@@ -99,11 +99,7 @@ macro_rules! plant_settings_table {
 
 plant_settings_table!(parameter_tree::parameter_structs, {});
 
-/// The defaults: at rest but for 1 m/s forward, no limits, the
-/// integrator's default substep.
-pub const DEFAULT_SETTINGS: PlantSettings = PlantSettings::DEFAULT;
-
-const D: PlantSettings = DEFAULT_SETTINGS;
+const D: PlantSettings = PlantSettings::DEFAULT;
 
 plant_settings_table!(parameter_tree, {
     params PlantSettings = D, in VARIABLES;
@@ -139,11 +135,11 @@ mod tests {
     /// start values are the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
-        let changed = changed_everywhere(&DEFAULT_SETTINGS);
+        let changed = changed_everywhere(&PlantSettings::DEFAULT);
         check_table(
-            &DEFAULT_SETTINGS,
+            &PlantSettings::DEFAULT,
             &changed,
-            DEFAULT_SETTINGS,
+            PlantSettings::DEFAULT,
             TAIL.len(),
             write_params,
             read_params,

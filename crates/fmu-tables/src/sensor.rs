@@ -82,10 +82,7 @@ macro_rules! sensor_settings_table {
 
 sensor_settings_table!(parameter_tree::parameter_structs, {});
 
-/// The default sensors (docs/devices.md).
-pub const DEFAULT_SETTINGS: SensorSettings = SensorSettings::DEFAULT;
-
-const D: SensorSettings = DEFAULT_SETTINGS;
+const D: SensorSettings = SensorSettings::DEFAULT;
 
 sensor_settings_table!(parameter_tree, {
     params SensorSettings = D, in VARIABLES;
@@ -120,11 +117,11 @@ mod tests {
     /// start values are the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
-        let changed = changed_everywhere(&DEFAULT_SETTINGS);
+        let changed = changed_everywhere(&SensorSettings::DEFAULT);
         check_table(
-            &DEFAULT_SETTINGS,
+            &SensorSettings::DEFAULT,
             &changed,
-            DEFAULT_SETTINGS,
+            SensorSettings::DEFAULT,
             PARAMS.len(),
             write_params,
             read_params,

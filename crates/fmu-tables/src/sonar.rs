@@ -50,10 +50,7 @@ macro_rules! sonar_settings_table {
 
 sonar_settings_table!(parameter_tree::parameter_structs, {});
 
-/// The default sonar (`docs/sonar.md`) over a flat seabed at 25 m.
-pub const DEFAULT_SETTINGS: SonarSettings = SonarSettings::DEFAULT;
-
-const D: SonarSettings = DEFAULT_SETTINGS;
+const D: SonarSettings = SonarSettings::DEFAULT;
 
 sonar_settings_table!(parameter_tree, {
     params SonarSettings = D, in VARIABLES;
@@ -95,14 +92,14 @@ mod tests {
     /// start values are the defaults (`check_table`).
     #[test]
     fn the_table_binds_every_field_once() {
-        let mut changed = changed_everywhere(&DEFAULT_SETTINGS);
+        let mut changed = changed_everywhere(&SonarSettings::DEFAULT);
         // The enums: a value the perturbation cannot pick.
         changed.sonar.no_echo = auv_devices::sonar::NoEcho::MaxRange;
         changed.seabed.kind = auv_devices::seabed::ProfileKind::Seamount;
         check_table(
-            &DEFAULT_SETTINGS,
+            &SonarSettings::DEFAULT,
             &changed,
-            DEFAULT_SETTINGS,
+            SonarSettings::DEFAULT,
             PARAMS.len(),
             write_params,
             read_params,

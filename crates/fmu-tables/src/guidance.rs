@@ -48,8 +48,10 @@ pub const VARIABLES: &[Variable] = &ALL;
 pub const INFO: FmuInfo = FmuInfo::project(
     "AuvGuidance",
     "Bottom follower of a survey AUV: seabed depth and slope estimated from an altimeter's \
-                  downward and forward-down beams, and a rate- and acceleration-bounded depth \
-                  reference at a constant altitude, with outlier gating and lost-echo modes",
+                  beams (a downward and a forward-down beam, or one hull-fixed beam at any pitch), \
+                  the returns kept as an along-track profile, and a depth reference planned over \
+                  the seabed seen ahead (LQ preview; rate, acceleration and clearance bounded), \
+                  with outlier gating and lost-echo modes",
     env!("CARGO_PKG_VERSION"),
     "fmu-guidance build.rs (model-description crate)",
     VARIABLES,

@@ -3,31 +3,45 @@
 //! `z_ref''` that keeps the vehicle at `altitude_ref` above the seabed and
 //! that the depth law can track (bounded rate and acceleration).
 //!
-//! 1. Each valid range becomes a seabed point: a cone's first return from
-//!    a locally planar seabed rising `g` per metre comes from the direction
-//!    inside the cone closest to the seabed's normal `atan g`: `psi' =
-//!    clamp(atan g, psi - w, psi + w)` (`psi = angle + theta`), at `depth =
-//!    z + r cos psi'`, `ahead = r sin psi'` (for a flat seabed: the cone's
-//!    edge nearest the vertical). The depth under the vehicle is then
-//!    `depth + g ahead`.
+//! 1. A ping is a change of a beam's input; it is taken with the vehicle's
+//!    pose of that step (a held range stays the same seabed point while
+//!    the vehicle moves on). Each valid return becomes a seabed point: a
+//!    cone's first return from a locally planar seabed rising `g` per
+//!    metre comes from the direction inside the cone closest to the
+//!    seabed's normal `atan g`: `psi' = clamp(atan g, psi - w, psi + w)`
+//!    (`psi = angle + theta`), at `depth = z + r cos psi'`, `r sin psi'`
+//!    ahead of where the vehicle was.
 //! 2. An estimator of the seabed depth under the vehicle `d` and its rise
-//!    per metre `g` (slope `atan g`): `d' = -g x'` between pings with
-//!    `x' = u cos theta`, corrected toward each measurement: with both
-//!    beams at `k_depth`, the slope measured from the two beams' points at
-//!    `k_slope`; with one beam at `k_path`, the slope from the innovation
-//!    `e = d_m - d` along the path (`g' = -k_path^2 e / (4 x')`, a critically
-//!    damped observer in distance). A measurement farther than `gate` from
-//!    the prediction is rejected, unless the rejections last `gate_time` (a
-//!    real step of the seabed: the estimate restarts there); a forward point
-//!    that far off the predicted plane is used from its second consecutive
-//!    ping (a spike is one ping; rough seabed and obstacles last).
-//! 3. The target `r = d - altitude_ref` (with the forward beam: the
-//!    shallower of that and of the seabed ahead less `preview_margin`), its
-//!    rate `r' = -g x'`, bounded to `[0, depth_max]`; echo lost: hold the depth; lost
-//!    longer than `dropout_timeout`: climb to `depth_safe`.
-//! 4. The reference: `z_ref'' = clamp(w^2 (r - z_ref) + 2 w (r' - z_ref'),
-//!    +/-accel_max)`, `|z_ref'| <= rate_max`, integrated exactly per step
-//!    (trapezoid for the position), so `z_ref'` is the derivative of `z_ref`.
+//!    per metre `g` (slope `atan g`): `d' = -g x'` with `x' = u cos theta`,
+//!    corrected toward each measurement: with both beams at `k_depth`, the
+//!    slope measured from the two beams' points at `k_slope`; with one beam
+//!    the path observer of [`path_observer_gains`], whose poles stay at
+//!    `k_path / (2 x')` per metre wherever the point lands (ahead of or
+//!    behind the vehicle, at any pitch and mounting tilt). A measurement
+//!    farther than `gate` from the prediction is rejected, unless the
+//!    rejections last `gate_time` (a real step of the seabed: the estimate
+//!    restarts there); a forward point that far off the predicted plane (in
+//!    range) is used from its second consecutive ping (a spike is one ping;
+//!    rough seabed and obstacles last).
+//! 3. The accepted returns are kept as a short along-track profile
+//!    ([`profile`]): the seabed the beams have seen, ahead of and behind the
+//!    vehicle.
+//! 4. The reference is planned over `preview_horizon` ([`planner`]): the
+//!    LQ-optimal acceleration for the target `r(tau)` = the profile's depth
+//!    `x' tau` ahead less `altitude_ref` (continued along the slope beyond
+//!    what has been seen), critically damped when nothing ahead is known,
+//!    then bounded: `|z_ref''| <= accel_max`, braking in time for the end of
+//!    the horizon ([`brake_in_time`]), `altitude_min` above every previewed
+//!    point (hard), `|z_ref'| <= rate_max`, integrated per step (trapezoid
+//!    for the position, so `z_ref'` is the derivative of `z_ref`). Echo
+//!    lost: hold the depth; lost longer than `dropout_timeout`: climb to
+//!    `depth_safe`.
+
+pub mod planner;
+pub mod profile;
+
+use planner::{PREVIEW_SAMPLES, PreviewPlanner};
+use profile::SeabedProfile;
 
 /// One beam's geometry, as the sonar mounts it.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -66,8 +80,11 @@ macro_rules! guidance_parameter_table {
                 rate_max: f64 = 0.8 => real rate_max "Largest depth rate of the reference" .unit("m/s").range(1e-3, 10.0);
                 /// Largest `|z_ref''|` [m/s^2].
                 accel_max: f64 = 0.15 => real accel_max "Largest depth acceleration of the reference" .unit("m/s2").range(1e-4, 10.0);
-                /// Bandwidth `w` of the reference (critically damped) [rad/s].
-                bandwidth: f64 = 0.5 => real bandwidth "Bandwidth of the (critically damped) reference" .unit("1/s").range(1e-3, 100.0);
+                /// Bandwidth `w` of the planned reference [rad/s]: the weights of
+                /// its rate error and acceleration in the planner's cost, `2 / w^2`
+                /// and `1 / w^4` (critically damped at `w` when nothing ahead is
+                /// known).
+                bandwidth: f64 = 0.7 => real bandwidth "Bandwidth w of the planned reference: rate-error weight 2/w^2 and acceleration weight 1/w^4 in the planner's cost (critically damped at w when nothing ahead is known)" .unit("1/s").range(1e-3, 100.0);
                 // --- the beams (as the sonar mounts them) --------------------------
                 /// The downward and the forward beam (AuvSonar's default beams:
                 /// 3 deg half-width, the forward one tilted 45 deg).
@@ -84,16 +101,25 @@ macro_rules! guidance_parameter_table {
                 /// Use the forward beam for preview (the target also clears the seabed
                 /// ahead) and for the slope.
                 use_forward: bool = true => boolean use_forward "Use the forward beam: preview (the target also clears the seabed ahead) and slope";
-                /// The preview acts only when the seabed ahead rises more than this
-                /// above the estimated plane [m]: a few standard deviations of the
-                /// forward beam's noise, so that the noise of single pings (the
-                /// minimum of a noisy sample is biased up) does not move the target.
-                preview_margin: f64 = 0.1 => real preview_margin "The preview acts only when the seabed ahead rises more than this above the estimated plane (about 3 standard deviations of the forward beam's noise)" .unit("m").range(0.0, 1e3);
+                /// How far ahead in time the planner looks: the seabed profile over
+                /// `u cos(theta) preview_horizon` ahead, extrapolated along the
+                /// estimated slope beyond what the beams have seen [s].
+                preview_horizon: f64 = 4.0 => real preview_horizon "How far ahead the reference is planned: the seabed profile over u cos(theta) preview_horizon ahead, extrapolated along the estimated slope beyond what the beams have seen" .unit("s").range(0.05, 600.0);
+                /// Where the seen seabed departs from the estimated plane by less
+                /// than this it is taken for the plane (departures are shrunk by it):
+                /// about three standard deviations of the profile's noise, so that
+                /// the pings' noise does not move the reference [m].
+                preview_deadband: f64 = 0.03 => real preview_deadband "Departures of the seen seabed from the estimated plane are shrunk by this (about 3 standard deviations of the profile's noise), so that ping noise does not move the reference" .unit("m").range(0.0, 1e3);
                 /// Ranges at or below this are no echo (an altimeter reporting 0) [m].
                 range_valid_min: f64 = 0.01 => real range_valid_min "Ranges at or below this are no echo (an altimeter that reports 0)" .unit("m").range(0.0, 1e4);
                 /// Ranges at or above this are no echo (one reporting its maximum) [m].
                 range_valid_max: f64 = 50.0 => real range_valid_max "Ranges at or above this are no echo (one that reports its maximum range)" .unit("m").range(1e-3, 1e5);
                 // --- the seabed estimate -------------------------------------------
+                /// Uncertainty of the pitch input [rad]: a return `l` metres off the
+                /// vehicle horizontally is off by about `l` times it in depth, so it
+                /// weighs `1 / (1 + (l pitch_uncertainty / 0.05 m)^2)` in the depth
+                /// estimate.
+                pitch_uncertainty: f64 = 0.017_453_292_519_943_295 => real pitch_uncertainty "Uncertainty of the pitch input: a return l metres off the vehicle weighs 1 / (1 + (l pitch_uncertainty / 0.05 m)^2) in the depth estimate" .unit("rad").display("deg").range(0.0, 1.0);
                 /// Rejection distance of a measurement from the prediction [m].
                 gate: f64 = 1.0 => real gate "A measurement farther than this from the prediction is rejected (multipath)" .unit("m").range(1e-3, 1e3);
                 /// Rejections lasting this long are a real change: accepted [s].
@@ -135,6 +161,7 @@ impl GuidanceParams {
             ("k_depth", self.k_depth),
             ("k_path", self.k_path),
             ("range_valid_max", self.range_valid_max),
+            ("preview_horizon", self.preview_horizon),
         ];
         for (name, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -144,7 +171,8 @@ impl GuidanceParams {
         for (name, value) in [
             ("altitude_min", self.altitude_min),
             ("gate_time", self.gate_time),
-            ("preview_margin", self.preview_margin),
+            ("pitch_uncertainty", self.pitch_uncertainty),
+            ("preview_deadband", self.preview_deadband),
             ("k_slope", self.k_slope),
             ("range_valid_min", self.range_valid_min),
             ("slope_max", self.slope_max),
@@ -267,6 +295,9 @@ pub struct SeabedPoint {
     pub depth: f64,
     /// Horizontal distance ahead of the vehicle [m].
     pub ahead: f64,
+    /// Horizontal distance from the vehicle when the ping was made, `r sin
+    /// psi'` [m]: the lever of a pitch error on the point's depth.
+    pub lever: f64,
 }
 
 /// The seabed point of a first return at range `r` from a seabed rising
@@ -279,6 +310,7 @@ pub fn seabed_point(beam: &BeamGeometry, r: f64, z: f64, theta: f64, g: f64) -> 
     SeabedPoint {
         depth: z + r * seen.cos(),
         ahead: r * seen.sin(),
+        lever: r * seen.sin(),
     }
 }
 
@@ -298,11 +330,19 @@ pub struct Guidance {
     since_echo: f64,
     /// How long the measurements have been rejected [s].
     rejected_for: f64,
-    /// Consecutive forward pings off the predicted plane, and the last
-    /// forward range (a new ping is a new value).
+    /// Consecutive forward pings off the predicted plane.
     forward_off: u32,
-    forward_range: Option<f64>,
+    /// Each beam's last ping (a ping is a change of its input) with the
+    /// vehicle's pose when it came.
+    pings: [Option<Ping>; 2],
     mode: GuidanceMode,
+    /// Time since the start [s] and distance along the track [m].
+    time: f64,
+    track: f64,
+    /// The accepted returns along the track (item 3).
+    profile: SeabedProfile,
+    /// The reference's planner (item 4).
+    planner: PreviewPlanner,
     out: GuidanceOutput,
 }
 
@@ -316,8 +356,12 @@ impl Guidance {
             since_echo: 0.0,
             rejected_for: 0.0,
             forward_off: 0,
-            forward_range: None,
+            pings: [None; 2],
             mode: GuidanceMode::Holding,
+            time: 0.0,
+            track: 0.0,
+            profile: SeabedProfile::default(),
+            planner: PreviewPlanner::new(p.bandwidth, p.preview_horizon),
             out: GuidanceOutput {
                 z_ref: z,
                 ..GuidanceOutput::default()
@@ -335,18 +379,40 @@ impl Guidance {
         self.mode
     }
 
-    /// The beam's seabed point for the slope `g`, if it has an echo in
-    /// the valid range.
-    fn point(
-        &self,
-        i: usize,
-        (r, valid): (f64, bool),
-        inp: &GuidanceInputs,
-        g: f64,
-    ) -> Option<SeabedPoint> {
+    /// Note the beams' inputs: a change is a new ping, taken with the
+    /// vehicle's pose of this step; `true` for a beam that pinged.
+    fn note_pings(&mut self, inp: &GuidanceInputs) -> [bool; 2] {
+        let mut fresh = [false; 2];
+        for (i, input) in [inp.down, inp.forward].into_iter().enumerate() {
+            if self.pings[i].is_none_or(|ping| ping.input != input) {
+                fresh[i] = true;
+                self.pings[i] = Some(Ping {
+                    input,
+                    z: inp.z,
+                    theta: inp.theta,
+                    track: self.track,
+                });
+            }
+        }
+        fresh
+    }
+
+    /// Beam `i`'s last ping as a seabed point for the slope `g` (item 1),
+    /// if it is an echo in the valid range: placed from the pose of the
+    /// ping, its `ahead` measured from where the vehicle is now (a held
+    /// range stays the same seabed point as the vehicle moves on).
+    fn point(&self, i: usize, g: f64) -> Option<SeabedPoint> {
         let p = &self.p;
+        let ping = self.pings[i]?;
+        let (r, valid) = ping.input;
         let usable = valid && r.is_finite() && r > p.range_valid_min && r < p.range_valid_max;
-        usable.then(|| seabed_point(&p.beams[i], r, inp.z, inp.theta, g))
+        usable.then(|| {
+            let pt = seabed_point(&p.beams[i], r, ping.z, ping.theta, g);
+            SeabedPoint {
+                ahead: ping.track + pt.ahead - self.track,
+                ..pt
+            }
+        })
     }
 
     /// Advance over a step of `h` with the inputs held (items 2-4).
@@ -356,37 +422,20 @@ impl Guidance {
         // Predict, then correct with the accepted measurement.
         let predicted = self.estimate.map(|(d, g)| (d - g * x_dot * h, g));
         let g_now = predicted.map_or(0.0, |(_, g)| g);
-        let down = self.point(0, inp.down, inp, g_now);
+        let fresh = self.note_pings(inp);
+        let down = self.point(0, g_now);
         let forward = if p.use_forward {
-            let seen = self.point(1, inp.forward, inp, g_now);
-            self.gate_forward(seen, inp.forward.0, predicted)
+            let seen = self.point(1, g_now);
+            self.gate_forward(seen, fresh[1], predicted)
         } else {
             None
         };
-        let measured = down.or(forward).map(|pt| pt.depth + g_now * pt.ahead);
+        let seen = Seen { down, forward };
+        let measured = seen.used().map(|pt| pt.depth + g_now * pt.ahead);
         let (accepted, restart) = self.gate(predicted, measured, h);
         let predicted = if restart { None } else { predicted };
-        self.estimate = match (predicted, accepted) {
-            (None, Some(d)) => Some((d, 0.0)),
-            (Some((d, g)), Some(dm)) => {
-                let e = dm - d;
-                let gmax = p.slope_max.tan();
-                let (g, k) = match (down, forward) {
-                    (Some(a), Some(b)) if b.ahead - a.ahead > 1.0 => {
-                        let gm = (a.depth - b.depth) / (b.ahead - a.ahead);
-                        (g + (p.k_slope * h).min(1.0) * (gm - g), p.k_depth)
-                    }
-                    // One beam: the slope from the depth's innovation along
-                    // the path (critically damped in distance).
-                    _ => (
-                        g - p.k_path * p.k_path / (4.0 * x_dot.max(0.5)) * h * e,
-                        p.k_path,
-                    ),
-                };
-                Some((d + (k * h).min(1.0) * e, g.clamp(-gmax, gmax)))
-            }
-            (estimate, None) => estimate,
-        };
+        self.estimate = self.correct(predicted, accepted, seen, x_dot, h);
+        self.remember(seen, accepted.is_some(), fresh);
         self.since_echo = if accepted.is_some() {
             0.0
         } else {
@@ -399,8 +448,9 @@ impl Guidance {
         } else {
             GuidanceMode::Climbing
         };
-        let (r, r_dot) = self.target(forward, x_dot);
-        self.advance_reference(h, r, r_dot);
+        self.advance_reference(h, x_dot);
+        self.track += x_dot * h;
+        self.time += h;
         // Before the first echo there is no estimate: 0 (mode Holding).
         let (d, g, a) = match self.estimate {
             Some((d, g)) => (d, g, d - inp.z),
@@ -409,6 +459,61 @@ impl Guidance {
         self.out.seabed_depth = d;
         self.out.seabed_slope = g.atan();
         self.out.altitude = a;
+    }
+
+    /// The estimate corrected by the accepted measurement `dm` (item 2):
+    /// with both beams the slope from their points at `k_slope` and the
+    /// depth at `k_depth`; with one, the path observer of
+    /// [`path_observer_gains`] for the point's offset ahead.
+    fn correct(
+        &self,
+        predicted: Option<(f64, f64)>,
+        accepted: Option<f64>,
+        seen: Seen,
+        x_dot: f64,
+        h: f64,
+    ) -> Option<(f64, f64)> {
+        let p = &self.p;
+        match (predicted, accepted) {
+            (None, Some(d)) => Some((d, 0.0)),
+            (Some((d, g)), Some(dm)) => {
+                let e = dm - d;
+                let gmax = p.slope_max.tan();
+                let used = seen.used();
+                let w = used.map_or(1.0, |pt| lever_weight(pt.lever, p.pitch_uncertainty));
+                let (g, k_d) = match (seen.down, seen.forward) {
+                    (Some(a), Some(b)) if b.ahead - a.ahead > 1.0 => {
+                        let gm = (a.depth - b.depth) / (b.ahead - a.ahead);
+                        (g + (p.k_slope * h).min(1.0) * (gm - g), p.k_depth)
+                    }
+                    _ => {
+                        let ahead = used.map_or(0.0, |pt| pt.ahead);
+                        let (k_d, k_g) = path_observer_gains(p.k_path, x_dot, ahead);
+                        (g + k_g * h * w * e, k_d)
+                    }
+                };
+                Some((d + (k_d * h * w).clamp(-1.0, 1.0) * e, g.clamp(-gmax, gmax)))
+            }
+            (estimate, None) => estimate,
+        }
+    }
+
+    /// Put the new pings' accepted returns into the along-track profile
+    /// (item 3), once per ping: the downward (or only) beam's when the gate
+    /// took it, the forward beam's when it passed its own gate.
+    fn remember(&mut self, seen: Seen, accepted: bool, fresh: [bool; 2]) {
+        let (s, t) = (self.track, self.time);
+        if fresh[0]
+            && accepted
+            && let Some(pt) = seen.down
+        {
+            self.profile.add(s + pt.ahead, pt.depth, t);
+        }
+        if fresh[1]
+            && let Some(pt) = seen.forward
+        {
+            self.profile.add(s + pt.ahead, pt.depth, t);
+        }
     }
 
     /// The gate (item 2): the measurement if it is near the prediction, or
@@ -437,65 +542,196 @@ impl Guidance {
     }
 
     /// The forward beam's point for the slope and the preview (item 2): a
-    /// point off the predicted plane by more than `gate` is taken for a
+    /// point off the predicted plane by more than `gate` in range is taken for a
     /// multipath spike on its first ping and for real (rough seabed, an
     /// obstacle ahead) from the [`FORWARD_CONFIRM_PINGS`]th consecutive
-    /// ping off the plane; a ping is a change of the range (the input is
-    /// held between pings).
+    /// ping off the plane (`fresh`: this step brought a new ping).
     fn gate_forward(
         &mut self,
         forward: Option<SeabedPoint>,
-        range: f64,
+        fresh: bool,
         predicted: Option<(f64, f64)>,
     ) -> Option<SeabedPoint> {
         let (Some(pt), Some((d, g))) = (forward, predicted) else {
             self.forward_off = 0;
             return forward;
         };
-        if (pt.depth + g * pt.ahead - d).abs() <= self.p.gate {
+        // Off the plane by `dz` vertically is off by `dz r / (r cos psi')` in
+        // range: the gate is on the range, as on the downward beam.
+        let (range, vertical) =
+            self.pings[1].map_or((1.0, 1.0), |ping| (ping.input.0, pt.depth - ping.z));
+        let off = (pt.depth + g * pt.ahead - d) * range / vertical.max(1e-3);
+        if off.abs() <= self.p.gate {
             self.forward_off = 0;
             return Some(pt);
         }
-        if self.forward_range != Some(range) {
+        if fresh {
             self.forward_off = self.forward_off.saturating_add(1);
         }
-        self.forward_range = Some(range);
         (self.forward_off >= FORWARD_CONFIRM_PINGS).then_some(pt)
     }
 
-    /// The target depth and rate (item 3).
-    fn target(&self, forward: Option<SeabedPoint>, x_dot: f64) -> (f64, f64) {
+    /// The target over the horizon (item 4): `r[k]` at `tau = k dt`,
+    /// following: the profile's depth `u cos(theta) tau` ahead (its
+    /// departure from the estimated plane shrunk by `preview_deadband`) less
+    /// `altitude_ref`, continued from the last point seen along the
+    /// estimated slope (from the plane under the vehicle before any), and
+    /// the rate beyond the horizon `-g x'`; holding: the current reference;
+    /// climbing: `depth_safe`; bounded to `[0, depth_max]`.
+    fn targets(&self, r: &mut [f64], x_dot: f64) -> f64 {
         let p = &self.p;
-        let (r, r_dot) = match (self.mode, self.estimate) {
+        let (lo, hi) = (0.0_f64.min(p.depth_safe), p.depth_max);
+        let (fill, rate) = match (self.mode, self.estimate) {
             (GuidanceMode::Following, Some((d, g))) => {
-                let mut r = d - p.altitude_ref;
-                if let Some(ahead) = forward {
-                    // The seabed ahead carried back along the slope: on a
-                    // plane it is `d`; an obstacle rising above the slope
-                    // makes the target climb before the vehicle is over it.
-                    r = r
-                        .min(ahead.depth + g * ahead.ahead - p.altitude_ref + p.preview_margin)
-                        .min(ahead.depth - p.altitude_min);
+                let step = x_dot * self.planner.dt();
+                let mut last = None;
+                r[0] = (d - p.altitude_ref).clamp(lo, hi);
+                for (k, rk) in r.iter_mut().enumerate().skip(1) {
+                    let ahead = step * k as f64;
+                    let plane = d - g * ahead;
+                    let depth = match self.profile.depth_at(self.track + ahead, self.time, g) {
+                        Some(seen) => {
+                            let depth = plane + shrink(seen - plane, p.preview_deadband);
+                            last = Some((ahead, depth));
+                            depth
+                        }
+                        None => last.map_or(d, |(a0, d0)| d0 + g * a0) - g * ahead,
+                    };
+                    *rk = (depth - p.altitude_ref).clamp(lo, hi);
                 }
-                (r, -g * x_dot)
+                return -g * x_dot;
             }
             (GuidanceMode::Climbing, _) => (p.depth_safe, 0.0),
             _ => (self.out.z_ref, 0.0),
         };
-        (r.clamp(0.0_f64.min(p.depth_safe), p.depth_max), r_dot)
+        r.fill(fill.clamp(lo, hi));
+        rate
     }
 
-    /// The rate- and acceleration-bounded second-order reference (item 4).
-    fn advance_reference(&mut self, h: f64, r: f64, r_dot: f64) {
+    /// The largest acceleration that, held, keeps the reference
+    /// `altitude_min` above every previewed point (`p + v tau + a tau^2 / 2
+    /// <= r[k] + altitude_ref - altitude_min`), and never a climb harder
+    /// than `accel_max`: the hard clearance of item 4.
+    fn clear_ahead(&self, a: f64, r: &[f64]) -> f64 {
+        let margin = self.p.altitude_ref - self.p.altitude_min;
+        let (z, v, dt) = (self.out.z_ref, self.out.z_ref_dot, self.planner.dt());
+        let clear = r.iter().enumerate().skip(1).fold(a, |a, (k, rk)| {
+            let tau = k as f64 * dt;
+            a.min(2.0 * (rk + margin - z - v * tau) / (tau * tau))
+        });
+        clear.max(-self.p.accel_max)
+    }
+
+    /// The planned reference (item 4): the preview planner's acceleration
+    /// within `+/-accel_max` and the clearance, the rate within
+    /// `+/-rate_max`, integrated over the step (trapezoid for the position,
+    /// so that `z_ref'` is the derivative of `z_ref`).
+    fn advance_reference(&mut self, h: f64, x_dot: f64) {
+        let mut r = [0.0; PREVIEW_SAMPLES + 1];
+        let rate = self.targets(&mut r, x_dot);
         let p = &self.p;
-        let o = &mut self.out;
-        let w = p.bandwidth;
-        let a = (w * w * (r - o.z_ref) + 2.0 * w * (r_dot - o.z_ref_dot))
+        let o = &self.out;
+        let a = self
+            .planner
+            .acceleration(o.z_ref, o.z_ref_dot, &r, rate)
             .clamp(-p.accel_max, p.accel_max);
+        let a = brake_in_time(
+            a,
+            o.z_ref_dot - rate,
+            r[PREVIEW_SAMPLES] - o.z_ref,
+            p.accel_max,
+        );
+        let a = if self.mode == GuidanceMode::Following {
+            self.clear_ahead(a, &r)
+        } else {
+            a
+        };
+        let o = &mut self.out;
         let v = (o.z_ref_dot + a * h).clamp(-p.rate_max, p.rate_max);
         o.z_ref += 0.5 * (o.z_ref_dot + v) * h;
         o.z_ref_ddot = (v - o.z_ref_dot) / h;
         o.z_ref_dot = v;
+    }
+}
+
+/// The depth error of a return from a pitch error, for the error that a
+/// ping's own noise makes ([`PING_DEPTH_SIGMA`]) [m].
+pub const PING_DEPTH_SIGMA: f64 = 0.05;
+
+/// The weight of a return in the depth estimate (item 2): `1 / (1 +
+/// (lever sigma_theta / PING_DEPTH_SIGMA)^2)`, the scalar Kalman gain's
+/// ratio for a pitch error `sigma_theta` on a point `lever` metres off the
+/// vehicle (its depth error `lever sigma_theta`): 1 under the vehicle, 0.06
+/// for a hull-fixed beam 13 m behind in a 28 deg dive from 25 m, where a
+/// 3 deg error of the estimated pitch puts the point 0.7 m off.
+pub fn lever_weight(lever: f64, sigma_theta: f64) -> f64 {
+    let r = lever * sigma_theta / PING_DEPTH_SIGMA;
+    1.0 / (1.0 + r * r)
+}
+
+/// `x` shrunk toward 0 by `by` (soft threshold): what the profile shows
+/// beyond the plane's noise.
+pub fn shrink(x: f64, by: f64) -> f64 {
+    x.signum() * (x.abs() - by).max(0.0)
+}
+
+/// The acceleration `a`, or the hardest braking `-accel_max sign(v)` when
+/// the reference closes on the target at the end of the horizon, `e`
+/// away, at a relative rate `v` it can no longer shed within `accel_max`
+/// (`v^2 >= 2 accel_max |e|`, the time-optimal braking curve): without it
+/// the acceleration-bounded planner overshoots a long dive (the linear
+/// law starts braking at `|e| = 2 |v| / w`, not at `v^2 / (2
+/// accel_max)`). In following, `v` is near 0 and this never acts.
+pub fn brake_in_time(a: f64, v: f64, e: f64, accel_max: f64) -> f64 {
+    if v * e > 0.0 && v * v >= 2.0 * accel_max * e.abs() {
+        -accel_max * v.signum()
+    } else {
+        a
+    }
+}
+
+/// The one-beam observer of the seabed depth `d` under the vehicle and its
+/// rise per metre `g` along the path (item 2), for a return `ahead` metres
+/// ahead of the vehicle (negative: behind; a hull-fixed beam's point moves
+/// with the pitch): its innovation is `e = y - (d - g ahead)`, and in
+/// distance the errors obey `e_d' = -e_g - L1 e`, `e_g' = -L2 e`, whose
+/// characteristic polynomial is `s^2 + (L1 - ahead L2) s - L2`. Placing both
+/// poles at `w_s = k_path / (2 x')` per metre (critically damped) gives
+/// `L2 = -w_s^2`, `L1 = 2 w_s - ahead w_s^2`: per second, the depth gain
+/// `x' L1` and the slope gain `x' L2`, returned as `(depth, slope)`. With
+/// `ahead = 0` the depth gain is `k_path` and the slope's `-k_path^2 / (4
+/// x')`; a gain that ignores `ahead` (the first version) makes the
+/// observer unstable for points behind the vehicle (`ahead < -L1 / w_s^2`:
+/// a nose-up pitch over deep water). `x'` is taken at least 0.5 m/s.
+pub fn path_observer_gains(k_path: f64, x_dot: f64, ahead: f64) -> (f64, f64) {
+    let x_dot = x_dot.max(0.5);
+    let ws = k_path / (2.0 * x_dot);
+    (x_dot * ws * (2.0 - ahead * ws), -x_dot * ws * ws)
+}
+
+/// A beam's ping: its input and the vehicle's pose when it changed.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Ping {
+    /// Range [m] and echo flag.
+    input: (f64, bool),
+    /// Depth [m] and pitch [rad] of the vehicle, and its track position [m].
+    z: f64,
+    theta: f64,
+    track: f64,
+}
+
+/// The beams' usable points of one step (item 1).
+#[derive(Clone, Copy, Debug)]
+struct Seen {
+    down: Option<SeabedPoint>,
+    forward: Option<SeabedPoint>,
+}
+
+impl Seen {
+    /// The point that measures the depth: the downward beam's, else the
+    /// forward one's.
+    fn used(&self) -> Option<SeabedPoint> {
+        self.down.or(self.forward)
     }
 }
 
@@ -539,7 +775,7 @@ mod tests {
         let mut g = Guidance::new(p, 0.0).unwrap();
         let h = 0.01;
         let mut z = 0.0;
-        for _ in 0..6000 {
+        for _ in 0..9000 {
             let a = 25.0 - z;
             let f = a / (std::f64::consts::FRAC_PI_4 - p.beams[1].half_width).cos();
             g.step(h, &level(a, f, z));

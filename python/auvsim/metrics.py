@@ -155,7 +155,13 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     ``(x0, x1)`` (a slope) or time window ``(t0, t1)`` (an echo outage)
     its largest and RMS error, the closest approach to the seabed after
     5 s, the fin's activity, breaches and the largest guidance mode reached
-    after the first second (0 following, 1 holding, 2 climbing)."""
+    after the first second (0 following, 1 holding, 2 climbing); the
+    altitude error RMS after 40 s (``rms_after_40``) and, when the run
+    records ``guidance.z_ref``, its guidance part (``guidance_rms``: the
+    true seabed minus the reference minus ``altitude_ref``) and controller
+    part (``controller_rms``: ``plant.z - guidance.z_ref``), after 40 s;
+    with ``guidance.seabed_depth_hat``, the seabed estimate's largest error
+    after 5 s (``estimate_err_max``)."""
     t = data["time"]
     a = data["sonar.altitude_true"]
     err = a - altitude_ref
@@ -184,7 +190,34 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     if w is not None:
         m["win_max"] = float(np.max(np.abs(err[w])))
         m["win_rms"] = float(np.sqrt(np.mean(err[w] ** 2)))
+    # Issue #20: the altitude error after 40 s and its two parts, the
+    # guidance's reference against the true seabed and the controller's
+    # tracking of that reference (alt - ref = guidance part - controller
+    # part, exactly). The true seabed is plant.z + sonar.altitude_true of the
+    # same row, as the altitude metrics above take altitude_true as
+    # recorded (AuvSonar steps before the plant, so it is the altitude of
+    # the previous row's pose: the seabed so formed is off by z' h, a few
+    # mm; auvsim.follower_limits.track_from_run pairs the rows exactly).
+    late = t >= 40.0
+    m["rms_after_40"] = _rms(err[late])
+    names = set(data.dtype.names) if hasattr(data, "dtype") else set(data)
+    if "guidance.z_ref" in names:
+        z, z_ref = data["plant.z"], data["guidance.z_ref"]
+        m["guidance_rms"] = _rms((z + a - z_ref - altitude_ref)[late])
+        m["controller_rms"] = _rms((z - z_ref)[late])
+    if "guidance.seabed_depth_hat" in names:
+        # The seabed estimate against the true seabed under the vehicle,
+        # after 5 s (0 before the first echo).
+        hat = data["guidance.seabed_depth_hat"]
+        seen = (t >= 5.0) & (hat != 0.0)
+        m["estimate_err_max"] = (float(np.max(np.abs(hat - data["plant.z"] - a)[seen]))
+                                 if seen.any() else math.nan)
     return m
+
+
+def _rms(e) -> float:
+    """RMS of ``e`` (NaN when empty)."""
+    return float(np.sqrt(np.mean(e * e))) if len(e) else math.nan
 
 
 #: Column order and formats of the bottom-following table.
@@ -198,6 +231,10 @@ BOTTOM_TABLE = [
     ("delta_ma_dev_deg", "fin - 1 s mean [deg]", "{:.2f}"),
     ("breaches", "breaches", "{:d}"),
     ("mode_max", "max mode", "{:d}"),
+    ("rms_after_40", "alt RMS after 40 s [m]", "{:.3f}"),
+    ("guidance_rms", "guidance part after 40 s [m]", "{:.3f}"),
+    ("controller_rms", "controller part after 40 s [m]", "{:.3f}"),
+    ("estimate_err_max", "seabed estimate max error after 5 s [m]", "{:.2f}"),
 ]
 
 

@@ -1,0 +1,482 @@
+"""The best altitude error any reference follower could achieve over a
+seabed (issue #20, item 4 "Measured against the limit"), to show beside
+what AuvGuidance achieves.
+
+Both limits take the seabed along the vehicle's path, ``seabed(x(t))`` on a
+time grid (``Track``), and a depth trajectory ``z(t)`` for the vehicle
+bounded as the guidance bounds its reference: ``|z'| <= rate_max``,
+``|z''| <= accel_max``, starting from the run's initial depth at rest. The
+trajectory is discretised as the guidance integrates its reference:
+piecewise-constant acceleration over each step ``h``, so the rate is
+piecewise linear (its bound holds between the grid points too) and
+``z_{k+1} = z_k + h (z'_k + z'_{k+1}) / 2`` (trapezoid). The error is the
+altitude error ``seabed(x(t)) - z(t) - altitude_ref``, its RMS taken over
+the grid points of the evaluation window ``t >= t0``.
+
+* ``full_preview_limit``: knowing the whole seabed, the trajectory that
+  minimises that RMS, with the hard floor ``z <= seabed - altitude_min``
+  at every grid point: a convex QP (cvxpy, solver Clarabel, an
+  interior-point solver shipped as a PyPI wheel). No follower, however it
+  looks ahead, does better under the same bounds.
+* ``causal_limit``: the best follower that knows the true seabed depth and
+  its rate under the vehicle at each instant and nothing ahead, in the
+  guidance's own form: a bounded critically damped follower with rate
+  feed-forward, ``z'' = clamp(w^2 (r - z) + 2 w (r' - z'), -accel_max,
+  accel_max)``, ``|z'| <= rate_max``, ``r = seabed - altitude_ref``, with
+  the bandwidth ``w`` the best of a scan (``BANDWIDTHS``: 57 log-spaced
+  values from 0.05 to 8 rad/s, those with ``w dt <= 0.8``: the discrete
+  follower is stable for ``w dt < 1``). Its trajectory satisfies the
+  QP's bounds (not necessarily its floor: reported as ``alt_min``), so
+  where it keeps the floor its RMS is at least the full-preview one. It is
+  the best of this one family, not a bound on every causal follower (over
+  rough seabeds the same follower without the feed-forward can do
+  better), and a guidance that looks ahead (AuvGuidance's forward beam)
+  can beat it.
+
+Inputs:
+
+* a shipped scenario: its own run (``track_from_run``): the true seabed
+  under the vehicle is ``plant.z + sonar.altitude_true`` with
+  ``altitude_true`` taken one communication step later: AuvSonar steps
+  before the plant (Gauss-Seidel order), so the ``altitude_true`` of row
+  ``k`` is that of the pose of row ``k - 1`` (checked on
+  ``bottom-ramp-up`` against the ramp's formula: equal to 4e-15 m with the
+  shift, up to 9 mm off without it, ``z' h``). Window ``t >= 40 s``, the
+  issue's "altitude RMS after 40 s".
+* the random-seabed campaign (``seabed_campaign``): the seabed points of
+  run ``i``, regenerated with the campaign's own functions and seeds,
+  interpolated as AuvSonar does (linear, constant beyond the ends), along
+  the ``x(t)`` of a nominal run: the ``bottom-flat`` system (same start at
+  the surface, u_ref = 2 m/s) run for the campaign's 120 s (the campaign's
+  plant draws change ``x(t)`` by a few per cent, ignored). Window
+  ``t >= 45 s``, the campaign's (``seabed_campaign.run_one``).
+
+Command line (``out/follower-limits.md`` for the scenarios)::
+
+    PYTHONPATH=python python -m auvsim.follower_limits scenarios [NAMES]
+    PYTHONPATH=python python -m auvsim.follower_limits campaign --runs 20 --seed 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: The guidance's defaults (docs/guidance.md).
+ALTITUDE_REF, ALTITUDE_MIN = 5.0, 2.0
+#: Bound settings ``(rate_max [m/s], accel_max [m/s^2])``: the guidance's
+#: defaults, and twice its acceleration.
+BOUNDS = [(0.8, 0.15), (0.8, 0.3)]
+#: Time grid of both limits [s].
+DT = 0.1
+#: Evaluation windows: the issue's "altitude RMS after 40 s" for the
+#: shipped scenarios, the seabed campaign's "after 45 s".
+SCENARIO_AFTER, CAMPAIGN_AFTER = 40.0, 45.0
+#: Bandwidths [rad/s] the causal follower's scan tries (ratio 1.095), those
+#: with ``w dt <= W_DT_MAX`` on a grid of ``dt``.
+BANDWIDTHS = np.geomspace(0.05, 8.0, 57)
+W_DT_MAX = 0.8
+#: The QP's solver (cvxpy's name for it).
+SOLVER = "CLARABEL"
+#: The bottom-following scenarios the ``scenarios`` command leaves out by
+#: default, with the reason: over their flat seabed both limits are those
+#: of bottom-flat (0), and after 40 s their guidance deliberately holds or
+#: climbs through an echo outage, which no limit that knows the seabed
+#: describes.
+SKIPPED = {"bottom-outage-5s": "echo outage 60-65 s (hold)",
+           "bottom-outage-20s": "echo outage 60-80 s (hold, then climb to 2 m)",
+           "bottom-no-echo-max": "echo outage 60-65 s (equals bottom-outage-5s)"}
+
+
+@dataclass(frozen=True)
+class Track:
+    """The seabed along the vehicle's path on a uniform time grid: ``t``
+    [s], ``seabed`` the true seabed depth under the vehicle at ``t`` [m,
+    positive down], ``seabed_rate`` its rate of change [m/s] (the seabed's
+    slope times ``x'``), ``z0`` the vehicle's initial depth (at rest)."""
+    t: np.ndarray
+    seabed: np.ndarray
+    seabed_rate: np.ndarray
+    z0: float = 0.0
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+
+def make_track(t: np.ndarray, seabed: np.ndarray, z0: float = 0.0,
+               seabed_rate: np.ndarray | None = None) -> Track:
+    """A ``Track`` from the seabed depth on a uniform grid ``t``;
+    ``seabed_rate`` defaults to the backward difference on the grid (what a
+    follower knows at ``t_k``: the seabed under it now and one step ago;
+    exactly slope times ``x'`` on a piecewise-linear seabed except the step
+    after each corner, and for a wall the jump over one step)."""
+    t = np.asarray(t, dtype=float)
+    seabed = np.asarray(seabed, dtype=float)
+    if t.ndim != 1 or len(t) < 3 or seabed.shape != t.shape:
+        raise ValueError("t and seabed: 1-D arrays of the same length >= 3")
+    h = np.diff(t)
+    if not np.allclose(h, h[0], rtol=1e-6, atol=1e-9) or h[0] <= 0:
+        raise ValueError("t: a uniform increasing grid")
+    if seabed_rate is None:
+        seabed_rate = np.concatenate([[0.0], np.diff(seabed) / h[0]])
+    return Track(t, seabed, np.asarray(seabed_rate, dtype=float), float(z0))
+
+
+def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
+    n = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
+    return t0 + dt * np.arange(n)
+
+
+def track_from_run(data, dt: float = DT) -> Track:
+    """The true seabed under a recorded bottom-following run (``time``,
+    ``plant.z``, ``sonar.altitude_true``) on a grid of ``dt``: row ``k``'s
+    seabed is ``plant.z[k] + sonar.altitude_true[k + 1]`` (AuvSonar steps
+    before the plant: module docstring), so the last row is dropped."""
+    t, z, a = data["time"], data["plant.z"], data["sonar.altitude_true"]
+    seabed = z[:-1] + a[1:]
+    tg = _grid(float(t[0]), float(t[-2]), dt)
+    return make_track(tg, np.interp(tg, t[:-1], seabed), float(z[0]))
+
+
+def track_from_points(points: np.ndarray, t: np.ndarray, x: np.ndarray, z0: float = 0.0,
+                      dt: float = DT) -> Track:
+    """The seabed of ``points`` (rows ``x, depth``, linear between them and
+    constant beyond the ends, as AuvSonar's points profile) along the path
+    ``x(t)`` on a grid of ``dt``."""
+    tg = _grid(float(t[0]), float(t[-1]), dt)
+    xg = np.interp(tg, t, x)
+    return make_track(tg, np.interp(xg, points[:, 0], points[:, 1]), z0)
+
+
+@dataclass
+class Limit:
+    """One limit's result: the RMS altitude error over the window [m], the
+    trajectory (``z``, ``v`` at the grid points, ``a`` the acceleration over
+    each step), the closest approach to the seabed over the whole run, and
+    for the causal follower its bandwidth and the scan."""
+    rms: float
+    z: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    alt_min: float
+    bandwidth: float = math.nan
+    scan: dict[float, float] = field(default_factory=dict)
+    solve_s: float = math.nan
+    status: str = ""
+
+
+def _rms(track: Track, z: np.ndarray, t0: float, altitude_ref: float) -> float:
+    win = track.t >= t0 - 1e-9
+    if not win.any():
+        raise ValueError(f"no grid point at or after t0 = {t0} s")
+    e = (track.seabed - z - altitude_ref)[win]
+    return float(np.sqrt(np.mean(e * e)))
+
+
+def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
+                       altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
+                       rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1],
+                       solver: str = SOLVER) -> Limit:
+    """The trajectory that minimises the RMS altitude error over ``t >=
+    t0`` knowing the whole seabed, subject to ``|z'| <= rate_max``,
+    ``|z''| <= accel_max``, ``z <= seabed - altitude_min`` and ``z(0) =
+    z0``, ``z'(0) = 0`` (module docstring): a QP in the depths and rates at
+    the grid points, solved by cvxpy with ``solver``. Raises
+    ``RuntimeError`` unless the solver reports an optimum."""
+    import cvxpy as cp
+    n, h = len(track.t), track.dt
+    idx = np.nonzero(track.t >= t0 - 1e-9)[0]
+    if len(idx) == 0:
+        raise ValueError(f"no grid point at or after t0 = {t0} s")
+    z, v = cp.Variable(n), cp.Variable(n)
+    dv = v[1:] - v[:-1]
+    constraints = [z[0] == track.z0, v[0] == 0.0,
+                   z[1:] - z[:-1] == 0.5 * h * (v[1:] + v[:-1]),
+                   dv <= h * accel_max, dv >= -h * accel_max,
+                   v <= rate_max, v >= -rate_max,
+                   z <= track.seabed - altitude_min]
+    target = track.seabed[idx] - altitude_ref
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(z[idx] - target) / len(idx)), constraints)
+    t_start = time.perf_counter()
+    problem.solve(solver=solver)
+    solve_s = time.perf_counter() - t_start
+    if problem.status != cp.OPTIMAL:
+        raise RuntimeError(f"full-preview QP: solver {solver} returned {problem.status}")
+    zv, vv = np.asarray(z.value), np.asarray(v.value)
+    return Limit(_rms(track, zv, t0, altitude_ref), zv, vv, np.diff(vv) / h,
+                 float(np.min(track.seabed - zv)), solve_s=solve_s, status=problem.status)
+
+
+def follow(track: Track, bandwidths, altitude_ref: float = ALTITUDE_REF,
+           rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]):
+    """The bounded critically damped follower with rate feed-forward over
+    ``track`` for each bandwidth (vectorised): ``a_k = clamp(w^2 (r_k -
+    z_k) + 2 w (r'_k - v_k), -accel_max, accel_max)``, ``v_{k+1} =
+    clamp(v_k + h a_k, -rate_max, rate_max)``, ``z_{k+1} = z_k + h (v_k +
+    v_{k+1}) / 2`` from ``z0`` at rest. Returns ``z, v`` of shape ``(n,
+    len(bandwidths))`` and the acceleration flown over each step ``(n - 1,
+    len(bandwidths))``."""
+    w = np.atleast_1d(np.asarray(bandwidths, dtype=float))
+    n, h = len(track.t), track.dt
+    r = track.seabed - altitude_ref
+    rd = track.seabed_rate
+    z = np.empty((n, len(w)))
+    v = np.empty((n, len(w)))
+    z[0], v[0] = track.z0, 0.0
+    w2, w1 = w * w, 2.0 * w
+    for k in range(n - 1):
+        a = np.clip(w2 * (r[k] - z[k]) + w1 * (rd[k] - v[k]), -accel_max, accel_max)
+        v[k + 1] = np.clip(v[k] + h * a, -rate_max, rate_max)
+        z[k + 1] = z[k] + 0.5 * h * (v[k] + v[k + 1])
+    return z, v, np.diff(v, axis=0) / h
+
+
+def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float = ALTITUDE_REF,
+                 rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1],
+                 bandwidths=None) -> Limit:
+    """The follower of ``follow`` with the bandwidth of ``bandwidths``
+    (default: those of ``BANDWIDTHS`` with ``w dt <= W_DT_MAX``) that gives
+    the smallest RMS altitude error over ``t >= t0`` (the first on a tie);
+    ``scan`` holds the RMS of every bandwidth."""
+    if bandwidths is None:
+        bandwidths = BANDWIDTHS[BANDWIDTHS * track.dt <= W_DT_MAX]
+    w = np.atleast_1d(np.asarray(bandwidths, dtype=float))
+    if len(w) == 0:
+        raise ValueError(f"no bandwidth to scan on a grid of {track.dt} s")
+    z, v, a = follow(track, w, altitude_ref, rate_max, accel_max)
+    rms = [_rms(track, z[:, j], t0, altitude_ref) for j in range(len(w))]
+    best = int(np.argmin(rms))
+    return Limit(rms[best], z[:, best], v[:, best], a[:, best],
+                 float(np.min(track.seabed - z[:, best])), bandwidth=float(w[best]),
+                 scan={float(wi): ri for wi, ri in zip(w, rms)})
+
+
+def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUDE_REF,
+           altitude_min: float = ALTITUDE_MIN) -> dict[tuple[float, float], dict[str, Limit]]:
+    """Both limits for each ``(rate_max, accel_max)`` of ``bounds``."""
+    return {(vm, am): {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
+                       "causal": causal_limit(track, t0, altitude_ref, vm, am)}
+            for vm, am in bounds}
+
+
+# --- the shipped scenarios -------------------------------------------------------------------
+
+def scenario_names(names: list[str] | None = None) -> list[str]:
+    """``names``, or every ``bottom-*`` scenario but those of ``SKIPPED``."""
+    from .scenarios import SCENARIOS
+    if names:
+        unknown = [n for n in names if n not in SCENARIOS or not SCENARIOS[n].bottom]
+        if unknown:
+            raise SystemExit(f"not a bottom-following scenario: {', '.join(unknown)}")
+        return list(names)
+    return [n for n in SCENARIOS if n.startswith("bottom-") and n not in SKIPPED]
+
+
+def _bounds_label(vm: float, am: float) -> str:
+    return f"{vm:g} m/s, {am:g} m/s^2"
+
+
+def scenarios_table(rows: dict[str, dict], bounds, after: float, dt: float) -> str:
+    """The Markdown table of the ``scenarios`` command: per scenario the
+    run's own altitude RMS after ``after`` and its guidance's part, and
+    for each bound setting the full-preview RMS and the causal RMS with its
+    bandwidth."""
+    head = ["run: altitude RMS [m]", "run: guidance part [m]"]
+    for vm, am in bounds:
+        b = _bounds_label(vm, am)
+        head += [f"full preview ({b}) [m]", f"causal ({b}) [m] (w [rad/s])"]
+    lines = [f"Altitude error RMS after {after:g} s, altitude_ref {ALTITUDE_REF:g} m; "
+             f"limits on a {dt:g} s grid (python/auvsim/follower_limits.py); "
+             "run: the scenario's six-FMU run (`rms_after_40`, `guidance_rms` of "
+             "metrics.bottom_metrics).", "",
+             "| scenario | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
+    for name, r in rows.items():
+        cells = [f"{r['run_rms']:.3f}", f"{r['guidance_rms']:.3f}"
+                 if math.isfinite(r["guidance_rms"]) else "-"]
+        for bnd in bounds:
+            lim = r["limits"][bnd]
+            cells += [f"{lim['full'].rms:.3f}",
+                      f"{lim['causal'].rms:.3f} ({lim['causal'].bandwidth:.2f})"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "w: the causal follower's best bandwidth of the scan (over a flat seabed "
+              "every w that has settled by then gives about 0)."]
+    return "\n".join(lines) + "\n"
+
+
+def run_scenarios(names: list[str], dist: Path, bounds=BOUNDS, after: float = SCENARIO_AFTER,
+                  dt: float = DT, progress: bool = True) -> dict[str, dict]:
+    """Run each scenario's FMUs and compute both limits over its seabed."""
+    from .metrics import bottom_metrics
+    from .scenarios import SCENARIOS
+    rows = {}
+    for name in names:
+        t_start = time.perf_counter()
+        data = SCENARIOS[name].run(dist)
+        run_s = time.perf_counter() - t_start
+        m = bottom_metrics(data)
+        err = data["sonar.altitude_true"][data["time"] >= after] - ALTITUDE_REF
+        t_start = time.perf_counter()
+        lim = limits(track_from_run(data, dt), after, bounds)
+        rows[name] = {"run_rms": float(np.sqrt(np.mean(err ** 2))),
+                      "guidance_rms": m.get("guidance_rms", math.nan) if after == 40.0
+                      else math.nan, "limits": lim}
+        if progress:
+            qp = max(v["full"].solve_s for v in lim.values())
+            print(f"{name}: run {run_s:.1f} s, limits {time.perf_counter() - t_start:.2f} s "
+                  f"(QP solve at most {qp:.2f} s)", flush=True)
+    return rows
+
+
+# --- the random-seabed campaign --------------------------------------------------------------
+
+def nominal_path(dist: Path, stop_time: float = 120.0) -> tuple[np.ndarray, np.ndarray, float]:
+    """``t``, ``x(t)`` and the initial depth of the ``bottom-flat`` system
+    run for ``stop_time`` (the campaign's runs start and speed up alike)."""
+    from .scenarios import SCENARIOS
+    sc = SCENARIOS["bottom-flat"]
+    d = sc.build(dist).run(stop_time, sc.step)
+    return d["time"], d["plant.x"], float(d["plant.z"][0])
+
+
+def campaign_seabeds(n: int, seed: int) -> list[tuple[int, np.ndarray]]:
+    """The seabed points of the first ``n`` runs of ``seabed-campaign
+    --seed seed``, from the campaign's own draws and generator."""
+    from . import seabed_campaign as sc
+    return [(r["index"], sc.fractal_seabed(np.random.default_rng(
+        np.random.SeedSequence(r["seabed_seed"])))) for r in sc.draws(n, seed)]
+
+
+def run_campaign(n: int, seed: int, dist: Path, bounds=BOUNDS, after: float = CAMPAIGN_AFTER,
+                 dt: float = DT, progress: bool = True) -> list[dict]:
+    """Both limits over the first ``n`` campaign seabeds along the nominal
+    path; one dict per seabed (``index``, ``limits``)."""
+    t, x, z0 = nominal_path(dist)
+    rows = []
+    for index, points in campaign_seabeds(n, seed):
+        t_start = time.perf_counter()
+        lim = limits(track_from_points(points, t, x, z0, dt), after, bounds)
+        rows.append({"index": index, "limits": lim})
+        if progress:
+            cells = "; ".join(f"{vm:g}/{am:g}: full {v['full'].rms:.3f}, causal "
+                              f"{v['causal'].rms:.3f} (w {v['causal'].bandwidth:.2f})"
+                              for (vm, am), v in lim.items())
+            print(f"seabed {index}: {cells} [{time.perf_counter() - t_start:.2f} s]",
+                  flush=True)
+    return rows
+
+
+def _guidance_campaign(path: Path, n: int, seed: int) -> np.ndarray | None:
+    """The campaign's own altitude RMS of the first ``n`` runs from its
+    ``runs.csv``, if there is one of the same seed with them all."""
+    if not path.exists():
+        return None
+    import csv
+    with path.open() as f:
+        rows = {int(r["index"]): r for r in csv.DictReader(f)}
+    try:
+        if any(int(rows[i]["seed"]) != seed or rows[i]["alt_rms_m"] == "" for i in range(n)):
+            return None
+        return np.array([float(rows[i]["alt_rms_m"]) for i in range(n)])
+    except KeyError:
+        return None
+
+
+def campaign_table(rows: list[dict], bounds, after: float, dt: float, seed: int,
+                   guidance: np.ndarray | None = None) -> str:
+    """min / median / max over the campaign seabeds of each limit (and of
+    the campaign's own runs if given)."""
+    def stats(a) -> str:
+        a = np.asarray(a, dtype=float)
+        return f"{a.min():.3f} / {np.median(a):.3f} / {a.max():.3f}"
+    lines = [f"Altitude error RMS after {after:g} s over the first {len(rows)} seabeds of "
+             f"`seabed-campaign --seed {seed}` along the nominal path (bottom-flat's x(t)), "
+             f"{dt:g} s grid: min / median / max [m].", "",
+             "| quantity | min / median / max [m] |", "|---|---|"]
+    if guidance is not None:
+        lines.append(f"| the campaign's runs (runs.csv alt_rms_m) | {stats(guidance)} |")
+    for bnd in bounds:
+        b = _bounds_label(*bnd)
+        full = [r["limits"][bnd]["full"].rms for r in rows]
+        causal = [r["limits"][bnd]["causal"] for r in rows]
+        lines += [f"| full preview ({b}) | {stats(full)} |",
+                  f"| causal ({b}) | {stats([c.rms for c in causal])} |",
+                  f"| causal ({b}): best w [rad/s] | {stats([c.bandwidth for c in causal])} |",
+                  f"| causal ({b}): closest approach [m] | "
+                  f"{stats([c.alt_min for c in causal])} |"]
+    return "\n".join(lines) + "\n"
+
+
+# --- command line ----------------------------------------------------------------------------
+
+def _bounds_arg(text: str) -> tuple[float, float]:
+    """``RATE,ACCEL`` of ``--bounds``."""
+    try:
+        vm, am = (float(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected RATE_MAX,ACCEL_MAX, got {text!r}")
+    if vm <= 0 or am <= 0:
+        raise argparse.ArgumentTypeError("bounds must be positive")
+    return vm, am
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m auvsim.follower_limits",
+        description="The best altitude error any rate- and acceleration-bounded reference "
+                    "follower could achieve (full preview: a QP; causal: the best-tuned "
+                    "critically damped follower) over the bottom-* scenarios' seabeds or the "
+                    "random-seabed campaign's.")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--dist", type=Path, default=ROOT / "dist", help="the packaged FMUs")
+    common.add_argument("--bounds", type=_bounds_arg, action="append", metavar="RATE,ACCEL",
+                        help="a bound setting rate_max [m/s], accel_max [m/s^2] (repeatable; "
+                             "default: 0.8,0.15 and 0.8,0.3)")
+    common.add_argument("--dt", type=float, default=DT, help="time grid [s] (default 0.1)")
+    common.add_argument("--after", type=float, default=None,
+                        help="evaluation window t >= AFTER [s] (default: 40 for the "
+                             "scenarios, 45 for the campaign)")
+    s = sub.add_parser("scenarios", parents=[common],
+                       help="the shipped bottom-* scenarios (their own runs' seabeds)")
+    s.add_argument("names", nargs="*", help="scenarios (default: every bottom-* but "
+                   + ", ".join(SKIPPED) + ")")
+    s.add_argument("--out", type=Path, default=ROOT / "out" / "follower-limits.md")
+    c = sub.add_parser("campaign", parents=[common],
+                       help="the first N seabeds of the random-seabed campaign")
+    c.add_argument("--runs", type=int, default=20)
+    c.add_argument("--seed", type=int, default=1)
+    c.add_argument("--guidance-runs", type=Path,
+                   default=ROOT / "out" / "seabed-campaign" / "runs.csv",
+                   help="the campaign's runs.csv to show beside (if present, same seed)")
+    c.add_argument("--out", type=Path, default=ROOT / "out" / "follower-limits-campaign.md")
+    args = ap.parse_args(argv)
+    bounds = args.bounds or BOUNDS
+    t_start = time.perf_counter()
+    if args.cmd == "scenarios":
+        after = SCENARIO_AFTER if args.after is None else args.after
+        rows = run_scenarios(scenario_names(args.names), args.dist, bounds, after, args.dt)
+        md = scenarios_table(rows, bounds, after, args.dt)
+    else:
+        after = CAMPAIGN_AFTER if args.after is None else args.after
+        rows = run_campaign(args.runs, args.seed, args.dist, bounds, after, args.dt)
+        guidance = (_guidance_campaign(args.guidance_runs, args.runs, args.seed)
+                    if after == CAMPAIGN_AFTER else None)
+        md = campaign_table(rows, bounds, after, args.dt, args.seed, guidance)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(md)
+    print()
+    print(md)
+    print(f"-> {args.out} ({time.perf_counter() - t_start:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -136,5 +136,20 @@ def test_a_third_party_altimeter_with_its_own_names(plant_fmu, exported):
     d = system.run(sc.stop_time, sc.step)
     m = bottom_metrics(d, window_x=sc.window_x)
     assert m["alt_min"] >= 3.5 and m["mode_max"] <= 1, m
-    assert m["win_max"] <= 0.5 and m["win_rms"] <= 0.25, m
+    assert m["win_max"] <= 0.2 and m["win_rms"] <= 0.1, m
     assert abs(np.degrees(d["guidance.seabed_slope_hat"][-1]) - 10.0) < 1.0
+    # The hull-fixed beam looks 13 m behind in the dive from 25 m: the
+    # estimate stays within 1 m of the seabed under the vehicle throughout.
+    assert m["estimate_err_max"] <= 1.0, m
+
+
+@pytest.mark.parametrize("name", ["bottom-single-beam-max-range", "bottom-dvl"])
+def test_other_altimeters_follow_the_seamount(run, name):
+    """A single downward beam with no valid flag and range_max for no echo
+    (a 5 s outage included), and a DVL's fore and aft Janus beams (30 deg)
+    as the altitude source: over the 8 m seamount the vehicle never comes
+    closer than altitude_min = 2 m, holds through the outage, never
+    climbs to the safe depth, and settles within 5 cm of 5 m again."""
+    m = metrics(run, name)
+    assert m["alt_min"] >= 2.0 and m["mode_max"] <= 1 and m["breaches"] == 0, m
+    assert m["alt_err_last"] <= 0.05, m

@@ -15,7 +15,8 @@ from fmpy import read_model_description
 from libcosim_run import plant_depth
 
 from auvsim.masters import MASTERS, run_ecos, run_libcosim
-from auvsim.scenarios import BOTTOM_SSP_PARAMETER_SETS, _bottom, bottom_file_system
+from auvsim.scenarios import (ALTIMETER_PARAMETERS, BOTTOM_SSP_PARAMETER_SETS, _bottom,
+                              bottom_file_system)
 
 N = 9000
 
@@ -128,3 +129,32 @@ def test_ssp_runs_in_fmpy_ssp(exported, tmp_path):
     a = r["sonar.altitude_true"]
     assert np.isfinite(a).all()
     assert np.max(np.abs(a[r["time"] >= 80.0] - 5.0)) <= 0.1
+
+
+def test_the_echo_sounder_ssp_runs_in_fmpy_ssp(exported, tmp_path):
+    """dist/AuvEchoSounderFollower.ssp: EchoSounder (a third-party
+    PythonFMU single-beam altimeter, no valid flag, 0 for no echo) in
+    AuvSonar's place, mapped by ALTIMETER_CONNECTIONS, over the 10 deg ramp
+    of its ``ramp`` set: fmpy.ssp runs the six components and the vehicle
+    follows the ramp at 5 m (the true altitude over the sounder's seabed
+    within 1 m of it after 40 s, where the ramp's foot is seen by one beam
+    only when the vehicle is over it, and within 0.3 m on the ramp from x =
+    120 m)."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd, read_ssv
+    path = exported / "AuvEchoSounderFollower.ssp"
+    ssd = read_ssd(str(path))  # validated against the XSD
+    assert {c.name for c in ssd.system.elements} == {
+        "altimeter", "guidance", "controller", "thruster", "plant", "sensor"}
+    with zipfile.ZipFile(path) as zf:
+        ssv = zf.extract("resources/ramp.ssv", tmp_path)
+    r = simulate_ssp(str(path), stop_time=110.0, step_size=0.01, parameter_set=read_ssv(ssv))
+    late = r["time"] >= 40.0
+    assert np.isfinite(r["plant.z"]).all()
+    p = ALTIMETER_PARAMETERS
+    seabed = 25.0 - np.tan(np.radians(p["ramp_slope_deg"])) * np.maximum(
+        r["plant.x"] - p["ramp_start"], 0.0)
+    altitude = seabed - r["plant.z"]
+    assert np.max(np.abs(altitude[late] - 5.0)) <= 1.0, "at the ramp's foot"
+    assert np.max(np.abs(altitude[r["plant.x"] >= 120.0] - 5.0)) <= 0.3, "on the ramp"
+    assert r["plant.x"][-1] > 150.0 and r["plant.z"][-1] < 15.0, "up the ramp"

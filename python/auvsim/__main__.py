@@ -101,8 +101,12 @@ def export(dist: Path, out: Path):
                            BOTTOM_SSP_PARAMETER_SETS, 90.0, 0.01)
     bottom_osp = write_osp(six, out / "osp-bottom", BOTTOM_SSP_PARAMETER_SETS["flat"], 0.01,
                            90.0)
+    from .scenarios import ECHO_SOUNDER_SSP_PARAMETER_SETS, echo_sounder_file_system
+    echo = echo_sounder_file_system(dist, out / "thirdparty" / "EchoSounder.fmu")
+    echo_ssp = write_ssp(echo, out / "AuvEchoSounderFollower.ssp", "AuvEchoSounderFollower",
+                         ECHO_SOUNDER_SSP_PARAMETER_SETS, 110.0, 0.01)
     return [ssp, osp, container, vehicle, baseline, vehicle_ssp, vehicle_osp, bottom_ssp,
-            bottom_osp]
+            bottom_osp, echo_ssp]
 
 
 def main(argv=None):
@@ -121,8 +125,8 @@ def main(argv=None):
     e.add_argument("--out", type=Path, default=ROOT / "dist",
                    help="where AuvClosedLoop.ssp, osp/, AuvClosedLoop.fmu, AuvVehicle.ssp, "
                         "osp-vehicle/, AuvBottomFollower.ssp, osp-bottom/, "
-                        "thirdparty/RemusVehicle.fmu and thirdparty/EchoSounder.fmu are "
-                        "written")
+                        "AuvEchoSounderFollower.ssp, thirdparty/RemusVehicle.fmu and "
+                        "thirdparty/EchoSounder.fmu are written")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")

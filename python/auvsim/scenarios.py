@@ -316,6 +316,15 @@ SEABED_RAMP_FILE = {"seabed_profile": 1, "seabed_x0": 50.0, "seabed_length": 60.
                     "seabed_slope": 10.0 * DEG_RAD}
 
 
+#: A DVL's fore and aft Janus beams as AuvSonar's two beams (and the
+#: guidance's): 30 deg aft and forward of the body's z axis, 2 deg
+#: half-width. Its port and starboard beams see the seabed across the track,
+#: which a two-dimensional seabed profile does not have: they would give the
+#: depth under the vehicle, as a downward beam does.
+DVL_BEAMS = {"angle_down": -30.0 * DEG_RAD, "angle_forward": 30.0 * DEG_RAD,
+             "half_width_down": 2.0 * DEG_RAD, "half_width_forward": 2.0 * DEG_RAD}
+
+
 def _trim_2ms():
     w, th, d, fp = ref.level_trim(2.0, ref.params())
     return {"w": w, "theta": th, "delta": d, "F_P": fp}
@@ -507,6 +516,14 @@ SCENARIOS: dict[str, Scenario] = {
                "flags reporting range_max for no echo (equals bottom-outage-5s)", 90.0,
                _bottom({"outage_start": 60.0, "outage_duration": 5.0, "no_echo": 1},
                        flags=False), (60.0, 70.0)),
+              ("bottom-single-beam-max-range", "One downward beam, no valid flag, range_max "
+               "for no echo (a single-beam echo sounder's other convention) over the "
+               "seamount, a 5 s outage at 60 s", 110.0,
+               _bottom({**SEABED_SEAMOUNT, "outage_start": 60.0, "outage_duration": 5.0,
+                        "no_echo": 1}, {"use_forward": False}, flags=False), None),
+              ("bottom-dvl", "A DVL's fore and aft Janus beams (30 deg, 2 deg half-width) "
+               "as the altitude source over the seamount (AuvSonar and AuvGuidance set alike)",
+               110.0, _bottom({**SEABED_SEAMOUNT, **DVL_BEAMS}, DVL_BEAMS), None),
           ]],
         Scenario("plant-trim",
                  "AuvPlant alone at the u = 2 m/s level-flight trim (z = 20 m), trim inputs "
@@ -578,6 +595,38 @@ def bottom_file_system(dist: Path) -> System:
     system.start_values["controller"].pop("shape_reference")
     system.signals.pop("plant")
     return system
+
+
+#: The single-beam bottom follower as a file (dist/AuvEchoSounderFollower.ssp):
+#: EchoSounder (python/thirdparty) in AuvSonar's place, mapped by
+#: ALTIMETER_CONNECTIONS, the guidance with one narrow beam, Real values
+#: only; ``ramp``: the 10 deg ramp of bottom-third-party-altimeter.
+ECHO_SOUNDER_SSP_PARAMETER_SETS = {
+    "ramp": {"controller": {"u_ref": 2.0, "shaper_bandwidth": 0.0}, "plant": {"u0": 1.0},
+             "altimeter": dict(ALTIMETER_PARAMETERS),
+             "guidance": {"half_width_down": 0.0}},
+}
+
+
+def echo_sounder_file_system(dist: Path, altimeter: Path | None = None) -> System:
+    """The system dist/AuvEchoSounderFollower.ssp describes: EchoSounder,
+    AuvGuidance (one beam: ``use_forward`` is a Boolean, so the forward
+    input is left at 0, which is no echo), AuvController, AuvThruster,
+    AuvPlant, AuvDepthSensor, no disturbances (SSP 1.0 has no signal
+    sources); ``altimeter``: the EchoSounder archive (default
+    ``dist/thirdparty/EchoSounder.fmu``)."""
+    base = _bottom(flags=False, controller={"shaper_bandwidth": 0.0})(dist)
+    fmus = {"altimeter": altimeter or dist / "thirdparty" / "EchoSounder.fmu",
+            **{k: v for k, v in base.fmus.items() if k != "sonar"}}
+    loop = ALTIMETER_CONNECTIONS + [c for c in BOTTOM_LOOP_NO_FLAGS if "sonar." not in c]
+    start = {"altimeter": dict(ALTIMETER_PARAMETERS),
+             **{k: v for k, v in base.start_values.items() if k != "sonar"}}
+    start["controller"].pop("shape_reference")
+    start["guidance"] = {"half_width_down": 0.0}
+    record = {k: v for k, v in base.record.items() if k != "sonar"}
+    record["altimeter"] = ["altitude_m"]
+    return System(fmus, loop, ["altimeter", *[o for o in base.order if o != "sonar"]], start,
+                  {}, record)
 
 
 #: What the container FMU (dist/AuvClosedLoop.fmu) exposes.

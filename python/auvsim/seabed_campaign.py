@@ -13,10 +13,18 @@
   0.5 m that AuvSonar reads (``seabed_profile = 5``); the sonar's seed is
   ``i + 1``.
 * Runs: each draw is one Dask task running the six FMUs through the
-  project's fmpy master (``scenarios._bottom``, 10 ms, 120 s).
-* Metrics: the closest approach to the seabed after 5 s (the true
-  altitude), the altitude error after 45 s (RMS, max, 99th percentile over
-  the run), funnel breaches, the largest guidance mode.
+  project's fmpy master (``scenarios._bottom``, 10 ms, 120 s) twice, once
+  per altimeter configuration of ``ALTIMETERS``: AuvSonar's two beams, and
+  its downward beam alone (``use_forward = false``: a single-beam
+  altimeter), columns ``sb_*``.
+* Metrics (``run_metrics``): the closest approach to the seabed after 5 s
+  (the true altitude), the altitude error after 45 s (RMS, max, 99th
+  percentile over the run) and its guidance part (true seabed - z_ref - 5)
+  and controller part (z - z_ref), the fin std after 40 s, the seabed
+  estimate's largest error after 5 s, funnel breaches, the largest
+  guidance mode; and the two limits of ``auvsim.follower_limits`` (full
+  preview, causal) over the draw's seabed along its two-beam run's path,
+  after 45 s, at each of ``LIMIT_BOUNDS``.
 * Report (``--out``): runs.csv, seabeds/ (the CSV of every draw, so a run
   can be replayed), summary.md with the fraction of runs that never came
   closer than 1 m and the altitude-error distribution, histograms.png.
@@ -32,9 +40,19 @@ import numpy as np
 
 from .campaign import draw, map_on_dask, write_histograms
 
+#: The altimeter configurations each draw runs with (AuvGuidance start
+#: values): AuvSonar's two beams, and its downward beam alone (a
+#: single-beam altimeter with a valid flag).
+ALTIMETERS = {"two-beam": {}, "single-beam": {"use_forward": False}}
+#: Per-configuration metrics (``sb_`` before the single-beam ones).
+RUN_METRICS = ["closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "guidance_rms_m",
+               "controller_rms_m", "delta_std_deg", "estimate_err_max_m", "breaches", "mode_max"]
+#: The reference bounds the limits are computed at (rate m/s, accel m/s^2).
+LIMIT_BOUNDS = ((0.8, 0.15), (0.8, 0.3))
+LIMIT_METRICS = [f"{kind}_{int(round(a * 100)):03d}_m" for _, a in LIMIT_BOUNDS
+                 for kind in ("full", "causal")]
 #: Per-run metrics, in CSV order.
-METRICS = ["closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "breaches", "mode_max",
-           "slope_max_deg"]
+METRICS = RUN_METRICS + [f"sb_{m}" for m in RUN_METRICS] + LIMIT_METRICS + ["slope_max_deg"]
 
 SLOPE_MAX = math.radians(15.0)
 X0, X1, DX = -50.0, 400.0, 0.5
@@ -82,33 +100,59 @@ def write_seabed(run: dict, directory: Path) -> Path:
     return path
 
 
-def run_one(run: dict, dist: str, seabeds: str) -> dict:
-    """One draw through the six FMUs (a Dask task)."""
-    from .scenarios import _bottom
-    file = write_seabed(run, Path(seabeds))
-    z_h, m_p = run["z_h"], run["m_p"]
-    system = _bottom({"seabed_profile": 5, "seabed_file": str(file), "seed": run["index"] + 1},
-                     controller=None)(Path(dist))
-    system.start_values["plant"].update(run["plant"])
-    system.start_values["sensor"]["seed"] = run["sensor_seed"]
-    system.signals["plant"] = {"Z_H": lambda t: z_h[0] * math.sin(t + z_h[1]),
-                               "M_P": lambda t: m_p[0] * math.cos(1.5 * t + m_p[1])}
-    try:
-        d = system.run(run["duration"], 0.01)
-    except Exception as e:  # a failed run is a result: reported, not hidden
-        return {"index": run["index"], "failed": " | ".join(str(e).split("\n"))}
-    t, a = d["time"], d["sonar.altitude_true"]
-    err = a[t >= 45.0] - 5.0
-    pts = np.loadtxt(file, delimiter=",", comments="#", skiprows=2)
-    slope = np.degrees(np.arctan(np.abs(np.diff(pts[:, 1]) / np.diff(pts[:, 0]))).max())
-    return {"index": run["index"], "failed": None,
-            "closest_m": float(a[t >= 5.0].min()),
+def run_metrics(d, after: float = 45.0) -> dict:
+    """One run's metrics: the closest approach after 5 s, the altitude
+    error after ``after`` (RMS, max, 99th percentile) and its guidance and
+    controller parts, the fin std after 40 s, the seabed estimate's largest
+    error after 5 s, breaches, the largest guidance mode."""
+    from .metrics import fin_std
+    t, a, z, z_ref = d["time"], d["sonar.altitude_true"], d["plant.z"], d["guidance.z_ref"]
+    late = t >= after
+    err = a[late] - 5.0
+    hat = d["guidance.seabed_depth_hat"]
+    seen = (t >= 5.0) & (hat != 0.0)
+    return {"closest_m": float(a[t >= 5.0].min()),
             "alt_rms_m": float(np.sqrt(np.mean(err ** 2))),
             "alt_max_m": float(np.abs(err).max()),
             "alt_p99_m": float(np.percentile(np.abs(err), 99)),
+            "guidance_rms_m": float(np.sqrt(np.mean((z + a - z_ref - 5.0)[late] ** 2))),
+            "controller_rms_m": float(np.sqrt(np.mean((z - z_ref)[late] ** 2))),
+            "delta_std_deg": float(np.degrees(fin_std(t, d["controller.delta"]))),
+            "estimate_err_max_m": float(np.abs(hat - z - a)[seen].max()),
             "breaches": int(d["controller.funnel_breaches"][-1]),
-            "mode_max": int(d["guidance.mode"][t >= 1.0].max()),
-            "slope_max_deg": float(slope)}
+            "mode_max": int(d["guidance.mode"][t >= 1.0].max())}
+
+
+def run_one(run: dict, dist: str, seabeds: str) -> dict:
+    """One draw through the six FMUs (a Dask task), once with each
+    altimeter configuration, and the two limits of its seabed along its
+    two-beam run's path (``auvsim.follower_limits``) at ``LIMIT_BOUNDS``."""
+    from .follower_limits import causal_limit, full_preview_limit, track_from_run
+    from .scenarios import _bottom
+    file = write_seabed(run, Path(seabeds))
+    z_h, m_p = run["z_h"], run["m_p"]
+    out = {"index": run["index"], "failed": None}
+    for prefix, (name, guidance) in zip(("", "sb_"), ALTIMETERS.items()):
+        system = _bottom({"seabed_profile": 5, "seabed_file": str(file), "seed": run["index"] + 1},
+                         guidance=guidance, controller=None)(Path(dist))
+        system.start_values["plant"].update(run["plant"])
+        system.start_values["sensor"]["seed"] = run["sensor_seed"]
+        system.signals["plant"] = {"Z_H": lambda t: z_h[0] * math.sin(t + z_h[1]),
+                                   "M_P": lambda t: m_p[0] * math.cos(1.5 * t + m_p[1])}
+        try:
+            d = system.run(run["duration"], 0.01)
+        except Exception as e:  # a failed run is a result: reported, not hidden
+            return {"index": run["index"], "failed": f"{name}: " + " | ".join(str(e).split("\n"))}
+        out.update({prefix + k: v for k, v in run_metrics(d).items()})
+        if not prefix:
+            track = track_from_run(d)
+    for (vm, am), (full, causal) in zip(LIMIT_BOUNDS, zip(LIMIT_METRICS[::2], LIMIT_METRICS[1::2])):
+        out[full] = full_preview_limit(track, 45.0, rate_max=vm, accel_max=am).rms
+        out[causal] = causal_limit(track, 45.0, rate_max=vm, accel_max=am).rms
+    pts = np.loadtxt(file, delimiter=",", comments="#", skiprows=2)
+    out["slope_max_deg"] = float(np.degrees(np.arctan(np.abs(np.diff(pts[:, 1])
+                                                             / np.diff(pts[:, 0]))).max()))
+    return out
 
 
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
@@ -137,12 +181,24 @@ def summary(results: list[dict]) -> dict:
             "no_breach_fraction": float(np.mean(arr["breaches"] == 0)),
             "climbed_fraction": float(np.mean(arr["mode_max"] == 2)),
         })
-        for m in ("closest_m", "alt_rms_m", "alt_max_m", "alt_p99_m", "slope_max_deg"):
+        s["sb_never_closer_than_2m_fraction"] = float(np.mean(arr["sb_closest_m"] >= 2.0))
+        s["sb_no_breach_fraction"] = float(np.mean(arr["sb_breaches"] == 0))
+        for m in METRICS:
+            if m.endswith("breaches") or m.endswith("mode_max"):
+                continue
             s[f"{m}_min"] = float(arr[m].min())
             s[f"{m}_median"] = float(np.median(arr[m]))
             s[f"{m}_p95"] = float(np.percentile(arr[m], 95))
             s[f"{m}_max"] = float(arr[m].max())
+        for a in ("015", "030"):
+            s[f"median_rms_over_full_{a}"] = s["alt_rms_m_median"] / s[f"full_{a}_m_median"]
+            s[f"sb_median_rms_over_causal_{a}"] = (s["sb_alt_rms_m_median"]
+                                                   / s[f"causal_{a}_m_median"])
     return s
+
+
+def _spread(s: dict, m: str) -> str:
+    return f"{s[m + '_min']:.3g} / **{s[m + '_median']:.3g}** / {s[m + '_max']:.3g}"
 
 
 def write_report(runs, results, out: Path, wall: float, workers) -> dict:
@@ -163,6 +219,21 @@ def write_report(runs, results, out: Path, wall: float, workers) -> dict:
           "(`python/auvsim/seabed_campaign.py`).", "", "| quantity | value |", "|---|---|"]
     md += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
            for k, v in s.items()]
+    if ok:
+        md += ["", "Medians (min / median / max) beside the limits (after 45 s):", "",
+               "| quantity | two-beam | single-beam |", "|---|---|---|"]
+        for m, label in (("alt_rms_m", "altitude error RMS [m]"),
+                         ("guidance_rms_m", "guidance part RMS [m]"),
+                         ("controller_rms_m", "controller part RMS [m]"),
+                         ("closest_m", "closest approach [m]"),
+                         ("delta_std_deg", "fin std after 40 s [deg]"),
+                         ("estimate_err_max_m", "seabed estimate max error [m]")):
+            md.append(f"| {label} | {_spread(s, m)} | {_spread(s, 'sb_' + m)} |")
+        for m, label in zip(LIMIT_METRICS, ("full-preview limit 0.8 m/s, 0.15 m/s^2 [m]",
+                                            "causal limit 0.8 m/s, 0.15 m/s^2 [m]",
+                                            "full-preview limit 0.8 m/s, 0.3 m/s^2 [m]",
+                                            "causal limit 0.8 m/s, 0.3 m/s^2 [m]")):
+            md.append(f"| {label} | {_spread(s, m)} | |")
     md += ["", "Closest approaches (seabed files in `seabeds/`):", "",
            "| index | closest [m] | altitude RMS after 45 s [m] | max [m] | steepest [deg] |",
            "|---|---|---|---|---|"]

@@ -7,7 +7,10 @@
 # 1000-draw Monte-Carlo campaign on a local Dask cluster with the paper's
 # exact measurements (out/campaign/), with the realistic devices
 # (out/campaign-realistic/) and with the AHRS too (out/campaign-ahrs/), and
-# the six-FMU bottom follower over 200 random seabeds (out/seabed-campaign/).
+# the six-FMU bottom follower over 200 random seabeds with two beams and
+# with one (out/seabed-campaign/), the ideal follower's limits over the
+# bottom scenarios (out/follower-limits.md) and the depth reference the
+# vehicle can fly (out/flyable/).
 # Extra arguments are passed to `python -m auvsim run` (e.g. scenario names).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -22,3 +25,5 @@ PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-
 PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress \
     --realistic --ahrs --out out/campaign-ahrs
 PYTHONPATH=python .venv/bin/python -m auvsim seabed-campaign --runs 200 --seed 1 --no-progress
+PYTHONPATH=python .venv/bin/python -m auvsim.follower_limits scenarios
+PYTHONPATH=python .venv/bin/python -m auvsim.flyable

@@ -307,10 +307,11 @@ pub fn seabed_point(beam: &BeamGeometry, r: f64, z: f64, theta: f64, g: f64) -> 
     let psi = beam.angle + theta;
     let normal = g.atan();
     let seen = normal.clamp(psi - beam.half_width, psi + beam.half_width);
+    let (sin, cos) = seen.sin_cos();
     SeabedPoint {
-        depth: z + r * seen.cos(),
-        ahead: r * seen.sin(),
-        lever: r * seen.sin(),
+        depth: z + r * cos,
+        ahead: r * sin,
+        lever: r * sin,
     }
 }
 
@@ -654,8 +655,9 @@ impl Guidance {
     }
 }
 
-/// The depth error of a return from a pitch error, for the error that a
-/// ping's own noise makes ([`PING_DEPTH_SIGMA`]) [m].
+/// The depth error of a return against which a pitch error's is weighed
+/// in [`lever_weight`]: about a ping's own noise (2 cm + 0.2 % of range for
+/// AuvSonar) [m].
 pub const PING_DEPTH_SIGMA: f64 = 0.05;
 
 /// The weight of a return in the depth estimate (item 2): `1 / (1 +
@@ -700,9 +702,10 @@ pub fn brake_in_time(a: f64, v: f64, e: f64, accel_max: f64) -> f64 {
 /// `L2 = -w_s^2`, `L1 = 2 w_s - ahead w_s^2`: per second, the depth gain
 /// `x' L1` and the slope gain `x' L2`, returned as `(depth, slope)`. With
 /// `ahead = 0` the depth gain is `k_path` and the slope's `-k_path^2 / (4
-/// x')`; a gain that ignores `ahead` (the first version) makes the
-/// observer unstable for points behind the vehicle (`ahead < -L1 / w_s^2`:
-/// a nose-up pitch over deep water). `x'` is taken at least 0.5 m/s.
+/// x')`; the first version used these gains for every point, which makes
+/// the observer unstable for points more than `2 / w_s` behind the vehicle
+/// (4 m at 2 m/s: a hull-fixed beam in a nose-down dive high above the
+/// seabed). `x'` is taken at least 0.5 m/s.
 pub fn path_observer_gains(k_path: f64, x_dot: f64, ahead: f64) -> (f64, f64) {
     let x_dot = x_dot.max(0.5);
     let ws = k_path / (2.0 * x_dot);

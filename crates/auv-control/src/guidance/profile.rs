@@ -2,15 +2,16 @@
 //! (`docs/guidance.md` item 3): depth against the distance `s` the vehicle
 //! has travelled along its track, in bins of [`BIN_LENGTH`], each the
 //! running mean of the positions and depths of the accepted returns that
-//! landed in it (the latest [`BIN_MEMORY`] weigh most), with the time of its last return (its age)
-//! and how many returns it holds (its quality). A ring of
+//! landed in it (the latest [`BIN_MEMORY`] weigh most), with the time of
+//! its last return (its age) and how many returns it holds (its quality).
+//! A ring of
 //! [`PROFILE_BINS`] bins: a bin is reused when the track has moved a whole
 //! ring past it, and a bin older than [`BIN_MAX_AGE`] is unknown.
 
 /// Length of a bin along the track [m].
 pub const BIN_LENGTH: f64 = 1.0;
-/// Bins in the ring: 32 m of track, enough for a forward beam 60 deg
-/// ahead from 15 m up and what lies 8 m behind.
+/// Bins in the ring: 64 m of track, enough for a forward beam 60 deg
+/// ahead from 25 m up and what lies 20 m behind.
 pub const PROFILE_BINS: usize = 64;
 /// A bin's mean gives its newest return at least `1 / BIN_MEMORY` weight.
 pub const BIN_MEMORY: u32 = 4;
@@ -108,11 +109,6 @@ impl SeabedProfile {
             }
         }
         (weight > 0.0).then(|| sum / weight)
-    }
-
-    /// Forget everything (a restart of the estimate: the seabed moved).
-    pub fn clear(&mut self) {
-        self.bins.fill(Bin::default());
     }
 }
 

@@ -202,17 +202,31 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     m["rms_after_40"] = _rms(err[late])
     names = set(data.dtype.names) if hasattr(data, "dtype") else set(data)
     if "guidance.z_ref" in names:
-        z, z_ref = data["plant.z"], data["guidance.z_ref"]
-        m["guidance_rms"] = _rms((z + a - z_ref - altitude_ref)[late])
-        m["controller_rms"] = _rms((z - z_ref)[late])
+        m["guidance_rms"], m["controller_rms"] = reference_parts(data, 40.0, altitude_ref)
     if "guidance.seabed_depth_hat" in names:
-        # The seabed estimate against the true seabed under the vehicle,
-        # after 5 s (0 before the first echo).
-        hat = data["guidance.seabed_depth_hat"]
-        seen = (t >= 5.0) & (hat != 0.0)
-        m["estimate_err_max"] = (float(np.max(np.abs(hat - data["plant.z"] - a)[seen]))
-                                 if seen.any() else math.nan)
+        m["estimate_err_max"] = seabed_estimate_error(data)
     return m
+
+
+def reference_parts(data, after: float, altitude_ref: float = 5.0) -> tuple[float, float]:
+    """The RMS over ``t >= after`` of a bottom-following run's two parts of
+    its altitude error: the guidance's (true seabed ``plant.z +
+    sonar.altitude_true`` - ``guidance.z_ref`` - ``altitude_ref``) and the
+    controller's (``plant.z - guidance.z_ref``); the altitude error is their
+    difference."""
+    late = data["time"] >= after
+    z, z_ref, a = data["plant.z"], data["guidance.z_ref"], data["sonar.altitude_true"]
+    return _rms((z + a - z_ref - altitude_ref)[late]), _rms((z - z_ref)[late])
+
+
+def seabed_estimate_error(data, after: float = 5.0) -> float:
+    """The largest error of the guidance's seabed estimate against the true
+    seabed under the vehicle for ``t >= after`` (the estimate is 0 before
+    the first echo: those rows are left out; NaN if no row is left)."""
+    hat = data["guidance.seabed_depth_hat"]
+    seen = (data["time"] >= after) & (hat != 0.0)
+    err = np.abs(hat - data["plant.z"] - data["sonar.altitude_true"])[seen]
+    return float(np.max(err)) if len(err) else math.nan
 
 
 def _rms(e) -> float:

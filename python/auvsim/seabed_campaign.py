@@ -105,20 +105,18 @@ def run_metrics(d, after: float = 45.0) -> dict:
     error after ``after`` (RMS, max, 99th percentile) and its guidance and
     controller parts, the fin std after 40 s, the seabed estimate's largest
     error after 5 s, breaches, the largest guidance mode."""
-    from .metrics import fin_std
-    t, a, z, z_ref = d["time"], d["sonar.altitude_true"], d["plant.z"], d["guidance.z_ref"]
-    late = t >= after
-    err = a[late] - 5.0
-    hat = d["guidance.seabed_depth_hat"]
-    seen = (t >= 5.0) & (hat != 0.0)
+    from .metrics import fin_std, reference_parts, seabed_estimate_error
+    t, a = d["time"], d["sonar.altitude_true"]
+    err = a[t >= after] - 5.0
+    guidance_rms, controller_rms = reference_parts(d, after)
     return {"closest_m": float(a[t >= 5.0].min()),
             "alt_rms_m": float(np.sqrt(np.mean(err ** 2))),
             "alt_max_m": float(np.abs(err).max()),
             "alt_p99_m": float(np.percentile(np.abs(err), 99)),
-            "guidance_rms_m": float(np.sqrt(np.mean((z + a - z_ref - 5.0)[late] ** 2))),
-            "controller_rms_m": float(np.sqrt(np.mean((z - z_ref)[late] ** 2))),
+            "guidance_rms_m": guidance_rms,
+            "controller_rms_m": controller_rms,
             "delta_std_deg": float(np.degrees(fin_std(t, d["controller.delta"]))),
-            "estimate_err_max_m": float(np.abs(hat - z - a)[seen].max()),
+            "estimate_err_max_m": seabed_estimate_error(d),
             "breaches": int(d["controller.funnel_breaches"][-1]),
             "mode_max": int(d["guidance.mode"][t >= 1.0].max())}
 

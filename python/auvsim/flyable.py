@@ -94,7 +94,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from . import reference as ref
-from .scenarios import PLANT_STATES, VEHICLE_LOOP, VEHICLE_ORDER, System, paper_disturbances
+from .scenarios import PLANT_STATES, System, _vehicle
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -232,21 +232,14 @@ def build(case: Case, dist: Path) -> System:
     m = case.manoeuvre
     plant, rpm0 = trim_start(dist)
     ctrl, sens = SENSORS[case.sensor]
-    fmus = {"controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
-            "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
-    start = {"controller": {"shape_reference": False, **ctrl},
-             "thruster": {"rpm0": rpm0},
-             "plant": {**plant, "z0": m.z0},
-             "sensor": {**sens, "seed": case.seed}}
-    signals: dict[str, dict[str, Callable[[float], float]]] = {
-        "controller": {"u_ref": lambda t: U_REF,
-                       "z_ref": lambda t: m.reference(t)[0],
-                       "z_ref_dot": lambda t: m.reference(t)[1],
-                       "z_ref_ddot": lambda t: m.reference(t)[2]},
-        "plant": paper_disturbances(),
-    }
-    record = {"plant": PLANT_STATES, "controller": CONTROLLER_RECORD}
-    return System(fmus, VEHICLE_LOOP, VEHICLE_ORDER, start, signals, record)
+    system = _vehicle({"thruster": {"rpm0": rpm0}, "sensor": {**sens, "seed": case.seed}},
+                      {"shape_reference": False, **ctrl}, {**plant, "z0": m.z0})(dist)
+    system.signals["controller"] = {"u_ref": lambda t: U_REF,
+                                    "z_ref": lambda t: m.reference(t)[0],
+                                    "z_ref_dot": lambda t: m.reference(t)[1],
+                                    "z_ref_ddot": lambda t: m.reference(t)[2]}
+    system.record = {"plant": PLANT_STATES, "controller": CONTROLLER_RECORD}
+    return system
 
 
 @dataclass
@@ -430,24 +423,21 @@ def largest(results: list[Result], direction: str, accels: Sequence[float],
     acceleration flyable too, and per acceleration the largest flyable rate
     likewise (one direction, one row or column of the grid)."""
     g = _grid(results, direction)
-    by_rate: dict[float, float | None] = {}
-    for v in sorted(rates):
+
+    def longest(values: Sequence[float], ok: Callable[[float], bool]) -> float | None:
+        """The largest of the sorted ``values`` up to which every one is ok."""
         best = None
-        for a in sorted(accels):
-            if (a, v) in g and point_flyable(g[(a, v)]):
-                best = a
-            else:
+        for x in sorted(values):
+            if not ok(x):
                 break
-        by_rate[v] = best
-    by_accel: dict[float, float | None] = {}
-    for a in sorted(accels):
-        best = None
-        for v in sorted(rates):
-            if (a, v) in g and point_flyable(g[(a, v)]):
-                best = v
-            else:
-                break
-        by_accel[a] = best
+            best = x
+        return best
+
+    def flyable(a: float, v: float) -> bool:
+        return (a, v) in g and point_flyable(g[(a, v)])
+
+    by_rate = {v: longest(accels, lambda a: flyable(a, v)) for v in sorted(rates)}
+    by_accel = {a: longest(rates, lambda v: flyable(a, v)) for a in sorted(accels)}
     return by_rate, by_accel
 
 

@@ -50,5 +50,5 @@ for w in sonar guidance; do
     echo "| $w | $(per_step "native-$w") |"
 done
 echo
-echo "sonar: the default AuvSonar model over the built-in seamount, 10 ms steps (a ping"
+echo "sonar: the default AuvSonar model 5 m above the built-in seamount, 10 ms steps (a ping"
 echo "every tenth); guidance: the default AuvGuidance model over a flat seabed"

@@ -93,8 +93,10 @@ fn main() {
 }
 
 /// The default sonar (10 Hz pings, 50 ms latency, noise, dropouts) over
-/// the built-in seamount, stepped at `H` along a level path at 2 m/s and
-/// 20 m depth across the mount: the sum of both beams' ranges.
+/// the built-in seamount (8 m high, 60 m wide), stepped at `H` along a path
+/// at 2 m/s 5 m above it, pitched along its slope (the first version of
+/// this workload flew level at 20 m, through the mount's top 3 m, where
+/// neither beam has an echo): the sum of both beams' ranges.
 fn native_sonar(steps: usize) -> f64 {
     let seabed = Profile::Seamount {
         depth: 25.0,
@@ -102,13 +104,27 @@ fn native_sonar(steps: usize) -> f64 {
         length: 60.0,
         height: 8.0,
     };
-    let pose = |t: f64| Pose {
-        x: 2.0 * t,
-        z: 20.0,
-        theta: 0.0,
+    // 5 m above the seamount, pitched along its slope.
+    let pose = |t: f64| {
+        let x = 2.0 * t;
+        let (d, rise) = (
+            seabed.depth_at(x),
+            seabed.depth_at(x - 0.05) - seabed.depth_at(x + 0.05),
+        );
+        Pose {
+            x,
+            z: d - 5.0,
+            theta: (rise / 0.1).atan(),
+        }
     };
-    let mut sonar = Sonar::new(SonarParams::SURVEY_ALTIMETER, seabed, 1, 0.0, pose(0.0))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let mut sonar = Sonar::new(
+        SonarParams::SURVEY_ALTIMETER,
+        seabed.clone(),
+        1,
+        0.0,
+        pose(0.0),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     let mut acc = 0.0;
     for k in 1..=steps {
         let t = k as f64 * H;

@@ -84,21 +84,36 @@ impl<T: Copy> SampleClock<T> {
         Ok(())
     }
 
-    /// The step ending at `t_end` delivered the true value `x_end`
-    /// ([`SampleClock::check_step`] first; nothing changes when it
-    /// refuses). Returns the last sample due in the step, `(k, true value
-    /// it sees)`, if one is (earlier ones in a long step are superseded).
-    pub fn step(&mut self, t_end: f64, x_end: T) -> Result<Option<(u64, T)>, DeviceError> {
+    /// The sample a step ending at `t_end` with the true value `x_end`
+    /// would take, `(k, true value it sees)`, if one is due in it (the last
+    /// one: earlier ones in a long step are superseded), without taking the
+    /// step ([`SampleClock::check_step`] first).
+    pub fn due(&self, t_end: f64, x_end: T) -> Result<Option<(u64, T)>, DeviceError> {
         self.check_step(t_end)?;
-        let index = (t_end - self.t0) * self.rate;
-        self.history.push_back((t_end, x_end));
         let last = if self.rate > 0.0 {
-            let k = (index + 1e-9).floor();
+            let k = ((t_end - self.t0) * self.rate + 1e-9).floor();
             (k >= self.next as f64).then_some((self.t0 + k / self.rate, k as u64))
         } else {
             Some((t_end, self.next))
         };
-        let sample = last.and_then(|(t_k, k)| self.value_at(t_k).map(|x| (k, x)));
+        Ok(last.and_then(|(t_k, k)| {
+            let t = t_k - self.latency;
+            let eps = 1e-9 * t.abs().max(1.0);
+            let seen = if t_end <= t + eps {
+                Some(x_end)
+            } else {
+                self.value_at(t_k)
+            };
+            seen.map(|x| (k, x))
+        }))
+    }
+
+    /// The step ending at `t_end` delivered the true value `x_end`
+    /// ([`SampleClock::check_step`] first; nothing changes when it
+    /// refuses). Returns the sample of [`SampleClock::due`].
+    pub fn step(&mut self, t_end: f64, x_end: T) -> Result<Option<(u64, T)>, DeviceError> {
+        let sample = self.due(t_end, x_end)?;
+        self.history.push_back((t_end, x_end));
         if let Some((k, _)) = sample {
             self.next = k + 1;
         }

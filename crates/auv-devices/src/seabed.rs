@@ -299,17 +299,42 @@ impl Profile {
     /// The depth at `x` of the polyline the beams see (for the smooth
     /// profiles the grid's chord, else [`Profile::depth_at`]).
     pub fn surface_at(&self, x: f64) -> Result<f64, DeviceError> {
-        let v = self.vertices(x - GRID, x + GRID)?;
-        Ok(points_depth_at(&v, x))
+        let mut before = None;
+        for v in self.polyline(x - GRID, x + GRID)? {
+            if v.0 > x {
+                return Ok(match before {
+                    Some((x0, d0)) if v.0 > x0 => d0 + (v.1 - d0) * (x - x0) / (v.0 - x0),
+                    _ => v.1,
+                });
+            }
+            before = Some(v);
+        }
+        Ok(before.map_or(f64::NAN, |v| v.1))
     }
 
-    /// The polyline of the profile over `[a, b]`, sorted by `x`.
-    pub fn vertices(&self, a: f64, b: f64) -> Result<Vec<(f64, f64)>, DeviceError> {
-        let mut xs: Vec<(f64, f64)> = vec![(a, self.depth_at(a))];
-        let mut push = |x: f64, d: f64| {
-            if x > a && x < b {
-                xs.push((x, d));
-            }
+    /// The polyline of the profile over `[a, b]`, sorted by `x`, as a
+    /// vector (tests and tools; the beams use [`Profile::polyline`]).
+    pub fn vertices(&self, a: f64, b: f64) -> Result<Vec<Point>, DeviceError> {
+        Ok(self.polyline(a, b)?.collect())
+    }
+
+    /// The vertices of the polyline the beams see over at least `[a, b]`,
+    /// in increasing `x` (a wall's two vertices in the profile's order),
+    /// without allocating: the piecewise-linear profiles cut exactly at `a`
+    /// and `b` (their ends there, their breakpoints between; a file's by
+    /// binary search), the smooth ones on the grid from `floor(a / GRID)`
+    /// to `ceil(b / GRID)` with their breakpoints, so that every window
+    /// sees the same chord. Errors if a smooth profile's window holds more
+    /// than [`MAX_VERTICES`] grid points.
+    pub fn polyline(&self, a: f64, b: f64) -> Result<Polyline<'_>, DeviceError> {
+        let mut line = Polyline {
+            profile: self,
+            ends: [Some((a, self.depth_at(a))), Some((b, self.depth_at(b)))],
+            breaks: [(0.0, 0.0); 2],
+            n_breaks: 0,
+            next_break: 0,
+            grid: None,
+            points: &[],
         };
         match self {
             Profile::Flat { .. } => {}
@@ -319,39 +344,90 @@ impl Profile {
                 length,
                 angle,
             } => {
-                push(*x0, *depth);
-                push(x0 + length, depth - length * angle.tan());
+                line.add_break(*x0, *depth, a, b);
+                line.add_break(x0 + length, depth - length * angle.tan(), a, b);
             }
             Profile::Step { depth, x0, height } => {
-                push(*x0, *depth);
-                push(*x0, depth - height);
+                line.add_break(*x0, *depth, a, b);
+                line.add_break(*x0, depth - height, a, b);
             }
             Profile::Sinusoid { .. } | Profile::Seamount { .. } => {
-                let (k0, k1) = ((a / GRID).floor() + 1.0, (b / GRID).ceil() - 1.0);
+                let (k0, k1) = ((a / GRID).floor(), (b / GRID).ceil());
                 if k1 - k0 > MAX_VERTICES as f64 {
                     return Err(DeviceError::Window { a, b });
                 }
-                let mut k = k0;
-                while k <= k1 {
-                    let x = k * GRID;
-                    push(x, self.depth_at(x));
-                    k += 1.0;
-                }
+                line.ends = [None, None];
+                line.grid = Some((k0, k1));
                 if let Profile::Seamount { x0, length, .. } = self {
-                    push(x0 - 0.5 * length, self.depth_at(x0 - 0.5 * length));
-                    push(x0 + 0.5 * length, self.depth_at(x0 + 0.5 * length));
+                    let (lo, hi) = (k0 * GRID, k1 * GRID);
+                    for x in [x0 - 0.5 * length, x0 + 0.5 * length] {
+                        line.add_break(x, self.depth_at(x), lo, hi);
+                    }
                 }
             }
             Profile::Points(p) => {
-                for &(x, d) in p {
-                    push(x, d);
-                }
+                let first = p.partition_point(|q| q.0 <= a);
+                let last = p.partition_point(|q| q.0 < b).max(first);
+                line.points = &p[first..last];
             }
         }
-        xs.push((b, self.depth_at(b)));
-        // Stable: the two vertices of a wall keep their order.
-        xs.sort_by(|p, q| p.0.total_cmp(&q.0));
-        Ok(xs)
+        Ok(line)
+    }
+}
+
+/// The vertices of a window of a [`Profile`]'s polyline, in increasing `x`
+/// ([`Profile::polyline`]): its start, then the grid points, breakpoints
+/// or file points in order, then its end.
+#[derive(Clone, Debug)]
+pub struct Polyline<'a> {
+    profile: &'a Profile,
+    /// The window's first and last vertex (piecewise-linear profiles),
+    /// taken when yielded.
+    ends: [Option<Point>; 2],
+    /// Breakpoints inside the window, in order.
+    breaks: [Point; 2],
+    n_breaks: usize,
+    next_break: usize,
+    /// The grid indices still to yield, `k..=k_end` (smooth profiles).
+    grid: Option<(f64, f64)>,
+    /// The file's points inside the window still to yield.
+    points: &'a [Point],
+}
+
+impl Polyline<'_> {
+    /// Keep the breakpoint `(x, d)` if `lo < x < hi`.
+    fn add_break(&mut self, x: f64, d: f64, lo: f64, hi: f64) {
+        if x > lo && x < hi {
+            self.breaks[self.n_breaks] = (x, d);
+            self.n_breaks += 1;
+        }
+    }
+}
+
+impl Iterator for Polyline<'_> {
+    type Item = Point;
+
+    fn next(&mut self) -> Option<Point> {
+        if let Some(start) = self.ends[0].take() {
+            return Some(start);
+        }
+        if let Some((&p, rest)) = self.points.split_first() {
+            self.points = rest;
+            return Some(p);
+        }
+        let brk = (self.next_break < self.n_breaks).then(|| self.breaks[self.next_break]);
+        match (self.grid, brk) {
+            (Some((k, k_end)), _) if k <= k_end && brk.is_none_or(|b| k * GRID <= b.0) => {
+                self.grid = Some((k + 1.0, k_end));
+                let x = k * GRID;
+                Some((x, self.profile.depth_at(x)))
+            }
+            (_, Some(b)) => {
+                self.next_break += 1;
+                Some(b)
+            }
+            _ => self.ends[1].take(),
+        }
     }
 }
 
@@ -463,38 +539,90 @@ fn points_depth_at(p: &[(f64, f64)], x: f64) -> f64 {
 /// A point in the vertical plane: `(x, z)`, z down [m].
 pub type Point = (f64, f64);
 
+/// A beam's cone in the vertical plane: the wedge from `s` between the
+/// edges at `axis -/+ half_width` from the downward vertical (positive
+/// toward +x), held as the edges' unit vectors so that membership is two
+/// cross products (the wedge is narrower than pi: `half_width < pi / 2`).
+#[derive(Clone, Copy, Debug)]
+pub struct Wedge {
+    s: Point,
+    /// `(sin, cos)` of the edges at `axis - half_width` and `axis + half_width`.
+    lo: Point,
+    hi: Point,
+}
+
+/// Slack of [`Wedge::contains`], as an angle [rad]: a point computed on an
+/// edge is inside despite rounding.
+const EDGE_SLACK: f64 = 1e-12;
+
+impl Wedge {
+    /// The wedge of a cone of half-width `half_width` around `axis` from `s`.
+    pub fn new(s: Point, axis: f64, half_width: f64) -> Wedge {
+        let (lo, hi) = (axis - half_width, axis + half_width);
+        Wedge {
+            s,
+            lo: lo.sin_cos(),
+            hi: hi.sin_cos(),
+        }
+    }
+
+    /// Whether `p`, at distance `dist` from the apex, is inside: at an
+    /// angle from the downward vertical within the edges', by the signs of
+    /// `sin(psi - lo)` and `sin(hi - psi)` times `dist`, each within
+    /// `EDGE_SLACK dist`. The apex itself is not.
+    pub fn contains(&self, p: Point, dist: f64) -> bool {
+        let (dx, dz) = (p.0 - self.s.0, p.1 - self.s.1);
+        let slack = -EDGE_SLACK * dist;
+        dist > 0.0
+            && dx * self.lo.1 - dz * self.lo.0 >= slack
+            && self.hi.0 * dz - self.hi.1 * dx >= slack
+    }
+
+    /// Where the edge of unit vector `(dx, dz)` crosses the segment
+    /// `a`-`b`, if it does.
+    fn edge_crossing(&self, (dx, dz): Point, a: Point, b: Point) -> Option<Point> {
+        let (ex, ez) = (b.0 - a.0, b.1 - a.1);
+        let den = dx * ez - dz * ex;
+        if den.abs() < 1e-15 {
+            return None;
+        }
+        let (wx, wz) = (a.0 - self.s.0, a.1 - self.s.1);
+        let t = (wx * ez - wz * ex) / den;
+        let u = (wx * dz - wz * dx) / den;
+        (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some((self.s.0 + t * dx, self.s.1 + t * dz))
+    }
+}
+
 /// The first return of a beam from `s` whose axis makes `axis` with the
 /// downward vertical (positive toward +x) and whose cone has half-width
-/// `half_width`: the distance to the nearest point of `polyline` inside
-/// the cone, if one is within `max_range`.
+/// `half_width` (below pi / 2): the distance to the nearest point of
+/// `polyline` inside the cone, if one is within `max_range`.
 ///
 /// Exact for a polyline: on each segment the nearest point inside the
 /// (convex) wedge is the foot of the perpendicular from `s`, a segment end,
-/// or where an edge of the wedge crosses the segment.
+/// or where an edge of the wedge crosses the segment. Candidates no nearer
+/// than the best so far are not tested for membership.
 pub fn first_return(
-    polyline: &[Point],
+    polyline: impl IntoIterator<Item = Point>,
     s: Point,
     axis: f64,
     half_width: f64,
     max_range: f64,
 ) -> Option<f64> {
-    let (lo, hi) = (axis - half_width, axis + half_width);
-    let inside = |p: Point| {
-        let (dx, dz) = (p.0 - s.0, p.1 - s.1);
-        let psi = dx.atan2(dz);
-        (dx != 0.0 || dz != 0.0) && psi >= lo - 1e-12 && psi <= hi + 1e-12
-    };
-    // Not f64::hypot: it links glibc 2.35's hypot, above the FMUs' 2.34.
-    let dist = |p: Point| ((p.0 - s.0).powi(2) + (p.1 - s.1).powi(2)).sqrt();
-    let mut best = f64::INFINITY;
+    let wedge = Wedge::new(s, axis, half_width);
+    // Squared distances; not f64::hypot: it links glibc 2.35's hypot,
+    // above the FMUs' 2.34.
+    let mut best2 = f64::INFINITY;
     let mut consider = |p: Point| {
-        if inside(p) {
-            best = best.min(dist(p));
+        let d2 = (p.0 - s.0).powi(2) + (p.1 - s.1).powi(2);
+        if d2 < best2 && wedge.contains(p, d2.sqrt()) {
+            best2 = d2;
         }
     };
-    for seg in polyline.windows(2) {
-        let (a, b) = (seg[0], seg[1]);
-        consider(a);
+    let mut vertices = polyline.into_iter();
+    let mut a = vertices.next()?;
+    consider(a);
+    for b in vertices {
         consider(b);
         let (ex, ez) = (b.0 - a.0, b.1 - a.1);
         let len2 = ex * ex + ez * ez;
@@ -504,28 +632,15 @@ pub fn first_return(
                 consider((a.0 + t * ex, a.1 + t * ez));
             }
         }
-        for edge in [lo, hi] {
-            if let Some(p) = ray_crossing(s, edge, a, b) {
+        for edge in [wedge.lo, wedge.hi] {
+            if let Some(p) = wedge.edge_crossing(edge, a, b) {
                 consider(p);
             }
         }
+        a = b;
     }
+    let best = best2.sqrt();
     (best <= max_range).then_some(best)
-}
-
-/// Where the ray from `s` at angle `psi` from the downward vertical
-/// crosses the segment `a`-`b`, if it does.
-fn ray_crossing(s: Point, psi: f64, a: Point, b: Point) -> Option<Point> {
-    let (dx, dz) = (psi.sin(), psi.cos());
-    let (ex, ez) = (b.0 - a.0, b.1 - a.1);
-    let den = dx * ez - dz * ex;
-    if den.abs() < 1e-15 {
-        return None;
-    }
-    let (wx, wz) = (a.0 - s.0, a.1 - s.1);
-    let t = (wx * ez - wz * ex) / den;
-    let u = (wx * dz - wz * dx) / den;
-    (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some((s.0 + t * dx, s.1 + t * dz))
 }
 
 #[cfg(test)]
@@ -545,15 +660,15 @@ mod tests {
         let beta = 3f64.to_radians();
         let poly = flat(25.0).vertices(-100.0, 100.0).unwrap();
         let s = (0.0, 20.0);
-        let r = first_return(&poly, s, 0.0, beta, 50.0).unwrap();
+        let r = first_return(poly.iter().copied(), s, 0.0, beta, 50.0).unwrap();
         assert!((r - h).abs() < 1e-12, "{r}");
         for phi in [10f64, 30.0, 45.0, -20.0] {
             let phi = phi.to_radians();
-            let r = first_return(&poly, s, phi, beta, 50.0).unwrap();
+            let r = first_return(poly.iter().copied(), s, phi, beta, 50.0).unwrap();
             let want = h / (phi.abs() - beta).cos();
             assert!((r - want).abs() < 1e-12, "{phi}: {r} vs {want}");
         }
-        assert_eq!(first_return(&poly, s, 0.0, beta, 4.0), None);
+        assert_eq!(first_return(poly.iter().copied(), s, 0.0, beta, 4.0), None);
     }
 
     /// On a slope rising at angle a, the nearest point inside a wide cone
@@ -570,11 +685,11 @@ mod tests {
         let poly = p.vertices(-60.0, 60.0).unwrap();
         let s = (0.0, 20.0);
         let alt = p.depth_at(0.0) - 20.0;
-        let r = first_return(&poly, s, 0.0, 15f64.to_radians(), 50.0).unwrap();
+        let r = first_return(poly.iter().copied(), s, 0.0, 15f64.to_radians(), 50.0).unwrap();
         assert!((r - alt * a.cos()).abs() < 1e-9, "{r} vs {}", alt * a.cos());
         // A narrow cone (3 deg < 10 deg) sees the edge ray nearest the foot.
         let beta = 3f64.to_radians();
-        let r = first_return(&poly, s, 0.0, beta, 50.0).unwrap();
+        let r = first_return(poly.iter().copied(), s, 0.0, beta, 50.0).unwrap();
         // The edge at +beta (toward the rising seabed): law of sines.
         let want = alt * a.cos() / (a - beta).cos();
         assert!((r - want).abs() < 1e-9, "{r} vs {want}");
@@ -629,7 +744,14 @@ mod tests {
         // A forward beam at 45 deg aimed at the wall's foot: the cone's
         // upper edge meets the wall and its lower edge the floor at the
         // same range, 5 m / sin(45 deg + half-width).
-        let r = first_return(&v, (45.0, 20.0), 45f64.to_radians(), 0.05, 50.0).unwrap();
+        let r = first_return(
+            v.iter().copied(),
+            (45.0, 20.0),
+            45f64.to_radians(),
+            0.05,
+            50.0,
+        )
+        .unwrap();
         let want = 5.0 / (45f64.to_radians() + 0.05).sin();
         assert!((r - want).abs() < 1e-9, "{r} vs {want}");
         let pts = Profile::Points(vec![(0.0, 25.0), (10.0, 20.0), (10.0, 18.0), (20.0, 18.0)]);

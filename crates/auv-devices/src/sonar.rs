@@ -215,7 +215,11 @@ pub fn beam_axis(beam: &BeamParams, theta: f64) -> f64 {
 }
 
 /// The true slant range of `beam` at `pose`: the first return inside its
-/// cone, if within `range_max` (blanking not applied).
+/// cone, if within `range_max` (blanking not applied). Searched over the
+/// seabed's polyline in windows that hold every point of the cone out to a
+/// reach, from [`first_reach`] growing fourfold up to `range_max`: a return
+/// found within a reach is the first (every nearer point of the cone was in
+/// the window), so the result is that of the whole range's window.
 pub fn true_range(
     seabed: &Profile,
     beam: &BeamParams,
@@ -224,21 +228,43 @@ pub fn true_range(
 ) -> Result<Option<f64>, DeviceError> {
     let axis = beam_axis(beam, pose.theta);
     let right_angle = std::f64::consts::FRAC_PI_2;
-    let lo = (axis - beam.half_width).clamp(-right_angle, right_angle);
-    let hi = (axis + beam.half_width).clamp(-right_angle, right_angle);
-    // The wedge from the transducer out to the maximum range.
-    let (a, b) = (
-        pose.x + (range_max * lo.sin()).min(0.0) - 1e-6,
-        pose.x + (range_max * hi.sin()).max(0.0) + 1e-6,
+    let (sin_lo, sin_hi) = (
+        (axis - beam.half_width)
+            .clamp(-right_angle, right_angle)
+            .sin(),
+        (axis + beam.half_width)
+            .clamp(-right_angle, right_angle)
+            .sin(),
     );
-    let polyline = seabed.vertices(a, b)?;
-    Ok(first_return(
-        &polyline,
-        (pose.x, pose.z),
-        axis,
-        beam.half_width,
-        range_max,
-    ))
+    let mut reach =
+        first_reach(seabed.depth_at(pose.x) - pose.z, axis, beam.half_width).min(range_max);
+    loop {
+        // The cone from the transducer out to `reach`.
+        let (a, b) = (
+            pose.x + (reach * sin_lo).min(0.0) - 1e-6,
+            pose.x + (reach * sin_hi).max(0.0) + 1e-6,
+        );
+        let r = first_return(
+            seabed.polyline(a, b)?,
+            (pose.x, pose.z),
+            axis,
+            beam.half_width,
+            reach,
+        );
+        if r.is_some() || reach >= range_max {
+            return Ok(r);
+        }
+        reach = (4.0 * reach).min(range_max);
+    }
+}
+
+/// The first reach [`true_range`] searches: a tenth beyond the slant range
+/// of the cone's edge nearest the vertical over a flat seabed at the
+/// altitude `altitude` under the vehicle (the edge's angle capped at 70
+/// deg), plus 0.5 m; a seabed that falls away ahead takes a wider window.
+pub fn first_reach(altitude: f64, axis: f64, half_width: f64) -> f64 {
+    let nearest = (axis.abs() - half_width).clamp(0.0, 70f64.to_radians());
+    1.1 * altitude.abs() / nearest.cos() + 0.5
 }
 
 impl Sonar {
@@ -342,19 +368,25 @@ impl Sonar {
 
     /// The step ending at `t_end` brought the vehicle to `pose`.
     pub fn step(&mut self, t_end: f64, pose: Pose) -> Result<(), DeviceError> {
-        let mut next = self.clock.clone();
-        if let Some((k, seen)) = next.step(t_end, pose)? {
-            let t_k = if self.p.rate > 0.0 {
-                self.t0 + k as f64 / self.p.rate
-            } else {
-                t_end
-            };
-            self.out = [
-                self.measure(0, &seen, k, t_k)?,
-                self.measure(1, &seen, k, t_k)?,
-            ];
+        // Measure first, then commit: a refused step leaves the sonar as it was.
+        let out = match self.clock.due(t_end, pose)? {
+            Some((k, seen)) => {
+                let t_k = if self.p.rate > 0.0 {
+                    self.t0 + k as f64 / self.p.rate
+                } else {
+                    t_end
+                };
+                Some([
+                    self.measure(0, &seen, k, t_k)?,
+                    self.measure(1, &seen, k, t_k)?,
+                ])
+            }
+            None => None,
+        };
+        self.clock.step(t_end, pose)?;
+        if let Some(out) = out {
+            self.out = out;
         }
-        self.clock = next;
         Ok(())
     }
 }

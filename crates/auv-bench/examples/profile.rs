@@ -4,14 +4,15 @@
 //! prints the instructions per step (the difference, so that loading and
 //! instantiation cancel).
 //!
-//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop|native-sonar|native-guidance> STEPS`
+//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS`
 
 use std::hint::black_box;
 
 use auv_bench::{
     FmuLoop, H, Loaded, PLANT_STEP_INPUTS, PLANT_STEP_STATE, native_closed_loop, native_controller,
-    native_controller_replay, plant_step_instance, recorded_measurements,
+    native_controller_replay, native_controller_with, plant_step_instance, recorded_measurements,
 };
+use auv_control::ControllerParams;
 use auv_control::guidance::{Guidance, GuidanceInputs, GuidanceParams};
 use auv_devices::seabed::Profile;
 use auv_devices::sonar::{Pose, Sonar, SonarParams};
@@ -30,7 +31,7 @@ fn main() {
         args.get(2).and_then(|s| s.parse::<usize>().ok()),
     ) else {
         eprintln!(
-            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-loop|abi-loop|native-sonar|native-guidance> STEPS"
+            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS"
         );
         std::process::exit(2);
     };
@@ -51,10 +52,15 @@ fn main() {
             let record = recorded_measurements(RECORDED);
             native_controller_replay(&mut native_controller(), &record[..steps.min(RECORDED)])
         }
+        "native-controller-defaults" => {
+            let record = recorded_measurements(RECORDED);
+            let mut c = native_controller_with(ControllerParams::DEFAULT);
+            native_controller_replay(&mut c, &record[..steps.min(RECORDED)])
+        }
         "native-loop" => native_closed_loop(steps),
         "native-sonar" => native_sonar(steps),
         "native-guidance" => native_guidance(steps),
-        "abi-plant" | "abi-controller" | "abi-loop" => {
+        "abi-plant" | "abi-controller" | "abi-controller-defaults" | "abi-loop" => {
             // `AUV_DIST`: another folder of packaged FMUs (e.g. built with line
             // tables for `callgrind_annotate`), default the workspace's dist/.
             let dist = std::env::var_os("AUV_DIST").map_or_else(auv_bench::dist, Into::into);
@@ -74,6 +80,11 @@ fn main() {
                         assert_eq!(p.do_step(k as f64 * H, H), OK);
                     }
                     p.get_real(&[loaded.plant.vr("z").unwrap_or_default()]).1[0]
+                }
+                "abi-controller-defaults" => {
+                    let record = recorded_measurements(RECORDED);
+                    FmuLoop::with_controller_start(&loaded, &[])
+                        .controller_replay(&record[..steps.min(RECORDED)])
                 }
                 _ => {
                     let record = recorded_measurements(RECORDED);
@@ -132,6 +143,10 @@ fn native_sonar(steps: usize) -> f64 {
             .step(t, black_box(pose(t)))
             .unwrap_or_else(|e| panic!("{e}"));
         acc += sonar.readings().iter().map(|r| r.range).sum::<f64>();
+        #[cfg(feature = "dearer")]
+        for i in 0..100 {
+            acc += black_box(i as f64);
+        }
     }
     acc
 }

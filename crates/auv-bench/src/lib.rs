@@ -155,8 +155,13 @@ pub const PAPER_PARAMS: ControllerParams = {
 
 /// A controller as the native closed loop starts it.
 pub fn native_controller() -> Controller {
-    Controller::new(PAPER_PARAMS, &measured(&LOOP_START), &REFS, 0.0)
-        .unwrap_or_else(|e| panic!("{e}"))
+    native_controller_with(PAPER_PARAMS)
+}
+
+/// A controller with the settings `p`, started as the native closed loop
+/// starts it.
+pub fn native_controller_with(p: ControllerParams) -> Controller {
+    Controller::new(p, &measured(&LOOP_START), &REFS, 0.0).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Step `c` through the recorded measurements; returns the sum of the fin
@@ -275,14 +280,21 @@ pub fn initialised<'a>(
 }
 
 impl<'a> FmuLoop<'a> {
-    /// Instantiate and initialise both (no logging).
+    /// Instantiate and initialise both (no logging), the controller in the
+    /// paper's setting ([`PAPER_SENSORS`]).
     pub fn new(loaded: &'a Loaded) -> FmuLoop<'a> {
+        FmuLoop::with_controller_start(loaded, &PAPER_SENSORS)
+    }
+
+    /// Instantiate and initialise both (no logging), the controller with
+    /// the start values `start` (none: the FMU's defaults).
+    pub fn with_controller_start(loaded: &'a Loaded, start: &[(&str, f64)]) -> FmuLoop<'a> {
         let callbacks = Host::silent_callbacks();
         let vr = |f: &LoadedFmu, n: &str| f.vr(n).unwrap_or_else(|| panic!("no variable {n}"));
         let (p, c) = (&loaded.plant, &loaded.controller);
         FmuLoop {
             plant: instance(p, "bench-plant", &callbacks),
-            controller: initialised(c, "bench-controller", &callbacks, &PAPER_SENSORS),
+            controller: initialised(c, "bench-controller", &callbacks, start),
             vr: [
                 vr(p, "F_P"),
                 vr(p, "delta"),

@@ -152,6 +152,28 @@ def test_campaign_seabed_orders_the_limits():
     assert lim[(0.8, 0.3)]["full"].rms <= lim[(0.8, 0.15)]["full"].rms + TOL
 
 
+def test_receding_horizon_follower_between_the_limits():
+    """A campaign seabed: the receding-horizon follower with 5 m and 20 m of
+    exact preview keeps the bounds and the floor, so it is a feasible point
+    of the full-preview QP and never beats it; with 20 m it is within 20 %
+    of it (the preview covers the 10 s the bounded reference needs to turn
+    round); and 5 m of preview, a quarter of the 20 m, costs it more."""
+    run = seabed_campaign.draws(1, 1)[0]
+    points = seabed_campaign.fractal_seabed(
+        np.random.default_rng(np.random.SeedSequence(run["seabed_seed"])))
+    t = np.arange(0.0, 120.0 + 0.05, fl.DT)
+    tr = fl.track_from_points(points, t, SPEED * t)
+    full = fl.full_preview_limit(tr, 45.0)
+    short, long = (fl.preview_limit(tr, SPEED * tr.t, length, 45.0) for length in (5.0, 20.0))
+    for lim in (short, long):
+        assert_bounds(tr, lim, 0.8, 0.15, fl.ALTITUDE_MIN)
+        assert lim.rms >= full.rms - TOL, (lim.rms, full.rms)
+    assert long.rms <= 1.2 * full.rms, (long.rms, full.rms)
+    assert short.rms > long.rms, (short.rms, long.rms)
+    with pytest.raises(ValueError):
+        fl.preview_limit(tr, SPEED * tr.t[:-1], 5.0)
+
+
 def test_bottom_metrics_splits_the_altitude_error():
     """Synthetic run over a 25 m flat seabed: the depth oscillates 0.1 sin t
     around a constant reference of 20 m, so after 40 s the guidance part is

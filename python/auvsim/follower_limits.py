@@ -33,6 +33,21 @@ the grid points of the evaluation window ``t >= t0``.
   better), and a guidance that looks ahead (AuvGuidance's forward beam)
   can beat it.
 
+* ``preview_limit``: between the two, the best receding-horizon follower
+  that knows the true seabed exactly ``L`` metres ahead of the vehicle along
+  its path and nothing beyond (what a forward beam can show: the default
+  45 deg beam reaches 5 m ahead from 5 m up, a 60 deg one 8.7 m): every
+  ``REPLAN`` seconds it solves the full-preview QP over the next ``L / x' +
+  HORIZON_BEYOND`` seconds, the target beyond the seen seabed held at the
+  last seen depth and the floor applied only where seen, the acceleration
+  piecewise constant over ``BLOCK`` seconds (OSQP, the operator-splitting
+  solver cvxpy ships, called directly: the problem's matrices are fixed,
+  only its vectors change), and flies the first ``REPLAN`` of the plan.
+  Within the same bounds as the others, so never below the full-preview
+  limit where it keeps the floor; not a bound on every follower with that
+  preview (the plan ignores what it will see next), but what an optimal
+  planner with exact knowledge of the seabed ``L`` ahead achieves.
+
 Inputs:
 
 * a shipped scenario: its own run (``track_from_run``): the true seabed
@@ -85,6 +100,13 @@ BANDWIDTHS = np.geomspace(0.05, 8.0, 57)
 W_DT_MAX = 0.8
 #: The QP's solver (cvxpy's name for it).
 SOLVER = "CLARABEL"
+#: The receding-horizon follower (``preview_limit``): its re-planning
+#: interval, the length of its acceleration blocks and how far its horizon
+#: reaches beyond the preview [s].
+REPLAN, BLOCK, HORIZON_BEYOND = 0.2, 0.5, 4.0
+#: OSQP's statuses whose iterate the follower flies (clipped to the
+#: acceleration bound; counted unless "solved").
+USABLE = ("solved", "solved inaccurate", "maximum iterations reached")
 #: The bottom-following scenarios the ``scenarios`` command leaves out by
 #: default, with the reason: over their flat seabed both limits are those
 #: of bottom-flat (0), and after 40 s their guidance deliberately holds or
@@ -215,6 +237,73 @@ def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
                  float(np.min(track.seabed - zv)), solve_s=solve_s, status=problem.status)
 
 
+def preview_limit(track: Track, x: np.ndarray, preview: float, t0: float = SCENARIO_AFTER,
+                  altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
+                  rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]) -> Limit:
+    """The receding-horizon follower with ``preview`` metres of exact
+    seabed ahead (module docstring) over ``track``, ``x`` the vehicle's
+    path on the track's grid [m]. ``status`` counts the re-plans whose
+    floor could not be kept (then solved without it) and those the solver
+    did not solve to its tolerance (``USABLE``); raises ``RuntimeError`` if
+    one fails outright."""
+    import osqp
+    import scipy.sparse as sp
+    n, h = len(track.t), track.dt
+    x = np.asarray(x, dtype=float)
+    if x.shape != track.t.shape:
+        raise ValueError("x: the path on the track's grid")
+    speed = max((x[-1] - x[0]) / (track.t[-1] - track.t[0]), 1e-3)
+    per_block, replan = max(1, round(BLOCK / h)), max(1, round(REPLAN / h))
+    blocks = math.ceil((preview / speed + HORIZON_BEYOND) / (per_block * h))
+    m = per_block * blocks
+    expand = np.kron(np.eye(blocks), np.ones((per_block, 1)))  # grid steps from blocks
+    j, i = np.arange(m)[:, None], np.arange(m)[None, :]
+    # From (z, v) now, under the accelerations a_i over the steps: v_j = v +
+    # h sum_{i<=j} a_i, z_j = z + h (j+1) v + h^2 sum_{i<=j} (j - i + 1/2) a_i
+    # (trapezoid), at the ends of steps j = 0..m-1.
+    rate = h * np.tril(np.ones((m, m))) @ expand
+    depth = h * h * np.where(i <= j, j - i + 0.5, 0.0) @ expand
+    ahead = h * np.arange(1, m + 1)
+    big = 1e9
+    solver = osqp.OSQP()
+    solver.setup(P=sp.csc_matrix(2.0 * depth.T @ depth), q=np.zeros(blocks),
+                 A=sp.csc_matrix(np.vstack([np.eye(blocks), rate, depth])),
+                 l=np.full(blocks + 2 * m, -big), u=np.full(blocks + 2 * m, big),
+                 verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=50_000)
+    z, v = np.empty(n), np.empty(n)
+    z[0], v[0] = track.z0, 0.0
+    no_floor = inaccurate = 0
+    plan = np.zeros(replan)
+    t_start = time.perf_counter()
+    for k in range(n - 1):
+        if k % replan == 0:
+            idx = np.minimum(np.arange(k + 1, k + 1 + m), n - 1)
+            seen = x[idx] <= x[k] + preview
+            last = idx[seen][-1] if seen.any() else k
+            seabed = np.where(seen, track.seabed[idx], track.seabed[last])
+            free = z[k] + ahead * v[k]
+            upper = np.concatenate([np.full(blocks, accel_max), np.full(m, rate_max - v[k]),
+                                    np.where(seen, seabed - altitude_min - free, big)])
+            lower = np.concatenate([np.full(blocks, -accel_max), np.full(m, -rate_max - v[k]),
+                                    np.full(m, -big)])
+            solver.update(q=2.0 * depth.T @ (free - (seabed - altitude_ref)), l=lower, u=upper)
+            res = solver.solve(raise_error=False)
+            if "infeasible" in res.info.status:
+                no_floor += 1
+                upper[blocks + m:] = big
+                solver.update(u=upper)
+                res = solver.solve(raise_error=False)
+            if res.info.status not in USABLE or res.x is None or not np.all(np.isfinite(res.x)):
+                raise RuntimeError(f"preview QP at t = {track.t[k]:.1f} s: {res.info.status}")
+            inaccurate += res.info.status != "solved"
+            plan = (expand @ np.clip(res.x, -accel_max, accel_max))[:replan]
+        v[k + 1] = np.clip(v[k] + h * plan[k % replan], -rate_max, rate_max)
+        z[k + 1] = z[k] + 0.5 * h * (v[k] + v[k + 1])
+    return Limit(_rms(track, z, t0, altitude_ref), z, v, np.diff(v) / h,
+                 float(np.min(track.seabed - z)), solve_s=time.perf_counter() - t_start,
+                 status=f"floor dropped {no_floor}, inaccurate {inaccurate}")
+
+
 def follow(track: Track, bandwidths, altitude_ref: float = ALTITUDE_REF,
            rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]):
     """The bounded critically damped follower with rate feed-forward over
@@ -260,11 +349,20 @@ def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float =
 
 
 def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUDE_REF,
-           altitude_min: float = ALTITUDE_MIN) -> dict[tuple[float, float], dict[str, Limit]]:
-    """Both limits for each ``(rate_max, accel_max)`` of ``bounds``."""
-    return {(vm, am): {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
-                       "causal": causal_limit(track, t0, altitude_ref, vm, am)}
-            for vm, am in bounds}
+           altitude_min: float = ALTITUDE_MIN, x: np.ndarray | None = None,
+           previews=()) -> dict[tuple[float, float], dict[str, Limit]]:
+    """Both limits for each ``(rate_max, accel_max)`` of ``bounds``, and the
+    receding-horizon follower for each preview length of ``previews`` [m]
+    (keys ``"preview L"``; needs the path ``x`` on the track's grid)."""
+    out = {}
+    for vm, am in bounds:
+        row = {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
+               "causal": causal_limit(track, t0, altitude_ref, vm, am)}
+        for length in previews:
+            row[f"preview {length:g}"] = preview_limit(track, x, length, t0, altitude_ref,
+                                                       altitude_min, vm, am)
+        out[(vm, am)] = row
+    return out
 
 
 # --- the shipped scenarios -------------------------------------------------------------------
@@ -355,18 +453,22 @@ def campaign_seabeds(n: int, seed: int) -> list[tuple[int, np.ndarray]]:
 
 
 def run_campaign(n: int, seed: int, dist: Path, bounds=BOUNDS, after: float = CAMPAIGN_AFTER,
-                 dt: float = DT, progress: bool = True) -> list[dict]:
-    """Both limits over the first ``n`` campaign seabeds along the nominal
-    path; one dict per seabed (``index``, ``limits``)."""
+                 dt: float = DT, progress: bool = True, previews=()) -> list[dict]:
+    """Both limits (and the receding-horizon follower of each preview
+    length of ``previews``) over the first ``n`` campaign seabeds along the
+    nominal path; one dict per seabed (``index``, ``limits``)."""
     t, x, z0 = nominal_path(dist)
     rows = []
     for index, points in campaign_seabeds(n, seed):
         t_start = time.perf_counter()
-        lim = limits(track_from_points(points, t, x, z0, dt), after, bounds)
+        tr = track_from_points(points, t, x, z0, dt)
+        lim = limits(tr, after, bounds, x=np.interp(tr.t, t, x), previews=previews)
         rows.append({"index": index, "limits": lim})
         if progress:
             cells = "; ".join(f"{vm:g}/{am:g}: full {v['full'].rms:.3f}, causal "
                               f"{v['causal'].rms:.3f} (w {v['causal'].bandwidth:.2f})"
+                              + "".join(f", {k} {r.rms:.3f}" for k, r in v.items()
+                                        if k.startswith("preview"))
                               for (vm, am), v in lim.items())
             print(f"seabed {index}: {cells} [{time.perf_counter() - t_start:.2f} s]",
                   flush=True)
@@ -406,8 +508,11 @@ def campaign_table(rows: list[dict], bounds, after: float, dt: float, seed: int,
         b = _bounds_label(*bnd)
         full = [r["limits"][bnd]["full"].rms for r in rows]
         causal = [r["limits"][bnd]["causal"] for r in rows]
-        lines += [f"| full preview ({b}) | {stats(full)} |",
-                  f"| causal ({b}) | {stats([c.rms for c in causal])} |",
+        lines += [f"| full preview ({b}) | {stats(full)} |"]
+        for key in [k for k in rows[0]["limits"][bnd] if k.startswith("preview")]:
+            lines.append(f"| receding horizon, {key[len('preview '):]} m of exact preview ({b}) | "
+                         f"{stats([r['limits'][bnd][key].rms for r in rows])} |")
+        lines += [f"| causal ({b}) | {stats([c.rms for c in causal])} |",
                   f"| causal ({b}): best w [rad/s] | {stats([c.bandwidth for c in causal])} |",
                   f"| causal ({b}): closest approach [m] | "
                   f"{stats([c.alt_min for c in causal])} |"]
@@ -452,6 +557,10 @@ def main(argv: list[str] | None = None) -> int:
     c = sub.add_parser("campaign", parents=[common],
                        help="the first N seabeds of the random-seabed campaign")
     c.add_argument("--runs", type=int, default=20)
+    c.add_argument("--preview", type=lambda t: tuple(float(v) for v in t.split(",") if v),
+                   default=(), metavar="L,L,...",
+                   help="also the receding-horizon follower with L m of exact preview (e.g. "
+                        "5,10,20; about 10-40 s per seabed and length)")
     c.add_argument("--seed", type=int, default=1)
     c.add_argument("--guidance-runs", type=Path,
                    default=ROOT / "out" / "seabed-campaign" / "runs.csv",
@@ -466,7 +575,8 @@ def main(argv: list[str] | None = None) -> int:
         md = scenarios_table(rows, bounds, after, args.dt)
     else:
         after = CAMPAIGN_AFTER if args.after is None else args.after
-        rows = run_campaign(args.runs, args.seed, args.dist, bounds, after, args.dt)
+        rows = run_campaign(args.runs, args.seed, args.dist, bounds, after, args.dt,
+                            previews=args.preview)
         guidance = (_guidance_campaign(args.guidance_runs, args.runs, args.seed)
                     if after == CAMPAIGN_AFTER else None)
         md = campaign_table(rows, bounds, after, args.dt, args.seed, guidance)

@@ -27,20 +27,22 @@
 //!    ([`profile`]): the seabed the beams have seen, ahead of and behind the
 //!    vehicle.
 //! 4. The reference is planned over `preview_horizon` ([`planner`]): the
-//!    LQ-optimal acceleration for the target `r(tau)` = the profile's depth
-//!    `x' tau` ahead less `altitude_ref` (continued along the slope beyond
-//!    what has been seen), critically damped when nothing ahead is known,
-//!    then bounded: `|z_ref''| <= accel_max`, braking in time for the end of
-//!    the horizon ([`brake_in_time`]), `altitude_min` above every previewed
-//!    point (hard), `|z_ref'| <= rate_max`, integrated per step (trapezoid
-//!    for the position, so `z_ref'` is the derivative of `z_ref`). Echo
-//!    lost: hold the depth; lost longer than `dropout_timeout`: climb to
+//!    block accelerations within `+/-accel_max` that minimise the LQ cost
+//!    for the target `r(tau)` = the profile's depth `x' tau` ahead less
+//!    `altitude_ref` (continued along the slope beyond what has been seen;
+//!    critically damped when nothing ahead is known), re-planned at every
+//!    ping, mode change and block length, the plan's current block flown in
+//!    between; then braking in time for the end of the horizon
+//!    ([`brake_in_time`]), `altitude_min` above every previewed point
+//!    (hard), `|z_ref'| <= rate_max`, integrated per step (trapezoid for the
+//!    position, so `z_ref'` is the derivative of `z_ref`). Echo lost: hold
+//!    the depth; lost longer than `dropout_timeout`: climb to
 //!    `depth_safe`.
 
 pub mod planner;
 pub mod profile;
 
-use planner::{PREVIEW_SAMPLES, PreviewPlanner};
+use planner::{BLOCKS, Blocks, Bound, PREVIEW_SAMPLES, PreviewPlanner};
 use profile::SeabedProfile;
 
 /// One beam's geometry, as the sonar mounts it.
@@ -104,7 +106,7 @@ macro_rules! guidance_parameter_table {
                 /// How far ahead in time the planner looks: the seabed profile over
                 /// `u cos(theta) preview_horizon` ahead, extrapolated along the
                 /// estimated slope beyond what the beams have seen [s].
-                preview_horizon: f64 = 4.0 => real preview_horizon "How far ahead the reference is planned: the seabed profile over u cos(theta) preview_horizon ahead, extrapolated along the estimated slope beyond what the beams have seen" .unit("s").range(0.05, 600.0);
+                preview_horizon: f64 = 6.0 => real preview_horizon "How far ahead the reference is planned: the seabed profile over u cos(theta) preview_horizon ahead, extrapolated along the estimated slope beyond what the beams have seen" .unit("s").range(0.05, 600.0);
                 /// Where the seen seabed departs from the estimated plane by less
                 /// than this it is taken for the plane (departures are shrunk by it):
                 /// about three standard deviations of the profile's noise, so that
@@ -344,6 +346,16 @@ pub struct Guidance {
     profile: SeabedProfile,
     /// The reference's planner (item 4).
     planner: PreviewPlanner,
+    /// The last plan: its block accelerations, active bounds, targets
+    /// (`PREVIEW_SAMPLES + 1`, from the plan's time) and their rate beyond
+    /// the horizon, its age (`None` before the first) and the mode it was
+    /// made in.
+    plan: Blocks,
+    active: [Bound; BLOCKS],
+    targets: Vec<f64>,
+    target_rate: f64,
+    plan_age: Option<f64>,
+    plan_mode: GuidanceMode,
     out: GuidanceOutput,
 }
 
@@ -363,6 +375,12 @@ impl Guidance {
             track: 0.0,
             profile: SeabedProfile::default(),
             planner: PreviewPlanner::new(p.bandwidth, p.preview_horizon),
+            plan: [0.0; BLOCKS],
+            active: [Bound::Free; BLOCKS],
+            targets: vec![z; PREVIEW_SAMPLES + 1],
+            target_rate: 0.0,
+            plan_age: None,
+            plan_mode: GuidanceMode::Holding,
             out: GuidanceOutput {
                 z_ref: z,
                 ..GuidanceOutput::default()
@@ -449,7 +467,7 @@ impl Guidance {
         } else {
             GuidanceMode::Climbing
         };
-        self.advance_reference(h, x_dot);
+        self.advance_reference(h, x_dot, fresh[0] || fresh[1]);
         self.track += x_dot * h;
         self.time += h;
         // Before the first echo there is no estimate: 0 (mode Holding).
@@ -610,40 +628,67 @@ impl Guidance {
     }
 
     /// The largest acceleration that, held, keeps the reference
-    /// `altitude_min` above every previewed point (`p + v tau + a tau^2 / 2
-    /// <= r[k] + altitude_ref - altitude_min`), and never a climb harder
-    /// than `accel_max`: the hard clearance of item 4.
-    fn clear_ahead(&self, a: f64, r: &[f64]) -> f64 {
+    /// `altitude_min` above every previewed point of the plan made `age`
+    /// seconds ago (`p + v tau + a tau^2 / 2 <= r[k] + altitude_ref -
+    /// altitude_min`, `tau = k dt - age`), and never a climb harder than
+    /// `accel_max`: the hard clearance of item 4.
+    fn clear_ahead(&self, a: f64, age: f64) -> f64 {
         let margin = self.p.altitude_ref - self.p.altitude_min;
         let (z, v, dt) = (self.out.z_ref, self.out.z_ref_dot, self.planner.dt());
-        let clear = r.iter().enumerate().skip(1).fold(a, |a, (k, rk)| {
-            let tau = k as f64 * dt;
-            a.min(2.0 * (rk + margin - z - v * tau) / (tau * tau))
-        });
+        let clear = self
+            .targets
+            .iter()
+            .enumerate()
+            .skip(1)
+            .fold(a, |a, (k, rk)| {
+                let tau = k as f64 * dt - age;
+                if tau <= 0.0 {
+                    return a;
+                }
+                a.min(2.0 * (rk + margin - z - v * tau) / (tau * tau))
+            });
         clear.max(-self.p.accel_max)
     }
 
-    /// The planned reference (item 4): the preview planner's acceleration
-    /// within `+/-accel_max` and the clearance, the rate within
+    /// Plan again (item 4): at a new ping (`fresh`), a change of mode, a
+    /// plan whose first block has been flown, or the first step.
+    fn replan(&mut self, x_dot: f64, fresh: bool) {
+        let stale = self
+            .plan_age
+            .is_none_or(|age| self.planner.block_at(age) > 0);
+        if !(fresh || stale || self.plan_mode != self.mode) {
+            return;
+        }
+        let mut r = std::mem::take(&mut self.targets);
+        r.resize(PREVIEW_SAMPLES + 1, 0.0);
+        self.target_rate = self.targets(&mut r, x_dot);
+        let o = &self.out;
+        self.plan = self
+            .planner
+            .plan(o.z_ref, o.z_ref_dot, &r, self.p.accel_max, &mut self.active);
+        self.targets = r;
+        self.plan_age = Some(0.0);
+        self.plan_mode = self.mode;
+    }
+
+    /// The planned reference (item 4): the plan's acceleration for its
+    /// current block, braking in time and the clearance, the rate within
     /// `+/-rate_max`, integrated over the step (trapezoid for the position,
     /// so that `z_ref'` is the derivative of `z_ref`).
-    fn advance_reference(&mut self, h: f64, x_dot: f64) {
-        let mut r = [0.0; PREVIEW_SAMPLES + 1];
-        let rate = self.targets(&mut r, x_dot);
+    fn advance_reference(&mut self, h: f64, x_dot: f64, fresh: bool) {
+        self.replan(x_dot, fresh);
+        let age = self.plan_age.unwrap_or(0.0);
+        let block = self.planner.block_at(age);
         let p = &self.p;
         let o = &self.out;
-        let a = self
-            .planner
-            .acceleration(o.z_ref, o.z_ref_dot, &r, rate)
-            .clamp(-p.accel_max, p.accel_max);
         let a = brake_in_time(
-            a,
-            o.z_ref_dot - rate,
-            r[PREVIEW_SAMPLES] - o.z_ref,
+            self.plan[block],
+            o.z_ref_dot - self.target_rate,
+            self.targets[PREVIEW_SAMPLES] - o.z_ref,
             p.accel_max,
         );
         let a = if self.mode == GuidanceMode::Following {
-            self.clear_ahead(a, &r)
+            self.clear_ahead(a, age)
         } else {
             a
         };
@@ -652,6 +697,7 @@ impl Guidance {
         o.z_ref += 0.5 * (o.z_ref_dot + v) * h;
         o.z_ref_ddot = (v - o.z_ref_dot) / h;
         o.z_ref_dot = v;
+        self.plan_age = Some(age + h);
     }
 }
 

@@ -1,103 +1,126 @@
 //! The preview planner of the bottom follower (`docs/guidance.md` item 4):
 //! the reference `(p, v) = (z_ref, z_ref')` as a double integrator
-//! `p'' = a` whose acceleration minimises
+//! `p'' = a` whose acceleration, piecewise constant over [`BLOCKS`] blocks
+//! of the horizon `[0, T]` and within `+/-accel_max`, minimises
 //!
 //! ```text
-//! J = integral_0^inf (p - r)^2 + (2 / w^2) (v - r')^2 + a^2 / w^4 dt
+//! J = integral_0^T (p - r)^2 + (2 / w^2) (v - r')^2 dt + integral_0^T a^2 / w^4 dt
 //! ```
 //!
-//! for a target `r(t + tau)` known over the preview horizon `[0, T]`
-//! (from the seabed profile) and extrapolated along a line beyond it. The
-//! weights make the Riccati solution's state feedback `K = [w^2, 2 w]`
-//! (both closed-loop poles at `-w`: critically damped, as the
-//! second-order filter it replaces), and the optimal tracking term
-//! `B' g / rho`, `g(t) = integral_0^inf e^(A_c' tau) Q [r, r'](t + tau) d
-//! tau`, after integrating its `r'` part by parts, weights the target by a
-//! point weight at `tau = 0` and a kernel:
+//! for the target `r(t + tau)` sampled over the horizon (from the seabed
+//! profile): a box-constrained quadratic programme in the block
+//! accelerations, solved exactly by an active-set method ([`solve_box_qp`]).
+//! Without a horizon and without the bound this is the LQ problem whose
+//! solution is the critically damped follower with rate feed-forward at
+//! `w` (both closed-loop poles at `-w`, the Riccati feedback `[w^2, 2 w]`;
+//! `docs/guidance.md` item 4 derives it and its preview kernel): the
+//! weights keep that meaning. With the bound inside the optimisation the
+//! planner knows it cannot turn faster than `accel_max` and starts a climb
+//! or a pull-out early enough, where the first version clamped an
+//! unbounded law after the fact and chased what it could not fly.
 //!
-//! ```text
-//! a = -w^2 p - 2 w v - 2 w^2 r(t) + integral_0^inf k(tau) r(t + tau) d tau
-//! k(tau) = w^3 (4 - w tau) e^(-w tau)
-//! ```
-//!
-//! With a target that is a line `r0 + r1 tau` the terms add up to `w^2
-//! (r0 - p) + 2 w (r1 - v)`: the planner is then exactly the critically
-//! damped follower with rate feed-forward of the first version; what it
-//! adds is the seabed's curvature and obstacles ahead, seen before the
-//! vehicle is over them. The integral over `[0, T]` is taken over the
-//! piecewise-linear interpolation of `PREVIEW_SAMPLES + 1` samples
-//! (weights by 5-point Gauss-Legendre quadrature per interval, at set-up),
-//! the tail beyond `T` in closed form.
+//! The blocks grow along the horizon ([`BLOCK_ENDS`]): what is flown is
+//! the first, one sample long, before the next plan. The positions and
+//! rates at the samples are exact for piecewise-constant accelerations
+//! ([`gain_position`], [`gain_rate`]); the integrals are sums over the
+//! samples (rectangle rule at spacing `dt`), the target's rate only
+//! through an integration by parts.
 
 /// Samples of the target over the horizon, beyond the one at `tau = 0`.
-pub const PREVIEW_SAMPLES: usize = 40;
+pub const PREVIEW_SAMPLES: usize = 60;
+/// Acceleration blocks over the horizon.
+pub const BLOCKS: usize = 12;
+/// The sample each block ends at: one sample long at first, where the plan
+/// is flown (so that the flown acceleration is the instantaneous optimum,
+/// not a block's average), twelve at the end of the horizon.
+pub const BLOCK_ENDS: [usize; BLOCKS] = [1, 2, 4, 6, 9, 13, 18, 24, 31, 39, 48, 60];
 
-/// The planner's weights for one bandwidth and horizon.
+/// Largest number of active-set iterations of [`solve_box_qp`] (each adds
+/// or releases bounds; a warm start from the last plan needs one or two).
+pub const MAX_QP_ITERATIONS: usize = 4 * BLOCKS;
+
+/// A vector of block accelerations.
+pub type Blocks = [f64; BLOCKS];
+
+/// Which bound a block's acceleration is held at in the active set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Bound {
+    /// Free.
+    #[default]
+    Free,
+    /// At `-accel_max`.
+    Lower,
+    /// At `+accel_max`.
+    Upper,
+}
+
+/// The planner's fixed quantities for one bandwidth and horizon.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PreviewPlanner {
     /// Bandwidth `w` [rad/s].
     w: f64,
     /// Sample spacing `T / PREVIEW_SAMPLES` [s].
     dt: f64,
-    /// Weight of sample `k` (at `tau = k dt`) [1/s^2].
-    weights: Vec<f64>,
-    /// Weight of the last sample's value beyond `T` [1/s^2].
-    tail_value: f64,
-    /// Weight of the extrapolated rate beyond `T` [1/s].
-    tail_rate: f64,
+    /// The cost's Hessian in the block accelerations, row-major.
+    hessian: Vec<f64>,
 }
 
-/// The preview kernel `k(tau) = w^3 (4 - w tau) e^(-w tau)`: the optimal
-/// weight of the target `tau` ahead (besides the point weight `-2 w^2` at
-/// `tau = 0`) [1/s^3].
-pub fn preview_kernel(w: f64, tau: f64) -> f64 {
-    w.powi(3) * (4.0 - w * tau) * (-w * tau).exp()
+/// The rate gained by sample time `tau` from a unit acceleration over the
+/// block `[t0, t0 + tb]`: `clamp(tau - t0, 0, tb)` [s].
+pub fn gain_rate(tau: f64, t0: f64, tb: f64) -> f64 {
+    (tau - t0).clamp(0.0, tb)
 }
 
-/// `integral_T^inf k(tau) d tau = w^2 (3 - w T) e^(-w T)` and
-/// `integral_T^inf (tau - T) k(tau) d tau = w (2 - w T) e^(-w T)` (at `T =
-/// 0`: `3 w^2` and `2 w`, so that with the point weight a constant target
-/// weighs `w^2` and a rate `2 w`).
-pub fn kernel_tail(w: f64, t: f64) -> (f64, f64) {
-    let e = (-w * t).exp();
-    (w * w * (3.0 - w * t) * e, w * (2.0 - w * t) * e)
+/// The position gained by sample time `tau` from a unit acceleration over
+/// the block `[t0, t0 + tb]` (the integral of [`gain_rate`]): 0 before it,
+/// `(tau - t0)^2 / 2` within it, `tb^2 / 2 + tb (tau - t0 - tb)` after it
+/// [s^2].
+pub fn gain_position(tau: f64, t0: f64, tb: f64) -> f64 {
+    let s = tau - t0;
+    if s <= 0.0 {
+        0.0
+    } else if s <= tb {
+        0.5 * s * s
+    } else {
+        tb * (s - 0.5 * tb)
+    }
 }
 
-/// 5-point Gauss-Legendre nodes and weights on `[-1, 1]`.
-const GAUSS5: [(f64, f64); 5] = [
-    (0.0, 0.568_888_888_888_888_9),
-    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-    (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-    (-0.906_179_845_938_664, 0.236_926_885_056_189_08),
-    (0.906_179_845_938_664, 0.236_926_885_056_189_08),
-];
+/// Block `b`'s start and length in samples.
+pub fn block_span(b: usize) -> (usize, usize) {
+    let start = if b == 0 { 0 } else { BLOCK_ENDS[b - 1] };
+    (start, BLOCK_ENDS[b] - start)
+}
 
 impl PreviewPlanner {
-    /// The weights for bandwidth `w` [rad/s] and horizon `horizon` [s]:
-    /// sample `k`'s weight is `integral k(tau) phi_k(tau) d tau` with
-    /// `phi_k` the hat function of the linear interpolation.
+    /// The planner for bandwidth `w` [rad/s] and horizon `horizon` [s]: the
+    /// Hessian `dt (S'S + (2/w^2) T'T) + (tb / w^4) I` of the cost in the
+    /// block accelerations (`tb` each block's length), `S`, `T` the
+    /// position and rate gains of [`gain_position`], [`gain_rate`] at the
+    /// samples.
     pub fn new(w: f64, horizon: f64) -> PreviewPlanner {
-        let n = PREVIEW_SAMPLES;
-        let dt = horizon / n as f64;
-        let mut weights = vec![0.0; n + 1];
-        for i in 0..n {
-            let t0 = i as f64 * dt;
-            for (x, g) in GAUSS5 {
-                let f = 0.5 * (1.0 + x); // position in the interval
-                let k = preview_kernel(w, t0 + f * dt) * g * 0.5 * dt;
-                weights[i] += (1.0 - f) * k;
-                weights[i + 1] += f * k;
+        let dt = horizon / PREVIEW_SAMPLES as f64;
+        let rate_weight = 2.0 / (w * w);
+        let mut hessian = vec![0.0; BLOCKS * BLOCKS];
+        let gains = |tau: f64, b: usize| {
+            let (start, len) = block_span(b);
+            let (t0, tb) = (start as f64 * dt, len as f64 * dt);
+            (gain_position(tau, t0, tb), gain_rate(tau, t0, tb))
+        };
+        for j in 1..=PREVIEW_SAMPLES {
+            let tau = j as f64 * dt;
+            for b in 0..BLOCKS {
+                let (sb, rb) = gains(tau, b);
+                for c in 0..BLOCKS {
+                    let (sc, rc) = gains(tau, c);
+                    hessian[b * BLOCKS + c] += dt * (sb * sc + rate_weight * rb * rc);
+                }
             }
         }
-        weights[0] -= 2.0 * w * w; // the point weight at tau = 0
-        let (tail_value, tail_rate) = kernel_tail(w, horizon);
-        PreviewPlanner {
-            w,
-            dt,
-            weights,
-            tail_value,
-            tail_rate,
+        for b in 0..BLOCKS {
+            hessian[b * BLOCKS + b] += block_span(b).1 as f64 * dt / w.powi(4);
         }
+        PreviewPlanner { w, dt, hessian }
     }
 
     /// Sample spacing [s].
@@ -105,14 +128,165 @@ impl PreviewPlanner {
         self.dt
     }
 
-    /// The optimal (unbounded) acceleration at the reference `(p, v)` for
-    /// the target samples `r[k]` at `tau = k dt` (`PREVIEW_SAMPLES + 1`
-    /// of them) continued beyond the horizon at the rate `r_rate` [m/s].
-    pub fn acceleration(&self, p: f64, v: f64, r: &[f64], r_rate: f64) -> f64 {
-        let w = self.w;
-        let preview: f64 = self.weights.iter().zip(r).map(|(k, r)| k * r).sum();
-        let last = r.last().copied().unwrap_or(p);
-        -w * w * p - 2.0 * w * v + preview + self.tail_value * last + self.tail_rate * r_rate
+    /// The block that is flown at `age` seconds after the plan (the last
+    /// beyond the horizon).
+    pub fn block_at(&self, age: f64) -> usize {
+        let sample = (age / self.dt + 1e-9).floor() as usize;
+        BLOCK_ENDS
+            .iter()
+            .position(|end| sample < *end)
+            .unwrap_or(BLOCKS - 1)
+    }
+
+    /// The cost's gradient at zero acceleration for the reference `(p, v)`
+    /// and the target samples `r[k]` at `tau = k dt` (`PREVIEW_SAMPLES + 1`
+    /// of them): `dt S' (p + v tau - r)` and the rate term `(2/w^2)
+    /// integral_0^T T_b(tau) (v - r'(tau)) d tau`, its `r'` part integrated
+    /// by parts (`T_b` rises by 1 per second over block `b` only):
+    /// `integral T_b r' = tb r(T) - integral_block r` (trapezoid over the
+    /// block's samples), so that the targets' noise is never differentiated.
+    fn gradient(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
+        let dt = self.dt;
+        let rate_weight = 2.0 / (self.w * self.w);
+        let mut g = [0.0; BLOCKS];
+        for (j, rj) in r.iter().enumerate().take(PREVIEW_SAMPLES + 1).skip(1) {
+            let tau = j as f64 * dt;
+            let ep = p + v * tau - rj;
+            // Blocks starting at or after sample j gain nothing by it.
+            for (b, gb) in g.iter_mut().enumerate() {
+                let (start, len) = block_span(b);
+                if start >= j {
+                    break;
+                }
+                let (t0, tb) = (start as f64 * dt, len as f64 * dt);
+                *gb += dt
+                    * (gain_position(tau, t0, tb) * ep + rate_weight * gain_rate(tau, t0, tb) * v);
+            }
+        }
+        for (b, gb) in g.iter_mut().enumerate() {
+            let (start, len) = block_span(b);
+            let block_integral = dt
+                * (0.5 * (r[start] + r[start + len])
+                    + r[start + 1..start + len].iter().sum::<f64>());
+            *gb -= rate_weight * (len as f64 * dt * r[PREVIEW_SAMPLES] - block_integral);
+        }
+        g
+    }
+
+    /// The planned block accelerations from `(p, v)` for the target `r`
+    /// (as [`PreviewPlanner::gradient`]) within `+/-accel_max`, the active
+    /// set `active` warm-starting the solver and updated by it.
+    pub fn plan(
+        &self,
+        p: f64,
+        v: f64,
+        r: &[f64],
+        accel_max: f64,
+        active: &mut [Bound; BLOCKS],
+    ) -> Blocks {
+        let g = self.gradient(p, v, r);
+        solve_box_qp(&self.hessian, &g, accel_max, active)
+    }
+}
+
+/// The minimiser of `a' H a / 2 + g' a` subject to `|a_b| <= bound`, `H`
+/// symmetric positive definite (row-major): an active-set method on the
+/// bounds. With the bounds of `active` held, the free accelerations solve
+/// their normal equations (Cholesky); free ones beyond a bound join it; a
+/// held one whose multiplier has the wrong sign (the cost falls inward) is
+/// released, the largest first; it stops when neither happens (the KKT
+/// conditions hold: the exact optimum). `active` starts from the previous
+/// plan's and is left at this one's. After [`MAX_QP_ITERATIONS`] the last
+/// iterate, clamped, is returned (feasible; not met in the tests).
+pub fn solve_box_qp(h: &[f64], g: &Blocks, bound: f64, active: &mut [Bound; BLOCKS]) -> Blocks {
+    let mut a = [0.0; BLOCKS];
+    for _ in 0..MAX_QP_ITERATIONS {
+        solve_free(h, g, bound, active, &mut a);
+        let mut beyond = false;
+        for (ab, act) in a.iter().zip(active.iter_mut()) {
+            if *act == Bound::Free && ab.abs() > bound {
+                *act = if *ab > 0.0 {
+                    Bound::Upper
+                } else {
+                    Bound::Lower
+                };
+                beyond = true;
+            }
+        }
+        if beyond {
+            continue;
+        }
+        // The multipliers: the cost's slope at a held bound, pointing inward.
+        let mut worst = None;
+        let mut worst_slope = 1e-12 * (1.0 + g.iter().map(|x| x.abs()).fold(0.0, f64::max));
+        for b in 0..BLOCKS {
+            let slope: f64 = (0..BLOCKS).map(|c| h[b * BLOCKS + c] * a[c]).sum::<f64>() + g[b];
+            let inward = match active[b] {
+                Bound::Upper => slope,
+                Bound::Lower => -slope,
+                Bound::Free => continue,
+            };
+            if inward > worst_slope {
+                worst_slope = inward;
+                worst = Some(b);
+            }
+        }
+        match worst {
+            Some(b) => active[b] = Bound::Free,
+            None => return a,
+        }
+    }
+    a.map(|x| x.clamp(-bound, bound))
+}
+
+/// The accelerations with the bounds of `active` held and the free ones
+/// solving `H_FF a_F = -(g_F + H_FB a_B)` (Cholesky of the free block).
+fn solve_free(h: &[f64], g: &Blocks, bound: f64, active: &[Bound; BLOCKS], a: &mut Blocks) {
+    let mut free = [0usize; BLOCKS];
+    let mut n = 0;
+    for b in 0..BLOCKS {
+        match active[b] {
+            Bound::Upper => a[b] = bound,
+            Bound::Lower => a[b] = -bound,
+            Bound::Free => {
+                free[n] = b;
+                n += 1;
+            }
+        }
+    }
+    // The reduced system, then its Cholesky factor in place (lower).
+    let mut m = [[0.0; BLOCKS]; BLOCKS];
+    let mut rhs = [0.0; BLOCKS];
+    for i in 0..n {
+        let bi = free[i];
+        rhs[i] = -g[bi]
+            - (0..BLOCKS)
+                .filter(|c| active[*c] != Bound::Free)
+                .map(|c| h[bi * BLOCKS + c] * a[c])
+                .sum::<f64>();
+        for j in 0..=i {
+            m[i][j] = h[bi * BLOCKS + free[j]];
+        }
+    }
+    for i in 0..n {
+        for j in 0..=i {
+            let s = m[i][j] - (0..j).map(|k| m[i][k] * m[j][k]).sum::<f64>();
+            m[i][j] = if i == j {
+                s.max(1e-300).sqrt()
+            } else {
+                s / m[j][j]
+            };
+        }
+    }
+    // Forward, then back substitution.
+    for i in 0..n {
+        rhs[i] = (rhs[i] - (0..i).map(|k| m[i][k] * rhs[k]).sum::<f64>()) / m[i][i];
+    }
+    for i in (0..n).rev() {
+        rhs[i] = (rhs[i] - (i + 1..n).map(|k| m[k][i] * rhs[k]).sum::<f64>()) / m[i][i];
+    }
+    for i in 0..n {
+        a[free[i]] = rhs[i];
     }
 }
 
@@ -120,73 +294,153 @@ impl PreviewPlanner {
 mod tests {
     use super::*;
 
-    /// The weights integrate the kernel exactly: a constant target gives
-    /// `w^2 r`, a line `r0 + r1 tau` gives `w^2 r0 + 2 w r1`, the
-    /// critically damped follower with rate feed-forward.
-    #[test]
-    fn weights_integrate_the_kernel_moments() {
-        for (w, horizon) in [(0.5, 4.0), (1.3, 2.0), (0.2, 10.0)] {
-            let pl = PreviewPlanner::new(w, horizon);
-            let taus: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|k| k as f64 * pl.dt()).collect();
-            let ones = vec![1.0; PREVIEW_SAMPLES + 1];
-            assert!((pl.acceleration(0.0, 0.0, &ones, 0.0) - w * w).abs() < 1e-12 * w * w);
-            let line: Vec<f64> = taus.iter().map(|t| 2.0 + 0.3 * t).collect();
-            let exact = w * w * 2.0 + 2.0 * w * 0.3;
-            assert!((pl.acceleration(0.0, 0.0, &line, 0.3) - exact).abs() < 1e-12 * exact);
-            let (t0, t1) = kernel_tail(w, 0.0);
-            assert!((t0 - 3.0 * w * w).abs() < 1e-12 && (t1 - 2.0 * w).abs() < 1e-12);
-        }
-    }
-
-    /// A step of the target with nothing previewed (constant samples) is
-    /// the critically damped step response `1 - (1 + w t) e^(-w t)`.
-    #[test]
-    fn a_constant_target_gives_the_analytic_step_response() {
-        let (w, h) = (0.5, 1e-4);
-        let pl = PreviewPlanner::new(w, 4.0);
-        let r = vec![1.0; PREVIEW_SAMPLES + 1];
+    /// Integrate the first block of each plan over `h`, re-planning every
+    /// step, from rest at 0: the positions.
+    fn fly(pl: &PreviewPlanner, target: impl Fn(f64) -> f64, bound: f64, steps: usize) -> Vec<f64> {
+        let h = 0.01;
         let (mut p, mut v) = (0.0, 0.0);
-        for k in 1..=100_000 {
-            let a = pl.acceleration(p, v, &r, 0.0);
-            // semi-implicit midpoint: second order
+        let mut active = [Bound::Free; BLOCKS];
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let t = k as f64 * h;
+            let r: Vec<f64> = (0..=PREVIEW_SAMPLES)
+                .map(|i| target(t + i as f64 * pl.dt()))
+                .collect();
+            let a = pl.plan(p, v, &r, bound, &mut active)[0];
             let v1 = v + a * h;
             p += 0.5 * (v + v1) * h;
             v = v1;
-            let t = k as f64 * h;
-            let exact = 1.0 - (1.0 + w * t) * (-w * t).exp();
-            assert!((p - exact).abs() < 1e-4, "t = {t}: {p} against {exact}");
+            out.push(p);
+        }
+        out
+    }
+
+    /// The gains are the exact integrals of a block's unit acceleration.
+    #[test]
+    fn gains_integrate_a_block() {
+        let (t0, tb) = (1.0, 0.5);
+        for tau in [0.5, 1.0, 1.2, 1.5, 3.0] {
+            let n = 200_000;
+            let dt = tau / n as f64;
+            let (mut v, mut p) = (0.0, 0.0);
+            for k in 0..n {
+                let s = (k as f64 + 0.5) * dt;
+                let a = if s > t0 && s < t0 + tb { 1.0 } else { 0.0 };
+                p += (v + 0.5 * a * dt) * dt;
+                v += a * dt;
+            }
+            // Within a cell of the block's ends (dt = tau / n).
+            assert!((v - gain_rate(tau, t0, tb)).abs() < 2.0 * dt, "{tau}");
+            assert!((p - gain_position(tau, t0, tb)).abs() < 2.0 * dt, "{tau}");
         }
     }
 
-    /// A target step `T_s` ahead: the previewed reference starts moving
-    /// before the step arrives, and it is closer to the target overall
-    /// than the reference that sees the step only when it happens.
+    /// Random problems: the result keeps the bound and meets the KKT
+    /// conditions (free: zero slope; at a bound: the cost rises inward), the
+    /// independent certificate of the optimum of a convex QP; and a warm
+    /// start from the answer's active set returns it at once.
     #[test]
-    fn a_previewed_step_is_met_early_and_better() {
-        let (w, h, t_step) = (0.5, 0.01, 3.0);
-        let pl = PreviewPlanner::new(w, 4.0);
-        let target = |t: f64| if t >= t_step { 1.0 } else { 0.0 };
-        let run = |preview: bool| {
-            let (mut p, mut v, mut cost, mut moved_at) = (0.0, 0.0, 0.0, f64::INFINITY);
-            for k in 0..2000 {
-                let t = k as f64 * h;
-                let r: Vec<f64> = (0..=PREVIEW_SAMPLES)
-                    .map(|i| target(if preview { t + i as f64 * pl.dt() } else { t }))
-                    .collect();
-                let a = pl.acceleration(p, v, &r, 0.0);
-                let v1 = v + a * h;
-                p += 0.5 * (v + v1) * h;
-                v = v1;
-                cost += (p - target(t + h)).powi(2) * h;
-                if p > 1e-3 && moved_at.is_infinite() {
-                    moved_at = t;
+    fn box_qp_meets_the_kkt_conditions() {
+        let pl = PreviewPlanner::new(0.7, 6.0);
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..200 {
+            let r: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|_| 20.0 + 6.0 * next()).collect();
+            let (p, v, bound) = (20.0 + 4.0 * next(), next(), 0.05 + 0.2 * (next() + 0.5));
+            let mut active = [Bound::Free; BLOCKS];
+            let a = pl.plan(p, v, &r, bound, &mut active);
+            let g = pl.gradient(p, v, &r);
+            for b in 0..BLOCKS {
+                assert!(a[b].abs() <= bound * (1.0 + 1e-12), "case {case}");
+                let slope: f64 = (0..BLOCKS)
+                    .map(|c| pl.hessian[b * BLOCKS + c] * a[c])
+                    .sum::<f64>()
+                    + g[b];
+                let scale = 1e-9 * (1.0 + g.iter().map(|x| x.abs()).fold(0.0, f64::max));
+                match active[b] {
+                    Bound::Free => assert!(slope.abs() <= scale, "case {case}: {slope}"),
+                    Bound::Upper => assert!(a[b] == bound && slope <= scale, "case {case}"),
+                    Bound::Lower => assert!(a[b] == -bound && slope >= -scale, "case {case}"),
                 }
             }
-            (cost, moved_at)
+            let again = pl.plan(p, v, &r, bound, &mut active);
+            for (x, y) in a.iter().zip(again) {
+                assert!((x - y).abs() <= 1e-12 * (1.0 + x.abs()), "case {case}");
+            }
+        }
+    }
+
+    /// A constant target with the bound far away: the plan's first block
+    /// (one sample, `dt` = 0.1 s) is the critically damped follower's mean
+    /// acceleration over it, `(e'(dt) - v) / dt` with `e'(t) = (v - w (v +
+    /// w e) t) e^(-w t)`, `e = p - r`, within 3 % (the finite horizon), and
+    /// the re-planned step response settles without overshooting by more
+    /// than 2 %.
+    #[test]
+    fn unbounded_it_is_the_critically_damped_follower() {
+        let w = 0.7;
+        let pl = PreviewPlanner::new(w, 6.0);
+        let r = vec![1.0; PREVIEW_SAMPLES + 1];
+        let dt = pl.dt();
+        for (p, v) in [(0.0, 0.0), (0.5, 0.2), (0.9, -0.1), (1.5, 0.0)] {
+            let a = pl.plan(p, v, &r, 100.0, &mut [Bound::Free; BLOCKS])[0];
+            let e = p - 1.0;
+            let rate_after = (v - w * (v + w * e) * dt) * (-w * dt).exp();
+            let law = (rate_after - v) / dt;
+            assert!(
+                (a - law).abs() <= 0.03 * law.abs().max(0.05),
+                "{p} {v}: {a} vs {law}"
+            );
+        }
+        let path = fly(&pl, |_| 1.0, 100.0, 2000);
+        assert!(
+            path.iter().all(|p| *p < 1.02),
+            "{:?}",
+            path.iter().cloned().fold(0.0, f64::max)
+        );
+        assert!((path[1999] - 1.0).abs() < 0.02);
+    }
+
+    /// A target step 3 s ahead: the previewed reference starts moving
+    /// before the step arrives and is closer to it overall than the one
+    /// that sees the step only when it happens; with the bound binding it
+    /// keeps it.
+    #[test]
+    fn a_previewed_step_is_met_early_and_better() {
+        let pl = PreviewPlanner::new(0.7, 6.0);
+        let t_step = 3.0;
+        let step = |t: f64| if t >= t_step { 1.0 } else { 0.0 };
+        let seen = fly(&pl, step, 0.15, 2000);
+        let cost = |path: &[f64]| {
+            path.iter()
+                .enumerate()
+                .map(|(k, p)| (p - step((k + 1) as f64 * 0.01)).powi(2))
+                .sum::<f64>()
         };
-        let (with, early) = run(true);
-        let (without, late) = run(false);
-        assert!(early < t_step && late >= t_step, "{early} {late}");
-        assert!(with < 0.5 * without, "{with} against {without}");
+        let moved = seen.iter().position(|p| *p > 1e-3).unwrap() as f64 * 0.01;
+        assert!(moved < t_step, "{moved}");
+        // Without preview: the target of each step held over the horizon.
+        let h = 0.01;
+        let (mut p, mut v) = (0.0, 0.0);
+        let mut active = [Bound::Free; BLOCKS];
+        let mut blind = Vec::new();
+        for k in 0..2000 {
+            let r = vec![step(k as f64 * h); PREVIEW_SAMPLES + 1];
+            let a = pl.plan(p, v, &r, 0.15, &mut active)[0];
+            assert!(a.abs() <= 0.15);
+            let v1 = v + a * h;
+            p += 0.5 * (v + v1) * h;
+            v = v1;
+            blind.push(p);
+        }
+        assert!(
+            cost(&seen) < 0.6 * cost(&blind),
+            "{} vs {}",
+            cost(&seen),
+            cost(&blind)
+        );
     }
 }

@@ -36,7 +36,7 @@ pub const BLOCKS: usize = 12;
 pub const BLOCK_ENDS: [usize; BLOCKS] = [1, 2, 4, 6, 9, 13, 18, 24, 31, 39, 48, 60];
 
 /// Largest number of active-set iterations of [`solve_box_qp`] (each adds
-/// or releases bounds; a warm start from the last plan needs one or two).
+/// or releases bounds); beyond it the last iterate is returned, clamped.
 pub const MAX_QP_ITERATIONS: usize = 4 * BLOCKS;
 
 /// A vector of block accelerations.

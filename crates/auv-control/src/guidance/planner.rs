@@ -149,9 +149,11 @@ impl PreviewPlanner {
         let dt = self.dt;
         let rate_weight = 2.0 / (self.w * self.w);
         let mut g = [0.0; BLOCKS];
-        for (j, rj) in r.iter().enumerate().take(PREVIEW_SAMPLES + 1).skip(1) {
+        // `j` is the sample's time and the blocks' bound as well as r's index.
+        #[allow(clippy::needless_range_loop)]
+        for j in 1..=PREVIEW_SAMPLES {
             let tau = j as f64 * dt;
-            let ep = p + v * tau - rj;
+            let ep = p + v * tau - r[j];
             // Blocks starting at or after sample j gain nothing by it.
             for (b, gb) in g.iter_mut().enumerate() {
                 let (start, len) = block_span(b);

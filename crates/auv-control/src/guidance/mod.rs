@@ -31,8 +31,8 @@
 //!    for the target `r(tau)` = the profile's depth `x' tau` ahead less
 //!    `altitude_ref` (continued along the slope beyond what has been seen;
 //!    critically damped when nothing ahead is known), re-planned at every
-//!    ping, mode change and block length, the plan's current block flown in
-//!    between; then braking in time for the end of the horizon
+//!    ping, every mode change and once the plan's first block (one sample)
+//!    has been flown, that block flown in between; then braking in time for the end of the horizon
 //!    ([`brake_in_time`]), `altitude_min` above every previewed point
 //!    (hard), `|z_ref'| <= rate_max`, integrated per step (trapezoid for the
 //!    position, so `z_ref'` is the derivative of `z_ref`). Echo lost: hold

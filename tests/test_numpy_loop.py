@@ -111,10 +111,11 @@ def test_defaults_are_read_from_the_controller_fmus_model_description(controller
     assert defaults["ideal_sensors"] is False and defaults["use_attitude_sensor"] is False
 
 
-def test_discretisation_matches_scipys_van_loan():
-    """The estimator's covariance discretisation (fourth-order series over
-    10 ms pieces, trapezoidal noise, doublings) against scipy's matrix
-    exponential of Van Loan's block matrix, at 10 ms and 0.5 s."""
+def test_covariance_prediction_matches_scipys_van_loan():
+    """The estimator's covariance prediction (the series of the Lyapunov
+    equation's solution over pieces of at most 50 ms) and the constant model's
+    transition against scipy's matrix exponential of Van Loan's block matrix,
+    from a full covariance, at 10 ms, 50 ms and 0.5 s."""
     p = nl.controller_defaults()
     model = nl.InternalModel(p)
     op, c, _ = nl.operating_point(model, 2.0, p["u_min"])
@@ -122,14 +123,18 @@ def test_discretisation_matches_scipys_van_loan():
     a = nl.jacobian(model, dm, op, *c)
     q = 1e-4 * (1.0 + np.arange(nl.N_STATES))
     n = nl.N_STATES
-    for h in (0.01, 0.5):
-        ad, qd = nl.discretise(a, q, h)
+    l = np.tril(0.1 / (1.0 + np.add.outer(np.arange(n), 2 * np.arange(n))))
+    p0 = l @ l.T + 1e-3 * np.eye(n)
+    for h in (0.01, 0.05, 0.5):
         big = np.zeros((2 * n, 2 * n))
         big[:n, :n], big[:n, n:], big[n:, n:] = -a * h, np.diag(q) * h, a.T * h
         e = expm(big)
         ad_exact = e[n:, n:].T
-        qd_exact = ad_exact @ e[:n, n:]
-        print(f"h = {h}: transition {np.abs(ad - ad_exact).max():.1e}, noise "
-              f"{np.abs(qd - qd_exact).max() / np.abs(qd_exact).max():.1e}")
-        assert np.abs(ad - ad_exact).max() < 1e-6
-        assert np.abs(qd - qd_exact).max() < 1e-3 * np.abs(qd_exact).max()
+        exact = ad_exact @ p0 @ ad_exact.T + ad_exact @ e[:n, n:]
+        series = nl.predict_covariance(a, q, p0, h)
+        gap = nl.Transition(a, q, h).apply(p0)
+        scale = np.abs(exact).max()
+        print(f"h = {h}: series {np.abs(series - exact).max() / scale:.1e}, transition "
+              f"{np.abs(gap - exact).max() / scale:.1e} (relative)")
+        assert np.abs(series - exact).max() < 1e-8 * scale
+        assert np.abs(gap - exact).max() < 1e-8 * scale

@@ -8,9 +8,11 @@ an independent cross-check of the packaged FMUs. It mirrors:
   (the force model itself, ``crates/auv-dynamics/src/model.rs``
   ``Vehicle::forces``, is ported in :meth:`InternalModel.forces`);
 * ``crates/auv-dynamics/src/trim.rs``      -> :func:`level_trim` (Newton, central differences);
-* ``crates/auv-control/src/estimator.rs``  -> :func:`rates`, :func:`jacobian`, :func:`discretise`,
+* ``crates/auv-control/src/estimator.rs``  -> :func:`rates`, :func:`jacobian`, :func:`predict_state`,
   :class:`Estimator` (the extended Kalman filter: sample clocks, latency by re-filtering,
-  stationary resolution);
+  covariance points, stationary resolution);
+* ``crates/auv-control/src/covariance.rs`` -> :func:`predict_covariance`, :func:`series` (the series of the
+  Lyapunov equation's solution), :class:`Transition`;
 * ``crates/auv-control/src/funnel.rs``     -> :class:`Funnel`, :func:`transform`;
 * ``crates/auv-control/src/reaching.rs``   -> :func:`reaching_gain`, :func:`implicit_magnitude`,
   :func:`reach`, :func:`reach_with_layer`;
@@ -357,32 +359,103 @@ def jacobian(model, dm, x, delta, f_p):
     return a
 
 
-#: Longest step [s] the covariance model is discretised over in one piece.
-COVARIANCE_SUBSTEP = 0.01
+#: Longest piece [s] the covariance series is summed over (covariance::SERIES_SUBSTEP).
+SERIES_SUBSTEP = 0.05
+#: The series stops at the first term below this fraction of the sum's largest
+#: diagonal entry (covariance::SERIES_TOLERANCE).
+SERIES_TOLERANCE = 1e-9
+#: Largest number of terms (covariance::SERIES_TERMS).
+SERIES_TERMS = 40
+#: Longest piece [s] between covariance points the Jacobian is held over
+#: (estimator::COVARIANCE_PIECE).
+COVARIANCE_PIECE = 0.05
+#: Steps the oldest covariance point may lag (estimator::BASE_LAG).
+BASE_LAG = 16
 
 
-def discretise(a, q, h):
-    """(ad, qd) for the step h (estimator::discretise): fourth-order series
-    and trapezoidal noise over pieces h / 2^k <= 10 ms, then k doublings."""
-    k = min(math.ceil(math.log2(h / COVARIANCE_SUBSTEP)), 60) if h > COVARIANCE_SUBSTEP else 0
-    hs = h / 2.0 ** k
-    ah = a * hs
-    i = np.eye(N_STATES)
-    ad = i + ah @ (i + (ah * 0.5) @ (i + (ah * (1.0 / 3.0)) @ (i + ah * 0.25)))
-    qh = q * (0.5 * hs)
-    qd = ad @ np.diag(qh) @ ad.T + np.diag(qh)
-    for _ in range(k):
-        qd = qd + ad @ qd @ ad.T
-        ad = ad @ ad
-    return ad, qd
+#: Most pieces summed one after the other (covariance::DIRECT_PIECES).
+DIRECT_PIECES = 8
+#: Largest number of doublings (covariance::MAX_DOUBLINGS).
+MAX_DOUBLINGS = 60
+
+
+def substeps(a, h):
+    """Equal pieces of at most SERIES_SUBSTEP with |A|_inf h_s <= 1
+    (covariance::substeps)."""
+    n = _fmax(math.ceil(h / SERIES_SUBSTEP), math.ceil(h * np.abs(a).sum(axis=1).max()))
+    return 1.0 if math.isnan(n) else min(_fmax(n, 1.0), 2.0 ** MAX_DOUBLINGS)
+
+
+def series(a, q, p, h):
+    """One piece of the Taylor series of P' = A P + P A' + Q's solution
+    (covariance::series): T_1 = h (L(P) + Q), T_k = (h / k) L(T_{k-1})."""
+    t = p @ a.T
+    term = (t + t.T) * h
+    term[np.diag_indices(N_STATES)] += h * q
+    total = p + term
+    scale = np.abs(np.diag(total)).max()
+    for k in range(2, SERIES_TERMS + 1):
+        t = term @ a.T
+        term = (t + t.T) * (h / k)
+        total = total + term
+        if np.abs(term).max() <= SERIES_TOLERANCE * scale:
+            break
+    return total
+
+
+def predict_covariance(a, q, p, h):
+    """P(h) with A held (covariance::predict_covariance): the series over each
+    substep, or a Transition by doubling beyond DIRECT_PIECES pieces."""
+    n = substeps(a, h)
+    if n > DIRECT_PIECES:
+        return Transition(a, q, h).apply(p)
+    hs = h / n
+    for _ in range(int(n)):
+        p = series(a, q, p, hs)
+    return p
+
+
+def piece_transition(a, h):
+    """exp(A h) of one piece by its Taylor series (covariance::piece_transition)."""
+    term = np.eye(N_STATES)
+    total = term.copy()
+    for k in range(1, SERIES_TERMS + 1):
+        term = (a @ term) * (h / k)
+        total = total + term
+        if np.abs(term).max() <= SERIES_TOLERANCE * np.abs(total).max():
+            break
+    return total
+
+
+class Transition:
+    """P -> Phi P Phi' + Q_d over a gap h with A constant (covariance::Transition):
+    one piece h / 2^k composed by k doublings."""
+
+    def __init__(self, a, q, h):
+        doublings = int(math.ceil(math.log2(substeps(a, h))))
+        hs = h / 2.0 ** doublings
+        phi = piece_transition(a, hs)
+        qd = series(a, q, np.zeros((N_STATES, N_STATES)), hs)
+        for _ in range(doublings):
+            qd = qd + phi @ qd @ phi.T
+            qd = (qd + qd.T) * 0.5
+            phi = phi @ phi
+        self.phi, self.qd = phi, qd
+
+    def apply(self, p):
+        r = self.phi @ p @ self.phi.T + self.qd
+        return (r + r.T) * 0.5
 
 
 def predict_state(model, dm, x, delta, f_p, h, max_substep):
+    """Heun's method over equal substeps of at most max_substep (estimator::predict_state)."""
     n = int(_fmax(math.ceil(h / max_substep), 1.0))
     hs = h / n
     x = x.copy()
     for _ in range(n):
-        x = x + rates(model, dm, x, delta, f_p) * hs
+        k1 = rates(model, dm, x, delta, f_p)
+        k2 = rates(model, dm, x + k1 * hs, delta, f_p)
+        x = x + (k1 + k2) * (0.5 * hs)
     return x
 
 
@@ -406,7 +479,9 @@ def _apply(x, p, i, y, r):
 class Estimator:
     """The extended Kalman filter of estimator.rs: samples on each sensor's
     clock ``t0 + k / rate``, applied at the step they belong to (latency) and
-    re-filtered to now; covariance through the Jacobian at the estimate."""
+    re-filtered to now; the covariance kept only at the steps a measurement
+    belongs to (covariance points), predicted between them through the
+    Jacobian at each piece's middle step."""
 
     def __init__(self, p, model, op_x, op_c, h, t0, z, u):
         self.dm = DisturbanceModel(p)
@@ -422,6 +497,9 @@ class Estimator:
         self.h = h
         self.t0 = t0
         self.history = []
+        self.nodes = []
+        self.next_id = 0
+        self.finite_covariance = True
         self.last_sample = [-1.0] * 4
         self.restart(z, u)
 
@@ -446,8 +524,9 @@ class Estimator:
     def restart(self, z, u):
         self.x = np.zeros(N_STATES)
         self.x[U], self.x[Z] = u, z
-        self.p = initial_covariance(self.dm)
         self.history = []
+        self.nodes = []
+        self.finite_covariance = True
 
     def redesign(self, model, op_x, op_c):
         self.a = jacobian(model, self.dm, op_x, *op_c)
@@ -461,7 +540,7 @@ class Estimator:
         return z_dot(self.x[U], self.x[W], self.x[THETA])
 
     def is_finite(self):
-        return bool(np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.p)))
+        return bool(self.finite_covariance and np.all(np.isfinite(self.x)))
 
     def _new_sample(self, i, t):
         _, _, rate, latency = self.channel(i)
@@ -473,13 +552,19 @@ class Estimator:
             return self.t0 + k / rate - latency
         return None
 
+    def _index(self, node):
+        return node["id"] - self.history[0]["id"]
+
     def update(self, model, t, values):
-        self.history.append({"t": t, "prior": self.x, "p_prior": self.p, "meas": [None] * 4,
+        self.history.append({"id": self.next_id, "t": t, "prior": self.x, "meas": [None] * 4,
                              "c": (0.0, 0.0), "h": 0.0})
-        keep_after = t - self.max_latency() - self.h * 1.5
-        while len(self.history) > 1 and self.history[1]["t"] <= keep_after:
-            self.history.pop(0)
-        start = len(self.history) - 1
+        self.next_id += 1
+        if not self.nodes:
+            p0 = initial_covariance(self.dm)
+            self.nodes.append({"id": self.history[-1]["id"], "prior": p0, "post": p0,
+                               "x": self.x})
+        self._trim(model, t)
+        start = None
         for i in range(4):
             if not self.uses(i):
                 continue
@@ -493,23 +578,89 @@ class Estimator:
                     j = idx
                     break
             self.history[j]["meas"][i] = values[i]
-            start = min(start, j)
-        self._refilter(model, start)
+            start = j if start is None else min(start, j)
+        if start is not None:
+            self._refilter(model, start)
+
+    def _trim(self, model, t):
+        keep_after = t - self.max_latency() - self.h * 1.5
+        edge = None
+        for idx in range(len(self.history) - 1, -1, -1):
+            if self.history[idx]["t"] <= keep_after:
+                edge = idx
+                break
+        if edge is None:
+            return
+        base = max(k for k, n in enumerate(self.nodes) if self._index(n) <= edge)
+        if base > 0:
+            del self.nodes[:base]
+        elif edge > self._index(self.nodes[0]) + BASE_LAG:
+            n = self.nodes[0]
+            p = self._propagated(model, n["post"], n["x"], self._index(n), edge)
+            e = self.history[edge]
+            self.nodes[0] = {"id": e["id"], "prior": p, "post": p, "x": e["prior"]}
+        del self.history[:self._index(self.nodes[0])]
 
     def _refilter(self, model, start):
-        x, p = self.history[start]["prior"], self.history[start]["p_prior"]
         last = len(self.history) - 1
+        k = max(i for i, n in enumerate(self.nodes) if self._index(n) <= start)
+        at = self._index(self.nodes[k])
+        passed = None
+        if at < start:
+            n = self.nodes[k]
+            passed = (at, n["post"], n["x"])
+            k += 1
+        x = self.history[start]["prior"]
         for j in range(start, last + 1):
             e = self.history[j]
             if j > start:
-                e["prior"], e["p_prior"] = x, p
-            for i in range(4):
-                y = e["meas"][i]
-                if y is not None:
-                    x, p = _apply(x, p, SENSORS[i][1], y, self.variance(i))
+                e["prior"] = x
+            is_node = k < len(self.nodes) and self.nodes[k]["id"] == e["id"]
+            if is_node or any(y is not None for y in e["meas"]):
+                if passed is not None:
+                    prior = self._propagated(model, passed[1], passed[2], passed[0], j)
+                else:
+                    prior = self.nodes[k]["prior"]
+                post = prior
+                for i in range(4):
+                    y = e["meas"][i]
+                    if y is not None:
+                        x, post = _apply(x, post, SENSORS[i][1], y, self.variance(i))
+                node = {"id": e["id"], "prior": prior, "post": post, "x": x}
+                if is_node:
+                    self.nodes[k] = node
+                else:
+                    self.nodes.insert(k, node)
+                k += 1
+                passed = (j, post, x)
             if j < last:
-                x, p = self._predicted(model, x, p, e["c"], e["h"])
-        self.x, self.p = x, p
+                x = predict_state(model, self.dm, x, e["c"][0], e["c"][1], e["h"],
+                                  self.max_substep)
+        self.x = x
+        self.finite_covariance = bool(np.all(np.isfinite(self.nodes[-1]["post"])))
+
+    def _propagated(self, model, p, x, start, to):
+        """The covariance p at step start (after its measurements, state x)
+        predicted to step to: pieces of at most COVARIANCE_PIECE, each with the
+        Jacobian at its middle step (Estimator::propagated)."""
+        i = start
+        while i < to:
+            span = self.history[i]["h"]
+            j = i + 1
+            while j < to and span + self.history[j]["h"] <= COVARIANCE_PIECE * (1.0 + 1e-9):
+                span += self.history[j]["h"]
+                j += 1
+            m, begin = i, 0.0
+            while m + 1 < j and begin + self.history[m]["h"] <= 0.5 * span:
+                begin += self.history[m]["h"]
+                m += 1
+            e = self.history[m]
+            xm = x if m == start else e["prior"]
+            a = jacobian(model, self.dm, xm, *e["c"])
+            noise = self.noise + self._model_error_noise(model, a, xm, e["c"])
+            p = predict_covariance(a, noise, p, span)
+            i = j
+        return p
 
     def _model_error_noise(self, model, a, x, c):
         q = np.zeros(N_STATES)
@@ -526,31 +677,34 @@ class Estimator:
             q[i] = (mu * terms) ** 2 * UNCERTAINTY_CORRELATION
         return q
 
-    def _predicted(self, model, x, p, c, h):
-        xn = predict_state(model, self.dm, x, c[0], c[1], h, self.max_substep)
-        a = jacobian(model, self.dm, x, *c)
-        ad, qd = discretise(a, self.noise + self._model_error_noise(model, a, x, c), h)
-        return xn, ad @ p @ ad.T + qd
-
     def propagate(self, model, c, h):
         self.h = h
         if self.history:
             self.history[-1]["c"], self.history[-1]["h"] = c, h
-        self.x, self.p = self._predicted(model, self.x, self.p, c, h)
+        self.x = predict_state(model, self.dm, self.x, c[0], c[1], h, self.max_substep)
 
     def stationary_std(self, rows, h, duration):
-        """What the estimate resolves (Estimator::stationary_std)."""
-        ad, qd = discretise(self.a, self.noise, h)
+        """What the estimate resolves (Estimator::stationary_std): the covariance
+        from sample step to sample step by the design model's transitions."""
+        gaps = {}
+
+        def gap(steps):
+            if steps not in gaps:
+                gaps[steps] = Transition(self.a, self.noise, steps * h)
+            return gaps[steps]
+
         delay = int(round(self.max_latency() / h))
         p = initial_covariance(self.dm)
+        at = 0
+        samples = []
         clocks = [-1.0] * 4
         steps = int(_fmax(math.ceil(duration / h), 1.0))
         tail = min(int(math.ceil(1.0 / h)), steps)
-        posteriors = []
         worst = [0.0] * len(rows)
         x = np.zeros(N_STATES)
         for k in range(steps):
             t = k * h
+            taken = False
             for i in range(4):
                 if not self.uses(i):
                     continue
@@ -562,17 +716,20 @@ class Estimator:
                     due = idx > clocks[i]
                     clocks[i] = idx
                 if due:
+                    if not taken and k > at:
+                        p = gap(k - at).apply(p)
+                        at = k
+                    taken = True
                     x, p = _apply(x, p, SENSORS[i][1], 0.0, self.variance(i))
-            posteriors.append(p)
-            if len(posteriors) > delay + 1:
-                posteriors.pop(0)
+            if taken:
+                samples.append((k, p))
+            while len(samples) > 1 and samples[1][0] + delay <= k:
+                samples.pop(0)
             if k + tail >= steps:
-                pd = posteriors[0]
-                for _ in range(len(posteriors) - 1):
-                    pd = ad @ pd @ ad.T + qd
+                s, ps = samples[0]
+                pd = gap(k - s).apply(ps) if k > s else ps
                 for n, row in enumerate(rows):
                     worst[n] = _fmax(worst[n], math.sqrt(_fmax(row @ pd @ row, 0.0)))
-            p = ad @ p @ ad.T + qd
         return worst
 
 

@@ -4,7 +4,7 @@
 //! prints the instructions per step (the difference, so that loading and
 //! instantiation cancel).
 //!
-//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS`
+//! `profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|native-controller-ahrs|native-controller-init|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS`
 
 use std::hint::black_box;
 
@@ -31,7 +31,7 @@ fn main() {
         args.get(2).and_then(|s| s.parse::<usize>().ok()),
     ) else {
         eprintln!(
-            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS"
+            "usage: profile <native-plant|abi-plant|native-controller|abi-controller|native-controller-defaults|native-controller-ahrs|native-controller-init|abi-controller-defaults|native-loop|abi-loop|native-sonar|native-guidance> STEPS"
         );
         std::process::exit(2);
     };
@@ -56,6 +56,23 @@ fn main() {
             let record = recorded_measurements(RECORDED);
             let mut c = native_controller_with(ControllerParams::DEFAULT);
             native_controller_replay(&mut c, &record[..steps.min(RECORDED)])
+        }
+        "native-controller-ahrs" => {
+            let record = recorded_measurements(RECORDED);
+            let mut p = ControllerParams::DEFAULT;
+            p.estimator.attitude = true;
+            let mut c = native_controller_with(p);
+            native_controller_replay(&mut c, &record[..steps.min(RECORDED)])
+        }
+        "native-controller-init" => {
+            // STEPS constructions at the defaults (instantiation's work:
+            // the design, the stationary resolution's 30 s recursion).
+            (0..steps)
+                .map(|_| {
+                    let c = native_controller_with(black_box(ControllerParams::DEFAULT));
+                    c.funnel_shapes().0.gamma_inf
+                })
+                .sum()
         }
         "native-loop" => native_closed_loop(steps),
         "native-sonar" => native_sonar(steps),

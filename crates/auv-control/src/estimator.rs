@@ -19,25 +19,29 @@
 //! ```
 //!
 //! with `f`, `g` the internal model of eq. (5)-(9). The states are
-//! predicted through this nonlinear model (explicit Euler, substeps of at
-//! most `max_substep`) with the commands actually applied; the covariance
-//! through its Jacobian at the level trim of `u_ref` (re-designed when
-//! `u_ref` steps), discretised exactly (matrix exponential, Van Loan).
+//! predicted through this nonlinear model ([`predict_state`]: Heun's
+//! method, substeps of at most `max_substep`) with the commands actually
+//! applied. The covariance is kept only at the steps a measurement belongs
+//! to and predicted from one such step to the next through the Jacobian at
+//! the estimate, held over pieces of at most [`COVARIANCE_PIECE`]
+//! ([`crate::covariance::predict_covariance`]: the exact discrete
+//! prediction, summed as the series of the Lyapunov equation's solution).
 //!
 //! Each measured signal ([`Channel`]: depth, speed and optionally pitch and
 //! pitch rate, described by the same numbers as AuvDepthSensor's
 //! parameters) is processed only at its own sample instants `t0 + k/rate`,
 //! as the value of the state `latency` seconds earlier: the estimator keeps
-//! the priors, covariances, measurements and commands of the last steps,
-//! applies the measurement at the step it belongs to and re-predicts to
-//! now (exact for a linear system; the cost is one prediction per step of
-//! latency, per sample). Quantisation enters as white noise of variance
-//! `resolution^2 / 12`.
+//! the priors, measurements and commands of the last steps (and the
+//! covariance at their covariance points), applies the measurement at the
+//! step it belongs to and re-predicts to now (exact for a linear system;
+//! the cost is one state prediction per step of latency, per sample).
+//! Quantisation enters as white noise of variance `resolution^2 / 12`.
 
 use std::collections::VecDeque;
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::covariance::{Sparse, Transition, predict_covariance};
 use crate::model::{InternalModel, z_dot};
 
 /// Number of estimator states.
@@ -340,50 +344,6 @@ pub fn jacobian(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Com
     a
 }
 
-/// The discrete model of one step `h`: transition `ad = exp(A h)` and
-/// process noise `qd = int_0^h exp(A s) Q exp(A' s) ds` (Van Loan).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Discrete {
-    /// The step [s].
-    pub h: f64,
-    /// Transition matrix.
-    pub ad: Matrix,
-    /// Process-noise covariance.
-    pub qd: Matrix,
-}
-
-/// Longest step [s] the covariance model is discretised over in one piece.
-pub const COVARIANCE_SUBSTEP: f64 = 0.01;
-
-/// Discretise the continuous Jacobian `a` and noise intensities `q` for
-/// `h`: over a piece `h_s = h / 2^k <= COVARIANCE_SUBSTEP` (`k` from `h`
-/// alone, so the method never changes with the state) the transition is
-/// the fourth-order Taylor series of `exp(A h_s)` (truncation
-/// `|A h_s|^5 / 120`, below 1e-7 for `|A| <= 10 1/s`) and the noise the
-/// trapezoidal rule `(Q h_s + ad Q ad' h_s) / 2`; then `k` doublings
-/// `qd <- ad qd ad' + qd`, `ad <- ad ad` (exact compositions).
-pub fn discretise(a: &Matrix, q: &Vector, h: f64) -> Discrete {
-    let doublings = if h > COVARIANCE_SUBSTEP {
-        (h / COVARIANCE_SUBSTEP).log2().ceil().min(60.0) as i32
-    } else {
-        0
-    };
-    let hs = h / 2f64.powi(doublings);
-    let ah = a * hs;
-    let i = Matrix::identity();
-    let mut ad = i + ah * (i + ah * 0.5 * (i + ah * (1.0 / 3.0) * (i + ah * 0.25)));
-    let qh = q * (0.5 * hs);
-    let mut qd = ad * Matrix::from_diagonal(&qh) * ad.transpose();
-    for k in 0..N {
-        qd[(k, k)] += qh[k];
-    }
-    for _ in 0..doublings {
-        qd += ad * qd * ad.transpose();
-        ad *= ad;
-    }
-    Discrete { h, ad, qd }
-}
-
 /// Where the covariance model is linearised: a state of the thirteen
 /// (usually the level trim at `u_ref`) and the commands there.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -406,22 +366,53 @@ pub struct Start {
     pub u: f64,
 }
 
+/// Longest piece [s] of an interval between covariance points over which
+/// the Jacobian is held (evaluated at the piece's middle step).
+pub const COVARIANCE_PIECE: f64 = 0.05;
+
+/// Steps the oldest covariance point may lag behind the oldest step a
+/// delayed sample can still belong to; beyond, the covariance is carried
+/// forward to a point without a measurement (bounds the history while no
+/// sample arrives).
+pub const BASE_LAG: usize = 16;
+
 /// One past communication step: what the prediction into it started
 /// from, what was measured at it and what was applied over it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Entry {
+    /// Sequence number (consecutive along the history).
+    id: u64,
     /// Communication point [s].
     t: f64,
     /// Prior state at `t` (before the measurements at `t`).
     prior: Vector,
-    /// Prior covariance at `t`.
-    p_prior: Matrix,
     /// Measurements that belong to `t`, per [`Sensor`].
     meas: [Option<f64>; 4],
     /// Commands held over `[t, t + h]`.
     commands: Commands,
     /// Step length (0 until the step is taken).
     h: f64,
+}
+
+impl Entry {
+    /// Whether a measurement belongs to the step.
+    fn measured(&self) -> bool {
+        self.meas.iter().any(Option::is_some)
+    }
+}
+
+/// A covariance point: a step where the covariance is kept (every step a
+/// measurement belongs to, and the first step of the history).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Node {
+    /// The step's [`Entry::id`].
+    id: u64,
+    /// Covariance before the step's measurements.
+    prior: Matrix,
+    /// Covariance after them.
+    post: Matrix,
+    /// The state after them.
+    x: Vector,
 }
 
 /// The estimator's state.
@@ -435,16 +426,21 @@ pub struct Estimator {
     op_commands: Commands,
     /// Continuous noise intensities.
     noise: Vector,
-    /// The discrete model of the last step length.
-    disc: Discrete,
     /// Start time: the sample clocks count from it.
     t0: f64,
     /// Current estimate (posterior after [`Estimator::update`], prior after
     /// [`Estimator::propagate`]).
     x: Vector,
-    /// Its covariance.
-    p: Matrix,
+    /// The last step length [s] (the history's margin).
+    h: f64,
     history: VecDeque<Entry>,
+    /// Covariance points, oldest first; the first is at the history's
+    /// first step.
+    nodes: VecDeque<Node>,
+    /// The next step's [`Entry::id`].
+    next_id: u64,
+    /// Whether the newest covariance point is finite.
+    finite_covariance: bool,
     /// Index of the last sample taken per [`Sensor`] (-1: none yet).
     last_sample: [f64; 4],
 }
@@ -465,8 +461,9 @@ fn initial_covariance(dm: &DisturbanceModel) -> Matrix {
     Matrix::from_diagonal(&d)
 }
 
-/// One explicit-Euler prediction of the states over `h` with substeps of
-/// at most `max_substep` and the commands held.
+/// The prediction of the states over `h` with the commands held: Heun's
+/// method (second-order Runge-Kutta, two evaluations of [`rates`]) over
+/// equal substeps of at most `max_substep`.
 pub fn predict_state(
     model: &InternalModel,
     dm: &DisturbanceModel,
@@ -479,7 +476,9 @@ pub fn predict_state(
     let hs = h / n;
     let mut x = *x;
     for _ in 0..n as u64 {
-        x += rates(model, dm, &x, c) * hs;
+        let k1 = rates(model, dm, &x, c);
+        let k2 = rates(model, dm, &(x + k1 * hs), c);
+        x += (k1 + k2) * (0.5 * hs);
     }
     x
 }
@@ -495,7 +494,8 @@ fn apply(x: &mut Vector, p: &mut Matrix, i: usize, y: f64, r: f64) {
 
 impl Estimator {
     /// An estimator started at `start`, with its covariance model
-    /// linearised at `design` and discretised for the step `h`.
+    /// linearised at `design`; `h` is the expected communication step (the
+    /// history's margin until the first step is taken).
     pub fn new(
         params: EstimatorParams,
         model: &InternalModel,
@@ -508,9 +508,8 @@ impl Estimator {
         let Start { t0, z, u } = start;
         let a = jacobian(model, &params.disturbance, &op, c);
         let noise = noise_intensities(&params.disturbance);
-        let disc = discretise(&a, &noise, h);
-        if !(disc.ad.iter().chain(disc.qd.iter()).all(|v| v.is_finite())) {
-            return Err(EstimatorError::NotFinite("the discretised estimator model"));
+        if !(a.iter().chain(noise.iter()).all(|v| v.is_finite())) {
+            return Err(EstimatorError::NotFinite("the linearised estimator model"));
         }
         let mut e = Estimator {
             params,
@@ -518,11 +517,13 @@ impl Estimator {
             op,
             op_commands: c,
             noise,
-            disc,
             t0,
             x: Vector::zeros(),
-            p: Matrix::zeros(),
+            h,
             history: VecDeque::new(),
+            nodes: VecDeque::new(),
+            next_id: 0,
+            finite_covariance: true,
             last_sample: [-1.0; 4],
         };
         e.restart(z, u);
@@ -592,17 +593,17 @@ impl Estimator {
         self.x = Vector::zeros();
         self.x[Ix::U as usize] = u;
         self.x[Ix::Z as usize] = z;
-        self.p = initial_covariance(&self.params.disturbance);
         self.history.clear();
+        self.nodes.clear();
+        self.finite_covariance = true;
     }
 
-    /// Re-linearise the covariance model at `op` (after a speed-reference
-    /// step: the trim moved).
+    /// Re-linearise the covariance model's design point at `op` (after a
+    /// speed-reference step: the trim moved).
     pub fn redesign(&mut self, model: &InternalModel, op: &Vector, c: Commands) {
         self.a = jacobian(model, &self.params.disturbance, op, c);
         self.op = *op;
         self.op_commands = c;
-        self.disc = discretise(&self.a, &self.noise, self.disc.h);
     }
 
     /// The settings.
@@ -615,9 +616,19 @@ impl Estimator {
         &self.x
     }
 
-    /// Its covariance.
-    pub fn covariance(&self) -> &Matrix {
-        &self.p
+    /// Its covariance: the newest covariance point's, predicted to now (it
+    /// is computed here; the filter itself keeps the covariance only where
+    /// a measurement belongs).
+    pub fn covariance(&self, model: &InternalModel) -> Matrix {
+        let Some(node) = self.nodes.back() else {
+            return initial_covariance(&self.params.disturbance);
+        };
+        let at = self.index(node.id);
+        let end = match self.history.back() {
+            Some(e) if e.h > 0.0 => self.history.len(),
+            _ => self.history.len() - 1,
+        };
+        self.propagated(model, &node.post, &node.x, at, end)
     }
 
     /// Estimated lumped accelerations `(d_u, d_w, d_q)` acting on `u'`,
@@ -641,14 +652,16 @@ impl Estimator {
         z_dot(self.x[0], self.x[1], self.x[3])
     }
 
-    /// Whether every estimate and variance is finite.
+    /// Whether the estimate and the newest covariance point are finite
+    /// (a non-finite covariance reaches the estimate only at a
+    /// measurement; it is checked where it is made).
     pub fn is_finite(&self) -> bool {
-        self.x.iter().chain(self.p.iter()).all(|v| v.is_finite())
+        self.finite_covariance && self.x.iter().all(|v| v.is_finite())
     }
 
     /// Steps of history a step of length `h` needs for the latencies.
     pub fn history_needed(&self, h: f64) -> f64 {
-        (self.params.max_latency() / h).ceil() + 2.0
+        (self.params.max_latency() / h).ceil() + 4.0 + BASE_LAG as f64
     }
 
     /// Whether a step of length `h` can be taken (history and substeps),
@@ -678,25 +691,40 @@ impl Estimator {
         }
     }
 
+    /// The history index of the step with sequence number `id`.
+    fn index(&self, id: u64) -> usize {
+        let first = self.history.front().map_or(id, |e| e.id);
+        id.saturating_sub(first) as usize
+    }
+
     /// The measurements at the communication point `t` (`None`: that
     /// signal is not available now, a dropout or an unused sensor). Each
     /// sensor whose sample clock has a new sample contributes its value as
     /// a measurement of the state `latency` earlier; the estimate is then
     /// re-filtered from the oldest step a new measurement belongs to.
     pub fn update(&mut self, model: &InternalModel, t: f64, values: [Option<f64>; 4]) {
+        let id = self.next_id;
+        self.next_id += 1;
         self.history.push_back(Entry {
+            id,
             t,
             prior: self.x,
-            p_prior: self.p,
             meas: [None; 4],
             commands: Commands::default(),
             h: 0.0,
         });
-        let keep_after = t - self.params.max_latency() - self.disc.h * 1.5;
-        while self.history.len() > 1 && self.history[1].t <= keep_after {
-            self.history.pop_front();
+        if self.nodes.is_empty() {
+            let p = initial_covariance(&self.params.disturbance);
+            let x = self.x;
+            self.nodes.push_back(Node {
+                id,
+                prior: p,
+                post: p,
+                x,
+            });
         }
-        let mut from = self.history.len() - 1;
+        self.trim(model, t);
+        let mut from = None;
         for sensor in Sensor::ALL {
             if !self.params.uses(sensor) {
                 continue;
@@ -714,54 +742,142 @@ impl Estimator {
                 .rposition(|e| e.t <= tau + tol)
                 .unwrap_or(0);
             self.history[j].meas[sensor as usize] = Some(y);
-            from = from.min(j);
+            from = Some(from.map_or(j, |f: usize| f.min(j)));
         }
-        self.refilter(model, from);
+        if let Some(from) = from {
+            self.refilter(model, from);
+        }
     }
 
-    /// Re-run the filter from history entry `from` to now.
+    /// Drop the steps no delayed sample can belong to any more: the history
+    /// starts at the newest covariance point at or before the oldest step
+    /// one can (`t - max latency - 1.5 h`); when that point lags it by more
+    /// than [`BASE_LAG`] steps, the covariance is carried forward to that
+    /// step first.
+    fn trim(&mut self, model: &InternalModel, t: f64) {
+        let keep_after = t - self.params.max_latency() - self.h * 1.5;
+        let Some(edge) = self.history.iter().rposition(|e| e.t <= keep_after) else {
+            return;
+        };
+        let base = self
+            .nodes
+            .iter()
+            .rposition(|n| self.index(n.id) <= edge)
+            .unwrap_or(0); // the first point is at the first step
+        if base > 0 {
+            self.nodes.drain(..base);
+        } else if edge > self.index(self.nodes[0].id) + BASE_LAG {
+            let n = &self.nodes[0];
+            let p = self.propagated(model, &n.post, &n.x, self.index(n.id), edge);
+            let e = &self.history[edge];
+            self.nodes[0] = Node {
+                id: e.id,
+                prior: p,
+                post: p,
+                x: e.prior,
+            };
+        }
+        let first = self.index(self.nodes[0].id);
+        self.history.drain(..first);
+    }
+
+    /// Re-run the filter from history step `from` to now: the states step
+    /// by step, the covariance from the newest covariance point at or
+    /// before `from` to each step a measurement belongs to.
     fn refilter(&mut self, model: &InternalModel, from: usize) {
-        let (mut x, mut p) = (self.history[from].prior, self.history[from].p_prior);
         let last = self.history.len() - 1;
+        let mut k = self
+            .nodes
+            .iter()
+            .rposition(|n| self.index(n.id) <= from)
+            .unwrap_or(0); // the first point is at the first step
+        let at = self.index(self.nodes[k].id);
+        // The last covariance point passed: (step, covariance, state after
+        // its measurements).
+        let mut passed = None;
+        if at < from {
+            let n = &self.nodes[k];
+            passed = Some((at, n.post, n.x));
+            k += 1;
+        }
+        let mut x = self.history[from].prior;
         for j in from..=last {
             if j > from {
-                let e = &mut self.history[j];
-                e.prior = x;
-                e.p_prior = p;
+                self.history[j].prior = x;
             }
-            let e = &self.history[j];
-            for sensor in Sensor::ALL {
-                if let Some(y) = e.meas[sensor as usize] {
-                    let r = self.params.channel(sensor).variance(sensor.floor());
-                    apply(&mut x, &mut p, sensor.state() as usize, y, r);
+            let id = self.history[j].id;
+            let is_node = self.nodes.get(k).is_some_and(|n| n.id == id);
+            if is_node || self.history[j].measured() {
+                let prior = match &passed {
+                    Some((i, p, xi)) => self.propagated(model, p, xi, *i, j),
+                    None => self.nodes[k].prior,
+                };
+                let mut post = prior;
+                let meas = self.history[j].meas;
+                for sensor in Sensor::ALL {
+                    if let Some(y) = meas[sensor as usize] {
+                        let r = self.params.channel(sensor).variance(sensor.floor());
+                        apply(&mut x, &mut post, sensor.state() as usize, y, r);
+                    }
                 }
+                let node = Node { id, prior, post, x };
+                if is_node {
+                    self.nodes[k] = node;
+                } else {
+                    self.nodes.insert(k, node);
+                }
+                k += 1;
+                passed = Some((j, post, x));
             }
             if j < last {
-                let (c, h) = (e.commands, e.h);
-                (x, p) = self.predicted(model, &x, &p, c, h);
+                let e = &self.history[j];
+                let dm = &self.params.disturbance;
+                x = predict_state(model, dm, &x, e.commands, e.h, self.params.max_substep);
             }
         }
         self.x = x;
-        self.p = p;
+        self.finite_covariance = self
+            .nodes
+            .back()
+            .is_some_and(|n| n.post.iter().all(|v| v.is_finite()));
     }
 
-    /// `(x, P)` predicted over `h` with the commands `c`.
-    fn predicted(
+    /// The covariance `p` at history step `from` (after its measurements,
+    /// state `x` there) predicted to step `to` over the steps between:
+    /// split at steps into pieces of at most [`COVARIANCE_PIECE`], each
+    /// with the Jacobian at the state and commands of its middle step
+    /// (extended Kalman filter), summed exactly ([`predict_covariance`]).
+    fn propagated(
         &self,
         model: &InternalModel,
-        x: &Vector,
         p: &Matrix,
-        c: Commands,
-        h: f64,
-    ) -> (Vector, Matrix) {
+        x: &Vector,
+        from: usize,
+        to: usize,
+    ) -> Matrix {
         let dm = &self.params.disturbance;
-        let xn = predict_state(model, dm, x, c, h, self.params.max_substep);
-        // Extended Kalman filter: the covariance through the Jacobian at
-        // the estimate and the commands applied.
-        let a = jacobian(model, dm, x, c);
-        let noise = self.noise + self.model_error_noise(model, &a, x, c);
-        let d = discretise(&a, &noise, h);
-        (xn, d.ad * p * d.ad.transpose() + d.qd)
+        let mut p = *p;
+        let mut i = from;
+        while i < to {
+            let mut span = self.history[i].h;
+            let mut j = i + 1;
+            while j < to && span + self.history[j].h <= COVARIANCE_PIECE * (1.0 + 1e-9) {
+                span += self.history[j].h;
+                j += 1;
+            }
+            let (mut m, mut start) = (i, 0.0);
+            while m + 1 < j && start + self.history[m].h <= 0.5 * span {
+                start += self.history[m].h;
+                m += 1;
+            }
+            let e = &self.history[m];
+            let xm = if m == from { x } else { &e.prior };
+            let a = jacobian(model, dm, xm, e.commands);
+            let noise = self.noise + self.model_error_noise(model, &a, xm, e.commands);
+            p = predict_covariance(&Sparse::of(&a), &noise, &p, span);
+            i = j;
+        }
+        p
     }
 
     /// The extra noise intensities of [`DisturbanceModel::model_uncertainty`]
@@ -798,17 +914,17 @@ impl Estimator {
         q
     }
 
-    /// Predict over `[t, t + h]` with the commands `c` held (they are
-    /// recorded for re-filtering).
+    /// Predict the state over `[t, t + h]` with the commands `c` held (they
+    /// are recorded for re-filtering; the covariance is predicted only to
+    /// where a measurement belongs, in [`Estimator::update`]).
     pub fn propagate(&mut self, model: &InternalModel, c: Commands, h: f64) {
-        if h.to_bits() != self.disc.h.to_bits() {
-            self.disc = discretise(&self.a, &self.noise, h);
-        }
         if let Some(e) = self.history.back_mut() {
             e.commands = c;
             e.h = h;
         }
-        (self.x, self.p) = self.predicted(model, &self.x, &self.p, c, h);
+        self.h = h;
+        let dm = &self.params.disturbance;
+        self.x = predict_state(model, dm, &self.x, c, h, self.params.max_substep);
     }
 
     /// The standard deviations of the linear functions `rows` of the
@@ -818,24 +934,32 @@ impl Estimator {
     /// covariance, each sample applied as soon as it is taken and then
     /// predicted over the longest latency before it counts (conservative
     /// when the latencies differ). What the estimate can resolve, for the
-    /// funnel floors and boundary layers of the laws.
+    /// funnel floors and boundary layers of the laws. The covariance is
+    /// predicted from sample step to sample step (and to each step of the
+    /// last second), by the transitions of the design point's model over
+    /// those gaps, each formed once.
     pub fn stationary_std<const R: usize>(
         &self,
         rows: &[Vector; R],
         h: f64,
         duration: f64,
     ) -> [f64; R] {
-        let d = discretise(&self.a, &self.noise, h);
+        let a = Sparse::of(&self.a);
+        let mut gaps = Gaps::new(a, self.noise, h);
         let delay = (self.params.max_latency() / h).round() as usize;
-        let mut p = initial_covariance(&self.params.disturbance);
-        let mut clocks = [-1.0f64; 4];
         let steps = (duration / h).ceil().max(1.0) as usize;
         let tail = ((1.0 / h).ceil() as usize).min(steps);
-        let mut posteriors: VecDeque<Matrix> = VecDeque::with_capacity(delay + 1);
+        // The covariance after the samples of step `at`.
+        let mut p = initial_covariance(&self.params.disturbance);
+        let mut at = 0;
+        // Recent sample steps and their posteriors, oldest first.
+        let mut samples: VecDeque<(usize, Matrix)> = VecDeque::new();
+        let mut clocks = [-1.0f64; 4];
         let mut worst = [0.0f64; R];
         let mut x = Vector::zeros();
         for k in 0..steps {
             let t = k as f64 * h;
+            let mut taken = false;
             for sensor in Sensor::ALL {
                 if !self.params.uses(sensor) {
                     continue;
@@ -850,27 +974,69 @@ impl Estimator {
                     new
                 };
                 if due {
+                    if !taken && k > at {
+                        p = gaps.get(k - at).apply(&p);
+                        at = k;
+                    }
+                    taken = true;
                     let r = ch.variance(sensor.floor());
                     apply(&mut x, &mut p, sensor.state() as usize, 0.0, r);
                 }
             }
-            posteriors.push_back(p);
-            if posteriors.len() > delay + 1 {
-                posteriors.pop_front();
+            if taken {
+                samples.push_back((k, p));
+            }
+            while samples.len() > 1 && samples[1].0 + delay <= k {
+                samples.pop_front();
             }
             if k + tail >= steps {
                 // What the delayed filter knows now: the posterior `delay`
-                // steps ago, predicted to now.
-                let mut pd = posteriors[0];
-                for _ in 0..posteriors.len() - 1 {
-                    pd = d.ad * pd * d.ad.transpose() + d.qd;
-                }
+                // steps ago (the newest sample step at or before it,
+                // predicted), predicted to now.
+                let (s, ps) = &samples[0];
+                let pd = if k > *s {
+                    gaps.get(k - s).apply(ps)
+                } else {
+                    *ps
+                };
                 for (w, row) in worst.iter_mut().zip(rows) {
                     *w = w.max((row.transpose() * pd * row)[(0, 0)].max(0.0).sqrt());
                 }
             }
-            p = d.ad * p * d.ad.transpose() + d.qd;
         }
         worst
+    }
+}
+
+/// The transitions of a constant model over gaps of whole steps, each
+/// formed once when first asked for.
+struct Gaps {
+    a: Sparse,
+    q: Vector,
+    h: f64,
+    formed: Vec<(usize, Transition)>,
+}
+
+impl Gaps {
+    fn new(a: Sparse, q: Vector, h: f64) -> Gaps {
+        Gaps {
+            a,
+            q,
+            h,
+            formed: Vec::new(),
+        }
+    }
+
+    /// The transition over `steps` steps.
+    fn get(&mut self, steps: usize) -> &Transition {
+        let i = match self.formed.iter().position(|(s, _)| *s == steps) {
+            Some(i) => i,
+            None => {
+                let tr = Transition::new(&self.a, &self.q, steps as f64 * self.h);
+                self.formed.push((steps, tr));
+                self.formed.len() - 1
+            }
+        };
+        &self.formed[i].1
     }
 }

@@ -23,6 +23,7 @@
 )]
 
 pub mod controller;
+pub mod covariance;
 pub mod estimator;
 pub mod events;
 pub mod funnel;

@@ -195,7 +195,7 @@ macro_rules! controller_parameter_table {
                         lift_error_walk: f64 = 1e-3 => real lift_error_walk "Random-walk intensity of the estimated relative error of Z_uw (0: a constant error)" .unit("1/s").range(0.0, 1e3);
                     }
                     /// Largest prediction substep [s].
-                    max_substep: f64 = 0.001 => real observer_max_substep "Largest estimator prediction substep" .unit("s").range(1e-6, 1.0);
+                    max_substep: f64 = 0.01 => real observer_max_substep "Largest substep of the estimator's state prediction (Heun's method)" .unit("s").range(1e-6, 1.0);
                 }
                 /// Communication step the estimator's resolution (funnel floors,
                 /// boundary layers) is computed for [s].

@@ -4,9 +4,10 @@
 //! that gets the same measurements on time, the stationary resolution
 //! against the running covariance, and the sample clock.
 
+use auv_control::covariance::{Sparse, Transition, predict_covariance};
 use auv_control::estimator::{
-    Channel, Commands, DesignPoint, DisturbanceModel, Estimator, EstimatorParams, Ix, N, Sensor,
-    Start, Vector, discretise, jacobian, rates,
+    Channel, Commands, DesignPoint, DisturbanceModel, Estimator, EstimatorParams, Ix, Matrix, N,
+    Sensor, Start, Vector, jacobian, predict_state, rates,
 };
 use auv_control::{ControllerParams, InternalModel};
 use auv_dynamics::{Inputs, Integrator, State, Vehicle, VehicleParams, level_trim};
@@ -162,26 +163,51 @@ fn van_loan(
     (ad, ad * e.fixed_view::<N, N>(0, N))
 }
 
-/// The estimator's discretisation (fourth-order series and trapezoidal
-/// noise over pieces of at most 10 ms, composed by doubling) against Van
-/// Loan's exact one, at the 10 ms step and at a long step of 0.5 s.
+/// The covariance prediction (the series of the Lyapunov equation's
+/// solution, summed over pieces of at most 50 ms) and the constant model's
+/// transition against Van Loan's exact discretisation, at the trims of 2
+/// and 3 m/s, from a full covariance, over one step, a sample gap and a
+/// long step.
 #[test]
-fn discretisation_matches_van_loan() {
+fn covariance_prediction_matches_van_loan() {
     let m = model();
-    let (x, c) = trim();
-    let a = jacobian(&m, &DM, &x, c);
     let mut q = Vector::zeros();
     q.iter_mut()
         .enumerate()
         .for_each(|(i, v)| *v = 1e-4 * (1.0 + i as f64));
-    for h in [0.01, 0.5] {
-        let fast = discretise(&a, &q, h);
-        let (ad, qd) = van_loan(&a, &q, h);
-        let e_ad = (fast.ad - ad).abs().max();
-        let e_qd = (fast.qd - qd).abs().max() / qd.abs().max();
-        println!("h = {h}: transition {e_ad:e}, noise {e_qd:e} (relative)");
-        assert!(e_ad < 1e-6, "h = {h}: transition {e_ad:e}");
-        assert!(e_qd < 1e-3, "h = {h}: noise {e_qd:e}");
+    // a full, positive definite covariance
+    let l = Matrix::from_fn(|i, j| {
+        if i >= j {
+            0.1 / (1.0 + (i + 2 * j) as f64)
+        } else {
+            0.0
+        }
+    });
+    let p0 = l * l.transpose() + Matrix::identity() * 1e-3;
+    for u in [2.0, 3.0] {
+        let t = level_trim(m.vehicle(), u, 0.0, 0.0).expect("trim");
+        let mut x = Vector::zeros();
+        x[Ix::U as usize] = u;
+        x[Ix::W as usize] = t.w;
+        x[Ix::Theta as usize] = t.theta;
+        let c = Commands {
+            delta: t.delta,
+            f_p: t.f_p,
+        };
+        let a = jacobian(&m, &DM, &x, c);
+        let sparse = Sparse::of(&a);
+        assert_eq!(sparse.entries().len(), 29, "structural non-zeros of A");
+        for h in [0.01, 0.05, 0.1, 0.5] {
+            let (ad, qd) = van_loan(&a, &q, h);
+            let exact = ad * p0 * ad.transpose() + qd;
+            let series = predict_covariance(&sparse, &q, &p0, h);
+            let e_p = (series - exact).abs().max() / exact.abs().max();
+            let tr = Transition::new(&sparse, &q, h).apply(&p0);
+            let e_t = (tr - exact).abs().max() / exact.abs().max();
+            println!("u = {u}, h = {h}: series {e_p:e}, transition {e_t:e} (relative)");
+            assert!(e_p < 1e-8, "u = {u}, h = {h}: series {e_p:e}");
+            assert!(e_t < 1e-8, "u = {u}, h = {h}: transition {e_t:e}");
+        }
     }
 }
 
@@ -331,7 +357,7 @@ fn stationary_resolution_is_the_running_filters_covariance() {
         let t = k as f64 * h;
         e.update(&m, t, [Some(0.0), Some(2.0), None, None]);
         if t >= 29.0 {
-            worst = worst.max(e.covariance()[(Ix::Z as usize, Ix::Z as usize)].sqrt());
+            worst = worst.max(e.covariance(&m)[(Ix::Z as usize, Ix::Z as usize)].sqrt());
         }
         e.propagate(&m, c0, h);
     }
@@ -355,13 +381,283 @@ fn samples_are_taken_on_the_sensors_clock() {
     let mut updated = Vec::new();
     for k in 0..50 {
         let t = k as f64 * h;
-        let before = e.covariance()[(Ix::Z as usize, Ix::Z as usize)];
+        let before = e.covariance(&m)[(Ix::Z as usize, Ix::Z as usize)];
         e.update(&m, t, [Some(0.0), None, None, None]);
-        let after = e.covariance()[(Ix::Z as usize, Ix::Z as usize)];
+        let after = e.covariance(&m)[(Ix::Z as usize, Ix::Z as usize)];
         if after < before {
             updated.push(k);
         }
         e.propagate(&m, c0, h);
     }
     assert_eq!(updated, vec![0, 10, 20, 30, 40]);
+}
+
+/// The extended Kalman filter as `docs/controller.md` §3 writes it, done
+/// the slow way: the covariance through the Jacobian at the estimate held
+/// over `1 / fine` of each step (1: at every step, as the estimator did
+/// before; 10: every millisecond, near the continuous-time filter), the
+/// exact discrete prediction; the state by RK4 with 1 ms substeps; latency
+/// by re-filtering every step. The reference for the estimator's
+/// structural shortcuts (the covariance only to the steps a measurement
+/// belongs to, the Jacobian held over pieces of up to 50 ms, Heun's method
+/// at the step).
+/// One step of the reference's history: (t, prior, prior covariance,
+/// measurements, commands, h).
+type Step = (f64, Vector, Matrix, [Option<f64>; 4], Commands, f64);
+
+struct ReferenceFilter {
+    p: EstimatorParams,
+    fine: usize,
+    x: Vector,
+    cov: Matrix,
+    clocks: [f64; 4],
+    history: Vec<Step>,
+}
+
+impl ReferenceFilter {
+    fn new(p: EstimatorParams, fine: usize, z: f64, u: f64) -> ReferenceFilter {
+        let mut x = Vector::zeros();
+        x[Ix::U as usize] = u;
+        x[Ix::Z as usize] = z;
+        let mut d = Vector::from([
+            1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03, 0.0,
+        ]);
+        d[Ix::Zuw as usize] = p.disturbance.lift_error_std;
+        ReferenceFilter {
+            p,
+            fine,
+            x,
+            cov: Matrix::from_diagonal(&d.component_mul(&d)),
+            clocks: [-1.0; 4],
+            history: Vec::new(),
+        }
+    }
+
+    fn predicted(
+        &self,
+        m: &InternalModel,
+        x: &Vector,
+        p: &Matrix,
+        c: Commands,
+        h: f64,
+    ) -> (Vector, Matrix) {
+        let dm = &self.p.disturbance;
+        let q = auv_control::estimator::noise_intensities(dm);
+        let (mut xn, mut pn) = (*x, *p);
+        let hs = h / 10.0;
+        for k in 0..10 {
+            if k % (10 / self.fine) == 0 {
+                let a = Sparse::of(&jacobian(m, dm, &xn, c));
+                pn = predict_covariance(&a, &q, &pn, h / self.fine as f64);
+            }
+            let k1 = rates(m, dm, &xn, c);
+            let k2 = rates(m, dm, &(xn + k1 * (hs / 2.0)), c);
+            let k3 = rates(m, dm, &(xn + k2 * (hs / 2.0)), c);
+            let k4 = rates(m, dm, &(xn + k3 * hs), c);
+            xn += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hs / 6.0);
+        }
+        (xn, pn)
+    }
+
+    fn update(&mut self, m: &InternalModel, t: f64, values: [Option<f64>; 4]) {
+        self.history
+            .push((t, self.x, self.cov, [None; 4], Commands::default(), 0.0));
+        let mut from = self.history.len() - 1;
+        for s in Sensor::ALL {
+            let ch = self.p.channel(s);
+            let k = (t * ch.rate + 1e-9).floor();
+            if !self.p.uses(s) || k <= self.clocks[s as usize] {
+                continue;
+            }
+            self.clocks[s as usize] = k;
+            let tau = k / ch.rate - ch.latency;
+            if let Some(y) = values[s as usize] {
+                let j = self
+                    .history
+                    .iter()
+                    .rposition(|e| e.0 <= tau + 1e-9)
+                    .unwrap_or(0);
+                self.history[j].3[s as usize] = Some(y);
+                from = from.min(j);
+            }
+        }
+        let (mut x, mut p) = (self.history[from].1, self.history[from].2);
+        let last = self.history.len() - 1;
+        for j in from..=last {
+            if j > from {
+                self.history[j].1 = x;
+                self.history[j].2 = p;
+            }
+            for s in Sensor::ALL {
+                if let Some(y) = self.history[j].3[s as usize] {
+                    let r = self.p.channel(s).variance(s.floor());
+                    let i = s.state() as usize;
+                    let pc: Vector = p.column(i).into_owned();
+                    let k = pc / (pc[i] + r);
+                    x += k * (y - x[i]);
+                    p -= k * pc.transpose();
+                    p = (p + p.transpose()) * 0.5;
+                }
+            }
+            if j < last {
+                let (c, h) = (self.history[j].4, self.history[j].5);
+                (x, p) = self.predicted(m, &x, &p, c, h);
+            }
+        }
+        (self.x, self.cov) = (x, p);
+    }
+
+    fn propagate(&mut self, m: &InternalModel, c: Commands, h: f64) {
+        if let Some(e) = self.history.last_mut() {
+            e.4 = c;
+            e.5 = h;
+        }
+        (self.x, self.cov) = self.predicted(m, &self.x, &self.cov, c, h);
+    }
+}
+
+/// The largest differences over `t >= 1 s` of the estimator at its default
+/// sensors (depth 10 Hz, 50 ms late; speed 5 Hz, 100 ms late) and the
+/// reference filter with `fine`, over a 20 s manoeuvre of the plant (a dive
+/// and a pull-up, noisy quantised samples): of `u, w, q, theta, z` in the
+/// reference's standard deviations, and of those standard deviations,
+/// relative.
+fn against_reference(fine: usize) -> ([f64; 5], f64) {
+    let m = model();
+    let (op, c0) = trim();
+    let h = 0.01;
+    let p = ControllerParams::DEFAULT.estimator;
+    let v = Vehicle::new(VehicleParams::REMUS).expect("vehicle");
+    let integ = Integrator::default();
+    let mut s = State {
+        u: 2.0,
+        w: op[1],
+        theta: op[3],
+        z: 10.0,
+        ..State::default()
+    };
+    let mut truth = Vec::new();
+    for k in 0..2000 {
+        let t = k as f64 * h;
+        let fin = match t {
+            t if (4.0..9.0).contains(&t) => -0.12,
+            t if (9.0..13.0).contains(&t) => 0.1,
+            _ => 0.0,
+        };
+        let delta = c0.delta + fin;
+        truth.push((s, delta));
+        let inputs = Inputs {
+            f_p: c0.f_p,
+            delta,
+            ..Inputs::default()
+        };
+        s = integ.step(&v, &s, &inputs, h).expect("plant");
+    }
+    let noise = |k: usize, a: f64| 0.01 * ((k as f64 * 1.7 + a).sin() + (k as f64 * 0.31).cos());
+    let quantise = |v: f64, r: f64| (v / r).round() * r;
+    let mut e = estimator_at_trim(p, 0.0, 10.0);
+    let mut r = ReferenceFilter::new(p, fine, 10.0, 2.0);
+    let mut worst = [0.0f64; 5];
+    let mut worst_std = 0.0f64;
+    for k in 0..truth.len() {
+        let t = k as f64 * h;
+        let delta = truth[k].1;
+        let zs = truth[k.saturating_sub(5)].0.z + noise(k, 0.0);
+        let us = truth[k.saturating_sub(10)].0.u + 0.5 * noise(k, 1.0);
+        let y = [
+            Some(quantise(zs, 0.01)),
+            Some(quantise(us, 0.001)),
+            None,
+            None,
+        ];
+        e.update(&m, t, y);
+        r.update(&m, t, y);
+        if t >= 1.0 {
+            let pe = e.covariance(&m);
+            for (i, w) in worst.iter_mut().enumerate() {
+                let std = r.cov[(i, i)].sqrt();
+                *w = w.max((e.state()[i] - r.x[i]).abs() / std);
+                worst_std = worst_std.max((pe[(i, i)].sqrt() / std - 1.0).abs());
+            }
+        }
+        let c = Commands { delta, f_p: c0.f_p };
+        e.propagate(&m, c, h);
+        r.propagate(&m, c, h);
+    }
+    (worst, worst_std)
+}
+
+/// The estimator against the filter it replaces (the Jacobian and the
+/// covariance at every step) and against the near-continuous one (every
+/// millisecond): its estimates within 2 % of a standard deviation, its
+/// standard deviations within 2 %, throughout.
+#[test]
+fn the_filter_matches_a_per_step_reference_filter() {
+    for fine in [1, 10] {
+        let (worst, worst_std) = against_reference(fine);
+        println!(
+            "reference with the Jacobian {fine}x per step: states (u, w, q, theta, z) \
+             {worst:.4?} sigma, standard deviations {worst_std:.2e}"
+        );
+        assert!(worst.iter().all(|w| *w < 0.02), "{worst:?}");
+        assert!(worst_std < 0.02, "{worst_std:e}");
+    }
+}
+
+/// Heun's method at the 10 ms step (the state prediction, two evaluations
+/// of the rates) against RK4 at 0.1 ms, one step at a time along a 20 s
+/// manoeuvre and free-running over it: more accurate than the explicit
+/// Euler with 1 ms substeps it replaced (ten evaluations).
+#[test]
+fn the_state_prediction_is_more_accurate_than_euler_at_1_ms() {
+    let m = model();
+    let (op, c0) = trim();
+    let mut x0 = op;
+    x0[Ix::Ow1 as usize] = 0.02;
+    x0[Ix::Oq1 as usize] = 0.03;
+    x0[Ix::Zuw as usize] = 0.1;
+    let h = 0.01;
+    let rk4 = |x: &Vector, c: Commands, h: f64| {
+        let k1 = rates(&m, &DM, x, c);
+        let k2 = rates(&m, &DM, &(x + k1 * (h / 2.0)), c);
+        let k3 = rates(&m, &DM, &(x + k2 * (h / 2.0)), c);
+        let k4 = rates(&m, &DM, &(x + k3 * h), c);
+        x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    };
+    let euler = |x: &Vector, c: Commands| {
+        let mut x = *x;
+        for _ in 0..10 {
+            x += rates(&m, &DM, &x, c) * (h / 10.0);
+        }
+        x
+    };
+    let command = |k: usize| Commands {
+        delta: c0.delta
+            + if (k / 300).is_multiple_of(2) {
+                -0.15 * (k as f64 * 0.013).sin()
+            } else {
+                0.2
+            },
+        f_p: c0.f_p + 5.0 * (k as f64 * 0.007).cos(),
+    };
+    let (mut truth, mut heun, mut eul) = (x0, x0, x0);
+    let (mut step_heun, mut step_euler) = (0.0f64, 0.0f64);
+    for k in 0..2000 {
+        let c = command(k);
+        let mut next = truth;
+        for _ in 0..100 {
+            next = rk4(&next, c, h / 100.0);
+        }
+        step_heun = step_heun.max((predict_state(&m, &DM, &truth, c, h, h) - next).abs().max());
+        step_euler = step_euler.max((euler(&truth, c) - next).abs().max());
+        heun = predict_state(&m, &DM, &heun, c, h, h);
+        eul = euler(&eul, c);
+        truth = next;
+    }
+    let (free_heun, free_euler) = ((heun - truth).abs().max(), (eul - truth).abs().max());
+    println!(
+        "one step: Heun {step_heun:.2e}, Euler 1 ms {step_euler:.2e}; 20 s: {free_heun:.2e}, {free_euler:.2e}"
+    );
+    assert!(step_heun < step_euler && free_heun < 0.1 * free_euler);
+    assert!(step_heun < 2e-5 && free_heun < 2e-5);
 }

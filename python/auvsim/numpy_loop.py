@@ -310,14 +310,15 @@ def lift_error_acceleration(model, u, w, e):
 def rates(model, dm, x, delta, f_p):
     """The states' rates with the commands held (estimator::rates)."""
     u, w, q, theta = x[U], x[W], x[Q], x[THETA]
-    hp = model.heave_pitch(u, w, q, theta)
+    f = model.forces(u, w, q, theta, delta)
+    a = model._mul_inv(f)
     d_w = x[BW] + dm.on[0] * x[OW1]
     d_q = x[BQ] + dm.on[1] * x[OQ1]
     e_w, e_q = lift_error_acceleration(model, u, w, x[ZUW])
     r = np.zeros(N_STATES)
-    r[U] = model.f_u(u, w, q, theta, delta) + model.g_u * f_p + x[DU]
-    r[W] = hp.f_w + hp.g_w * delta + d_w + e_w
-    r[Q] = hp.f_q + hp.g_q * delta + d_q + e_q
+    r[U] = model.g_u * f[0] + model.g_u * f_p + x[DU]
+    r[W] = a[1] + d_w + e_w
+    r[Q] = a[2] + d_q + e_q
     r[THETA] = q
     r[Z] = -u * math.sin(theta) + w * math.cos(theta)
     for k, (o1, o2) in enumerate(((OW1, OW2), (OQ1, OQ2))):

@@ -258,16 +258,15 @@ pub struct Commands {
 pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Vector {
     let (u, w, q, theta) = (x[0], x[1], x[2], x[3]);
     let trig = theta.sin_cos();
-    let hp = model.heave_pitch_at(u, w, q, theta, trig);
+    let (f_u, w_dot, q_dot) = model.accelerations_at(u, w, q, theta, c.delta, trig);
     let [on_w, on_q] = dm.omega.map(|o| if o > 0.0 { 1.0 } else { 0.0 });
     let d_w = x[Ix::Bw as usize] + on_w * x[Ix::Ow1 as usize];
     let d_q = x[Ix::Bq as usize] + on_q * x[Ix::Oq1 as usize];
-    let u_dot = model.f_u_at(u, w, q, theta, c.delta, trig) + model.g_u() * c.f_p + x[5];
     let (e_w, e_q) = lift_error_acceleration(model, u, w, x[Ix::Zuw as usize]);
     let mut r = Vector::zeros();
-    r[0] = u_dot;
-    r[1] = hp.f_w + hp.g_w * c.delta + d_w + e_w;
-    r[2] = hp.f_q + hp.g_q * c.delta + d_q + e_q;
+    r[0] = f_u + model.g_u() * c.f_p + x[5];
+    r[1] = w_dot + d_w + e_w;
+    r[2] = q_dot + d_q + e_q;
     r[3] = q;
     r[4] = -u * trig.0 + w * trig.1;
     for (k, (o1, o2)) in [(Ix::Ow1, Ix::Ow2), (Ix::Oq1, Ix::Oq2)]

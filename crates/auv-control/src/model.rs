@@ -79,14 +79,38 @@ impl InternalModel {
                 .forces_at(&state(u, w, q, theta), &fin(delta), trig)[0]
     }
 
+    /// `(f_u, w', q')` at the fin angle `delta`, `trig = (sin theta, cos
+    /// theta)` given, from one evaluation of the forces: the surge
+    /// acceleration without thrust of eq. (26) and the heave and pitch rows
+    /// of `M^-1 (f_x + g_x)` (eq. 6; the same as `f_w + g_w delta`, `f_q +
+    /// g_q delta` of [`InternalModel::heave_pitch`], as heave and pitch
+    /// forces are affine in `delta`). What the estimator's prediction
+    /// evaluates.
+    #[inline]
+    pub fn accelerations_at(
+        &self,
+        u: f64,
+        w: f64,
+        q: f64,
+        theta: f64,
+        delta: f64,
+        trig: (f64, f64),
+    ) -> (f64, f64, f64) {
+        let f = self
+            .vehicle
+            .forces_at(&state(u, w, q, theta), &fin(delta), trig);
+        let a = self.vehicle.inertia_inv() * f;
+        (self.g_u() * f[0], a[1], a[2])
+    }
+
     /// `(f_w, f_q, g_w, g_q)`: the heave/pitch rows of `M^-1 (f_x + g_x)`.
     pub fn heave_pitch(&self, u: f64, w: f64, q: f64, theta: f64) -> HeavePitch {
         self.heave_pitch_at(u, w, q, theta, theta.sin_cos())
     }
 
     /// [`InternalModel::heave_pitch`] with `trig = (sin theta, cos theta)`
-    /// given (the observer evaluates it, `f_u` and `z''` at one attitude ten
-    /// times per step: one `sin_cos` instead of four).
+    /// given (the laws evaluate it, `f_u` and `z''` at one attitude: one
+    /// `sin_cos` instead of four).
     #[inline]
     pub fn heave_pitch_at(
         &self,

@@ -248,16 +248,10 @@ fn estimator_at_trim(p: EstimatorParams, t0: f64, z: f64) -> Estimator {
     .expect("estimator")
 }
 
-/// A delayed sample applied at the step it belongs to and re-predicted
-/// gives the estimate of a filter that had the same sample on time, once
-/// both have seen it (the re-filtering repeats the same operations).
-#[test]
-fn latency_compensation_equals_the_filter_that_got_the_sample_on_time() {
-    let m = model();
+/// The plant's states and fin angles over `steps` 10 ms steps from the
+/// level trim at 2 m/s and 10 m depth, the fin `fin(t)`, the trim thrust.
+fn plant_run(steps: usize, fin: impl Fn(f64) -> f64) -> Vec<(State, f64)> {
     let (op, c0) = trim();
-    let h = 0.01;
-    let latency = 0.05;
-    // A vehicle near trim, diving slowly: a reference trajectory.
     let v = Vehicle::new(VehicleParams::REMUS).expect("vehicle");
     let integ = Integrator::default();
     let mut s = State {
@@ -267,24 +261,31 @@ fn latency_compensation_equals_the_filter_that_got_the_sample_on_time() {
         z: 10.0,
         ..State::default()
     };
-    let mut truth = Vec::new();
-    for k in 0..600 {
-        let t = k as f64 * h;
-        let delta = c0.delta + 0.02 * (0.7 * t).sin();
+    let mut truth = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let delta = fin(k as f64 * 0.01);
         truth.push((s, delta));
-        s = integ
-            .step(
-                &v,
-                &s,
-                &Inputs {
-                    f_p: c0.f_p,
-                    delta,
-                    ..Inputs::default()
-                },
-                h,
-            )
-            .expect("plant");
+        let inputs = Inputs {
+            f_p: c0.f_p,
+            delta,
+            ..Inputs::default()
+        };
+        s = integ.step(&v, &s, &inputs, 0.01).expect("plant");
     }
+    truth
+}
+
+/// A delayed sample applied at the step it belongs to and re-predicted
+/// gives the estimate of a filter that had the same sample on time, once
+/// both have seen it (the re-filtering repeats the same operations).
+#[test]
+fn latency_compensation_equals_the_filter_that_got_the_sample_on_time() {
+    let m = model();
+    let (_, c0) = trim();
+    let h = 0.01;
+    let latency = 0.05;
+    // A vehicle near trim, diving slowly: a reference trajectory.
+    let truth = plant_run(600, |t| c0.delta + 0.02 * (0.7 * t).sin());
     let noise = |k: usize| 0.004 * ((k as f64 * 1.7).sin() + (k as f64 * 0.31).cos());
     // Delayed: samples at t_k = 0.1 k carry the depth at t_k - 0.05.
     let mut late = estimator_at_trim(params(latency), 0.0, 10.0);
@@ -524,35 +525,18 @@ impl ReferenceFilter {
 /// relative.
 fn against_reference(fine: usize) -> ([f64; 5], f64) {
     let m = model();
-    let (op, c0) = trim();
+    let (_, c0) = trim();
     let h = 0.01;
     let p = ControllerParams::DEFAULT.estimator;
-    let v = Vehicle::new(VehicleParams::REMUS).expect("vehicle");
-    let integ = Integrator::default();
-    let mut s = State {
-        u: 2.0,
-        w: op[1],
-        theta: op[3],
-        z: 10.0,
-        ..State::default()
-    };
-    let mut truth = Vec::new();
-    for k in 0..2000 {
-        let t = k as f64 * h;
-        let fin = match t {
-            t if (4.0..9.0).contains(&t) => -0.12,
-            t if (9.0..13.0).contains(&t) => 0.1,
-            _ => 0.0,
-        };
-        let delta = c0.delta + fin;
-        truth.push((s, delta));
-        let inputs = Inputs {
-            f_p: c0.f_p,
-            delta,
-            ..Inputs::default()
-        };
-        s = integ.step(&v, &s, &inputs, h).expect("plant");
-    }
+    // A dive and a pull-up.
+    let truth = plant_run(2000, |t| {
+        c0.delta
+            + match t {
+                t if (4.0..9.0).contains(&t) => -0.12,
+                t if (9.0..13.0).contains(&t) => 0.1,
+                _ => 0.0,
+            }
+    });
     let noise = |k: usize, a: f64| 0.01 * ((k as f64 * 1.7 + a).sin() + (k as f64 * 0.31).cos());
     let quantise = |v: f64, r: f64| (v / r).round() * r;
     let mut e = estimator_at_trim(p, 0.0, 10.0);

@@ -23,8 +23,8 @@ use crate::estimator::{Matrix, N, Vector};
 /// `|A|_inf h <= 1` per piece, [`substeps`]).
 pub const SERIES_SUBSTEP: f64 = 0.05;
 
-/// The series stops at the first term below this fraction of the sum (in
-/// the largest entry).
+/// The series stops at the first term whose largest entry is below this
+/// fraction of the sum's largest variance ([`series`]).
 pub const SERIES_TOLERANCE: f64 = 1e-9;
 
 /// Largest number of terms summed (reached only for `|A| h` far beyond the
@@ -84,14 +84,6 @@ impl Sparse {
             }
         }
         Matrix::from_data(nalgebra::ArrayStorage(out))
-    }
-
-    /// The Lyapunov operator `L(X) = S X + X S'` of a symmetric `X`
-    /// (`S X = (X S')'` for symmetric `X`: one sparse product and its
-    /// transpose).
-    pub fn lyapunov(&self, x: &Matrix) -> Matrix {
-        let t = self.mul_transposed_right(x);
-        t + t.transpose()
     }
 }
 

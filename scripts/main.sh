@@ -8,7 +8,7 @@
 # exact measurements (out/campaign/), with the realistic devices
 # (out/campaign-realistic/) and with the AHRS too (out/campaign-ahrs/), and
 # the six-FMU bottom follower over 200 random seabeds with two beams and
-# with one (out/seabed-campaign/), the ideal follower's limits over the
+# with one in the native master (out/seabed-campaign/), the ideal follower's limits over the
 # bottom scenarios (out/follower-limits.md) and the depth reference the
 # vehicle can fly (out/flyable/).
 # Extra arguments are passed to `python -m auvsim run` (e.g. scenario names).
@@ -16,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 cargo xtask package
-cargo build --release --quiet -p auv-bench --bin auv-campaign
+cargo build --release --quiet -p auv-bench --bin auv-campaign --bin auv-master
 PYTHONPATH=python .venv/bin/python -m auvsim export
 PYTHONPATH=python .venv/bin/python -m auvsim run "$@"
 PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-progress

@@ -38,13 +38,33 @@ if [ -z "$bin" ]; then
     cargo build --release --quiet -p auv-bench --example profile
     bin=target/release/examples/profile
 fi
+if printf '%s\n' "${rows[@]}" | grep -q '^abi-vehicle$'; then
+    cargo build --release --quiet -p auv-bench --bin auv-master
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
+# The six-FMU workload runs the bottom-flat scenario (python -m auvsim
+# describe: the scenario's own system, recording plant.z only) in the native
+# master, target/release/auv-master, which makes the fmpy master's calls.
+command_for() {
+    local w=$1 n=$2
+    if [ "$w" = abi-vehicle ]; then
+        [ -x .venv/bin/python ] || { echo "abi-vehicle needs .venv (scripts/setup.sh)" >&2; return 1; }
+        PYTHONPATH=python .venv/bin/python -m auvsim describe bottom-flat --stop $((n / 100)) \
+            --record plant.z --dist "${AUV_DIST:-dist}" >"$work/vehicle.$n.json"
+        echo target/release/auv-master "$work/vehicle.$n.json" "$work/vehicle.$n.npy"
+    else
+        echo "$bin" "$w" "$n"
+    fi
+}
+
 per_step() {
-    local w=$1 n ir=()
+    local w=$1 n ir=() cmd
     for n in 1000 3000; do
-        valgrind --tool=callgrind --callgrind-out-file="$work/$w.$n" "$bin" "$w" "$n" \
+        cmd=$(command_for "$w" "$n") || return 1
+        # shellcheck disable=SC2086 # the command's words (no spaces in them)
+        valgrind --tool=callgrind --callgrind-out-file="$work/$w.$n" $cmd \
             >"$work/$w.$n.out" 2>"$work/$w.$n.err" || { cat "$work/$w.$n.err" >&2; return 1; }
         ir+=("$(grep -o 'Collected : [0-9]*' "$work/$w.$n.err" | grep -o '[0-9]*$')")
     done
@@ -67,7 +87,8 @@ for w in "${rows[@]}"; do
 done
 echo
 echo "The difference of 1000 and 3000 steps over 2000 (callgrind, 10 ms steps; budgets:"
-echo "$budgets, 5 % allowed). native: the Rust model; abi: the packaged FMU through fmi2DoStep."
+echo "$budgets, 5 % allowed). native: the Rust model; abi: the packaged FMU through fmi2DoStep;"
+echo "abi-vehicle: the six FMUs of bottom-flat in the native master (auv-master)."
 if [ ${#over[@]} -gt 0 ]; then
     echo
     for o in "${over[@]}"; do echo "OVER BUDGET: $o"; done

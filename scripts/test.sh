@@ -11,7 +11,7 @@ echo "== cargo fmt --check"; cargo fmt --all -- --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets --quiet -- -D warnings
 # Package first: some Rust tests (auv-bench) load the packaged FMUs.
 echo "== cargo xtask package"; cargo xtask package
-echo "== cargo build auv-campaign"; cargo build --release --quiet -p auv-bench --bin auv-campaign
+echo "== cargo build auv-campaign auv-master"; cargo build --release --quiet -p auv-bench --bin auv-campaign --bin auv-master
 echo "== cargo test"; cargo test --workspace --quiet
 echo "== instruction budgets (callgrind, crates/auv-bench/budgets.csv)"; scripts/profile.sh --check
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"

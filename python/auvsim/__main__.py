@@ -127,6 +127,15 @@ def main(argv=None):
                         "osp-vehicle/, AuvBottomFollower.ssp, osp-bottom/, "
                         "AuvEchoSounderFollower.ssp, thirdparty/RemusVehicle.fmu and "
                         "thirdparty/EchoSounder.fmu are written")
+    d = sub.add_parser("describe", help="print a scenario as the JSON system description "
+                                        "the native master reads "
+                                        "(target/release/auv-master SYSTEM.json OUT.npy)")
+    d.add_argument("scenario", help="scenario name")
+    d.add_argument("--stop", type=float, help="stop time [s] (default: the scenario's)")
+    d.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    d.add_argument("--record", help="comma-separated fmu.variable to record instead of the "
+                                    "scenario's columns")
+    d.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     r = sub.add_parser("run", help="run scenarios, write CSV and PNG plots")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all)")
     r.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
@@ -182,6 +191,9 @@ def main(argv=None):
                                         "must see --out, where the seabed files are written)")
     sb.add_argument("--workers", type=int, help="local workers (default: one per core)")
     sb.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sb.add_argument("--master", choices=("native", "fmpy"), default="native",
+                    help="the master that runs the FMUs: native (target/release/auv-master, "
+                         "default) or the fmpy one (the same results, several times slower)")
     sb.add_argument("--dist", type=Path, default=ROOT / "dist",
                     help="folder with the .fmu files")
     sb.add_argument("--out", type=Path, default=ROOT / "out" / "seabed-campaign",
@@ -191,7 +203,8 @@ def main(argv=None):
         from . import seabed_campaign as sc
         runs, results, wall = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
                                               args.workers, args.scheduler,
-                                              progress=not args.no_progress)
+                                              progress=not args.no_progress,
+                                              master=args.master)
         s = sc.write_report(runs, results, args.out, wall,
                             args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())
@@ -224,6 +237,20 @@ def main(argv=None):
     if args.cmd == "export":
         for path in export(args.dist, args.out):
             print(path)
+        return 0
+    if args.cmd == "describe":
+        from . import native
+        if args.scenario not in SCENARIOS:
+            ap.error(f"unknown scenario {args.scenario}; see `python -m auvsim list`")
+        scenario = SCENARIOS[args.scenario]
+        system = scenario.build(args.dist)
+        if args.record:
+            system.record = {}
+            for item in args.record.split(","):
+                fmu, var = item.strip().split(".", 1)
+                system.record.setdefault(fmu, []).append(var)
+        stop = scenario.stop_time if args.stop is None else args.stop
+        print(json.dumps(native.describe(system, stop, scenario.step, args.coupling), indent=1))
         return 0
     if args.cmd == "list":
         for s in SCENARIOS.values():

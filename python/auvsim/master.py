@@ -159,6 +159,49 @@ class Connection:
 Signal = Callable[[float], float]
 
 
+@dataclass(frozen=True)
+class Constant:
+    """A constant input signal (a :data:`Signal` the native master of
+    ``auvsim.native`` can run too, as any of the classes below)."""
+    value: float
+
+    def __call__(self, t: float) -> float:
+        return self.value
+
+    def spec(self) -> dict:
+        return {"kind": "constant", "value": self.value}
+
+
+@dataclass(frozen=True)
+class Sine:
+    """``amplitude * sin(omega * t + phase)``."""
+    amplitude: float
+    omega: float = 1.0
+    phase: float = 0.0
+
+    def __call__(self, t: float) -> float:
+        return self.amplitude * math.sin(self.omega * t + self.phase)
+
+    def spec(self) -> dict:
+        return {"kind": "sine", "amplitude": self.amplitude, "omega": self.omega,
+                "phase": self.phase}
+
+
+@dataclass(frozen=True)
+class Cosine:
+    """``amplitude * cos(omega * t + phase)``."""
+    amplitude: float
+    omega: float = 1.0
+    phase: float = 0.0
+
+    def __call__(self, t: float) -> float:
+        return self.amplitude * math.cos(self.omega * t + self.phase)
+
+    def spec(self) -> dict:
+        return {"kind": "cosine", "amplitude": self.amplitude, "omega": self.omega,
+                "phase": self.phase}
+
+
 class CoSimulation:
     """Fixed-step master. ``order`` lists FMU names in stepping order."""
 

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import reference as ref
-from .master import CoSimulation, Fmu, Signal
+from .master import Constant, CoSimulation, Cosine, Fmu, Signal, Sine
 
 PLANT_STATES = ["u", "w", "q", "theta", "z", "x"]
 CONTROLLER_OUTPUTS = ["F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat", "z_d", "e_u",
@@ -113,8 +113,17 @@ class System:
     signals: dict[str, dict[str, Signal]]
     record: dict[str, list[str]]
 
-    def run(self, stop_time: float, step: float, coupling: str = "gauss-seidel"):
-        """Run with the project's fmpy master; returns the recorded array."""
+    def run(self, stop_time: float, step: float, coupling: str = "gauss-seidel",
+            master: str = "fmpy"):
+        """Run with the project's fmpy master (``master="fmpy"``) or its
+        native twin (``"native"``, ``auvsim.native``: the same FMI calls, the
+        same recording, without Python in the loop); returns the recorded
+        array."""
+        if master == "native":
+            from . import native
+            return native.run(self, stop_time, step, coupling)
+        if master != "fmpy":
+            raise ValueError(f"unknown master '{master}' (fmpy or native)")
         sim = CoSimulation({n: Fmu(p, n) for n, p in self.fmus.items()}, self.connections,
                            order=self.order, coupling=coupling)
         try:
@@ -156,7 +165,7 @@ class Scenario:
 
 
 def paper_disturbances():
-    return {"Z_H": lambda t: 0.3 * math.sin(t), "M_P": lambda t: 0.2 * math.cos(1.5 * t)}
+    return {"Z_H": Sine(0.3), "M_P": Cosine(0.2, 1.5)}
 
 
 def scaled_plant(factor: float, which: str) -> dict:
@@ -184,7 +193,7 @@ def profile(t):
 def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth_profile=False):
     def build(dist: Path) -> System:
         fmus = {"controller": dist / "AuvController.fmu", "plant": dist / "AuvPlant.fmu"}
-        signals = {"controller": {"u_ref": lambda t: 2.0}}
+        signals = {"controller": {"u_ref": Constant(2.0)}}
         if depth_profile:
             signals["controller"].update({
                 "z_ref": lambda t: profile(t)[0],
@@ -192,7 +201,7 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
                 "z_ref_ddot": lambda t: profile(t)[2],
             })
         else:
-            signals["controller"]["z_ref"] = lambda t: 20.0
+            signals["controller"]["z_ref"] = Constant(20.0)
         if disturbed:
             signals["plant"] = paper_disturbances()
         start = {"plant": dict(plant_start or {}),
@@ -213,7 +222,7 @@ def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=T
     def build(dist: Path) -> System:
         fmus = {"controller": dist / controller, "thruster": dist / "AuvThruster.fmu",
                 "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
-        signals = {"controller": {"u_ref": lambda t: 2.0, "z_ref": lambda t: 20.0}}
+        signals = {"controller": {"u_ref": Constant(2.0), "z_ref": Constant(20.0)}}
         if disturbed:
             signals["plant"] = paper_disturbances()
         start = {"controller": dict(controller_start or {}), "plant": dict(plant_start or {}),
@@ -266,7 +275,7 @@ def _bottom(sonar=None, guidance=None, controller=None, flags=True):
         fmus = {"sonar": dist / "AuvSonar.fmu", "guidance": dist / "AuvGuidance.fmu",
                 "controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
                 "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
-        signals = {"controller": {"u_ref": lambda t: 2.0}, "plant": paper_disturbances()}
+        signals = {"controller": {"u_ref": Constant(2.0)}, "plant": paper_disturbances()}
         start = {"sonar": dict(sonar or {}), "guidance": dict(guidance or {}),
                  "controller": {"shape_reference": False, **(controller or {})},
                  "thruster": {}, "plant": {}, "sensor": {}}
@@ -334,7 +343,7 @@ def _plant_open_loop(fin: Callable[[float], float] | None = None, disturbed: boo
     def build(dist: Path) -> System:
         trim = _trim_2ms()
         delta = fin or (lambda t: trim["delta"])
-        signals = {"plant": {"F_P": lambda t: trim["F_P"], "delta": delta}}
+        signals = {"plant": {"F_P": Constant(trim["F_P"]), "delta": delta}}
         if disturbed:
             signals["plant"].update(paper_disturbances())
         start = {"plant": {"u0": 2.0, "w0": trim["w"], "theta0": trim["theta"], "z0": 20.0}}
@@ -387,7 +396,7 @@ def third_party_system(controller: Path, vehicle: Path) -> System:
     return System({"controller": controller, "vehicle": vehicle},
                   THIRD_PARTY_CONNECTIONS, ["controller", "vehicle"],
                   {"controller": controller_start, "vehicle": {}},
-                  {"controller": {"u_ref": lambda t: 2.0, "z_ref": lambda t: 20.0}}, record)
+                  {"controller": {"u_ref": Constant(2.0), "z_ref": Constant(20.0)}}, record)
 
 
 def _third_party(dist: Path) -> System:

@@ -12,8 +12,9 @@
   (where the vehicle dives from the surface), as a CSV file of points every
   0.5 m that AuvSonar reads (``seabed_profile = 5``); the sonar's seed is
   ``i + 1``.
-* Runs: each draw is one Dask task running the six FMUs through the
-  project's fmpy master (``scenarios._bottom``, 10 ms, 120 s) twice, once
+* Runs: each draw is one Dask task running the six FMUs (``scenarios._bottom``,
+  10 ms, 120 s) through the native master (``auvsim.native``, the fmpy
+  master's twin: the same recording, ``--master fmpy`` runs that one) twice, once
   per altimeter configuration of ``ALTIMETERS``: AuvSonar's two beams, and
   its downward beam alone (``use_forward = false``: a single-beam
   altimeter), columns ``sb_*``.
@@ -39,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .campaign import draw, map_on_dask, write_histograms
+from .master import Cosine, Sine
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
 #: values): AuvSonar's two beams, and its downward beam alone (a
@@ -121,9 +123,10 @@ def run_metrics(d, after: float = 45.0) -> dict:
             "mode_max": int(d["guidance.mode"][t >= 1.0].max())}
 
 
-def run_one(run: dict, dist: str, seabeds: str) -> dict:
-    """One draw through the six FMUs (a Dask task), once with each
-    altimeter configuration, and the two limits of its seabed along its
+def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
+    """One draw through the six FMUs (a Dask task) in ``master`` (the native
+    master of ``auvsim.native`` by default, or the fmpy one: the same
+    recording), once with each altimeter configuration, and the two limits of its seabed along its
     two-beam run's path (``auvsim.follower_limits``) at ``LIMIT_BOUNDS``."""
     from .follower_limits import causal_limit, full_preview_limit, track_from_run
     from .scenarios import _bottom
@@ -135,10 +138,10 @@ def run_one(run: dict, dist: str, seabeds: str) -> dict:
                          guidance=guidance, controller=None)(Path(dist))
         system.start_values["plant"].update(run["plant"])
         system.start_values["sensor"]["seed"] = run["sensor_seed"]
-        system.signals["plant"] = {"Z_H": lambda t: z_h[0] * math.sin(t + z_h[1]),
-                                   "M_P": lambda t: m_p[0] * math.cos(1.5 * t + m_p[1])}
+        system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
+                                   "M_P": Cosine(m_p[0], 1.5, m_p[1])}
         try:
-            d = system.run(run["duration"], 0.01)
+            d = system.run(run["duration"], 0.01, master=master)
         except Exception as e:  # a failed run is a result: reported, not hidden
             return {"index": run["index"], "failed": f"{name}: " + " | ".join(str(e).split("\n"))}
         out.update({prefix + k: v for k, v in run_metrics(d).items()})
@@ -154,7 +157,7 @@ def run_one(run: dict, dist: str, seabeds: str) -> dict:
 
 
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
-                 scheduler: str | None = None, progress: bool = True):
+                 scheduler: str | None = None, progress: bool = True, master: str = "native"):
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given: the seabed files are written to ``out``,
     which the workers must see)."""
@@ -162,7 +165,8 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
     results, timing = map_on_dask(run_one, runs, scheduler, workers, progress,
-                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()))
+                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
+                                  master=master)
     results.sort(key=lambda r: r["index"])
     return runs, results, timing["wall_s"]
 

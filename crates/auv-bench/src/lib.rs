@@ -3,6 +3,7 @@
 //! the closed loop of the paper (u_d = 2 m/s, z_d = 20 m, 10 ms) natively on
 //! the libraries, and through the C ABI of the packaged FMUs.
 
+pub mod cosim;
 pub mod vehicle;
 
 use std::path::{Path, PathBuf};

@@ -247,6 +247,27 @@ impl<'a> Instance<'a> {
         (s, out)
     }
 
+    /// `fmi2GetReal` into `out` (as long as `vrs`), without allocating.
+    pub fn get_real_into(&self, vrs: &[u32], out: &mut [f64]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    /// `fmi2GetInteger` into `out` (as long as `vrs`).
+    pub fn get_integer_into(&self, vrs: &[u32], out: &mut [i32]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    /// `fmi2GetBoolean` into `out` (as long as `vrs`).
+    pub fn get_boolean_into(&self, vrs: &[u32], out: &mut [i32]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: arrays of equal length.
+        unsafe { f(self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
     /// `fmi2SetInteger`.
     pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> u32 {
         // SAFETY: arrays of equal length.

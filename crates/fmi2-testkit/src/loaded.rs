@@ -109,6 +109,12 @@ impl LoadedFmu {
         })
     }
 
+    /// The folder the archive was extracted to (its `resources/` is the
+    /// instance's resource location).
+    pub fn directory(&self) -> &Path {
+        &self._dir
+    }
+
     /// Value reference of the variable called `name` (this project's
     /// generated XML writes `name` first in `<ScalarVariable>`).
     pub fn vr(&self, name: &str) -> Option<u32> {

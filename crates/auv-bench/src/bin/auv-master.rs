@@ -1,0 +1,68 @@
+//! Run one co-simulation of packaged FMUs natively (`auv_bench::cosim`, the
+//! twin of the fmpy master `python/auvsim/master.py`) and write its
+//! recording as a NumPy `.npy` file. Driven by `auvsim.native`, which
+//! describes a `scenarios.System` as JSON.
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use auv_bench::cosim::{self, System};
+
+const HELP: &str = "\
+usage: auv-master SYSTEM.json OUT.npy
+
+Runs the co-simulation SYSTEM.json describes (- reads it from stdin) with the
+packaged FMUs it names, the same FMI calls in the same order as the fmpy
+master of python/auvsim/master.py, and writes the recorded variables at every
+communication point to OUT.npy (a structured array: time, fmu.variable ...).
+
+SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\", ...],
+  \"order\": [name, ...], \"coupling\": \"gauss-seidel\" | \"jacobi\",
+  \"start_values\": [[name, [[variable, value], ...]], ...],
+  \"signals\": [[name, [[variable, {\"kind\": \"constant\", \"value\": v} |
+      {\"kind\": \"sine\" | \"cosine\", \"amplitude\": a, \"omega\": w, \"phase\": p}], ...]], ...],
+  \"record\": [[name, [variable, ...]], ...], \"start_time\": 0, \"stop_time\": T, \"step\": h}
+
+Exit status 0 on success; 1 with the failing FMU, call, time and its last
+log messages on stderr; 2 on a usage error.";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{HELP}");
+        return ExitCode::SUCCESS;
+    }
+    let [system, out] = args.as_slice() else {
+        eprintln!("{HELP}");
+        return ExitCode::from(2);
+    };
+    let work = std::env::temp_dir().join(format!("auv-master-{}", std::process::id()));
+    let result = run(system, &PathBuf::from(out), &work);
+    let _ = std::fs::remove_dir_all(&work);
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("auv-master: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(system: &str, out: &std::path::Path, work: &std::path::Path) -> Result<(), String> {
+    let text = if system == "-" {
+        let mut s = String::new();
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("stdin: {e}"))?;
+        s
+    } else {
+        std::fs::read_to_string(system).map_err(|e| format!("{system}: {e}"))?
+    };
+    let system: System =
+        serde_json::from_str(&text).map_err(|e| format!("system description: {e}"))?;
+    let models = cosim::load(&system, work).map_err(|e| e.to_string())?;
+    let recording = cosim::simulate(&system, &models).map_err(|e| e.to_string())?;
+    let bytes = recording.to_npy().map_err(|e| e.to_string())?;
+    std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))
+}

@@ -1,0 +1,1099 @@
+//! A fixed-step FMI 2.0 Co-Simulation master over packaged FMUs loaded with
+//! `dlopen`: the native twin of `python/auvsim/master.py`'s `CoSimulation`.
+//!
+//! It makes the same FMI calls as the fmpy master, in the same order and
+//! with the same values: start values set per FMU as Reals, then Integers,
+//! Booleans and Strings; `fmi2SetupExperiment` with the stop time; one
+//! initialisation pass per FMU in which each FMU gets the connected values
+//! seen so far and its signals at the start time; then Gauss-Seidel (each
+//! FMU in `order` gets its inputs from the latest outputs and steps) or
+//! Jacobi (all inputs from the outputs at the start of the step, then all
+//! step). A system it runs therefore records what the fmpy master records,
+//! bit for bit (`tests/test_native_master.py`), at the cost of the FMUs
+//! alone: `python -m auvsim seabed-campaign` runs its six-FMU draws here.
+//!
+//! The system comes as JSON ([`System`]); the recording is a NumPy `.npy`
+//! file of one structured row per communication point (`time` and
+//! `fmu.variable` columns), as `CoSimulation.run` returns it.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use fmi2_testkit::{Host, Instance, LoadedFmu, sys};
+use serde::Deserialize;
+use serde_json::Value;
+
+/// The base type of a variable (an Enumeration is set and read as an
+/// Integer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `fmi2Real`.
+    Real,
+    /// `fmi2Integer` (and Enumeration).
+    Integer,
+    /// `fmi2Boolean`.
+    Boolean,
+    /// `fmi2String`.
+    String,
+}
+
+/// The kinds in the order the fmpy master sets them.
+const SET_ORDER: [Kind; 4] = [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String];
+
+/// A variable of a model description: its value reference and base type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Variable {
+    /// `valueReference`.
+    pub vr: u32,
+    /// The base type.
+    pub kind: Kind,
+}
+
+/// What can go wrong in a co-simulation; each names the FMU instance and
+/// the variable or call concerned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MasterError {
+    /// An archive could not be extracted or loaded, or its model
+    /// description read.
+    Load {
+        /// The archive.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// An instance, connection, signal or record names something that is
+    /// not there.
+    Unknown {
+        /// What was looked for (`"instance"`, `"variable"`).
+        what: &'static str,
+        /// `fmu.variable` or the instance name.
+        name: String,
+    },
+    /// A value cannot be given to a variable of this type.
+    BadValue {
+        /// `fmu.variable`.
+        name: String,
+        /// The value as given.
+        value: String,
+    },
+    /// The system description itself is inconsistent.
+    Description(String),
+    /// An FMI call returned Discard, Error or Fatal (or `fmi2Instantiate`
+    /// NULL).
+    Call {
+        /// The instance.
+        fmu: String,
+        /// The function.
+        call: &'static str,
+        /// Communication time.
+        time: f64,
+        /// The status returned.
+        status: u32,
+        /// The last messages the instance logged.
+        log: Vec<String>,
+    },
+}
+
+impl fmt::Display for MasterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MasterError::Load { path, reason } => write!(f, "{}: {reason}", path.display()),
+            MasterError::Unknown { what, name } => write!(f, "no {what} '{name}'"),
+            MasterError::BadValue { name, value } => write!(f, "{name}: cannot set {value}"),
+            MasterError::Description(text) => write!(f, "system description: {text}"),
+            MasterError::Call {
+                fmu,
+                call,
+                time,
+                status,
+                log,
+            } => {
+                let status = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+                    .get(*status as usize)
+                    .copied()
+                    .unwrap_or("unknown status");
+                write!(f, "{fmu}: {call} at t = {time} returned {status}")?;
+                for line in log {
+                    write!(f, "\n  {line}")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::error::Error for MasterError {}
+
+/// The variables of a `modelDescription.xml` by name.
+pub fn variables(xml: &str) -> Result<HashMap<String, Variable>, String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut out = HashMap::new();
+    let mut open: Option<(String, u32)> = None;
+    loop {
+        let event = reader.read_event().map_err(|e| e.to_string())?;
+        let element = match &event {
+            Event::Start(e) | Event::Empty(e) => e,
+            Event::Eof => return Ok(out),
+            _ => continue,
+        };
+        let attribute = |key: &str| -> Result<Option<String>, String> {
+            for a in element.attributes() {
+                let a = a.map_err(|e| e.to_string())?;
+                if a.key.0 == key {
+                    let v = a
+                        .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                        .map_err(|e| e.to_string())?;
+                    return Ok(Some(v.into_owned()));
+                }
+            }
+            Ok(None)
+        };
+        match element.name().0 {
+            "ScalarVariable" => {
+                let name = attribute("name")?.ok_or("a ScalarVariable has no name")?;
+                let vr = attribute("valueReference")?
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| format!("{name}: no valueReference"))?;
+                open = Some((name, vr));
+            }
+            tag => {
+                let kind = match tag {
+                    "Real" => Kind::Real,
+                    "Integer" | "Enumeration" => Kind::Integer,
+                    "Boolean" => Kind::Boolean,
+                    "String" => Kind::String,
+                    _ => continue,
+                };
+                if let Some((name, vr)) = open.take() {
+                    out.insert(name, Variable { vr, kind });
+                }
+            }
+        }
+    }
+}
+
+/// An input signal, a function of the communication time `t`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Signal {
+    /// `value`.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// `amplitude * sin(omega * t + phase)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Angular frequency [rad/s].
+        omega: f64,
+        /// Phase [rad].
+        phase: f64,
+    },
+    /// `amplitude * cos(omega * t + phase)`.
+    Cosine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Angular frequency [rad/s].
+        omega: f64,
+        /// Phase [rad].
+        phase: f64,
+    },
+}
+
+impl Signal {
+    /// The value at `t` (the same expression as `auvsim.master`'s signal
+    /// classes, so the same bits).
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            Signal::Constant { value } => value,
+            Signal::Sine {
+                amplitude,
+                omega,
+                phase,
+            } => amplitude * (omega * t + phase).sin(),
+            Signal::Cosine {
+                amplitude,
+                omega,
+                phase,
+            } => amplitude * (omega * t + phase).cos(),
+        }
+    }
+}
+
+/// How the FMUs exchange values within a communication step.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// One after the other in `order`, each from the latest outputs.
+    #[default]
+    GaussSeidel,
+    /// All from the outputs at the start of the step.
+    Jacobi,
+}
+
+/// A co-simulation as `auvsim.scenarios.System` describes it, with the run's
+/// times. Maps are lists of pairs so that their order is the Python dicts'.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    /// Instance name and archive, in the order the FMUs are instantiated.
+    pub fmus: Vec<(String, PathBuf)>,
+    /// `"a.x -> b.y"`: `b.y := a.x` at every communication point.
+    pub connections: Vec<String>,
+    /// Stepping order (instance names).
+    pub order: Vec<String>,
+    /// Gauss-Seidel (default) or Jacobi.
+    #[serde(default)]
+    pub coupling: Coupling,
+    /// Start values per instance (numbers, booleans or strings, converted
+    /// to each variable's type as the fmpy master does).
+    #[serde(default)]
+    pub start_values: Vec<(String, Vec<(String, Value)>)>,
+    /// Input signals per instance.
+    #[serde(default)]
+    pub signals: Vec<(String, Vec<(String, Signal)>)>,
+    /// Recorded variables per instance (the columns after `time`).
+    pub record: Vec<(String, Vec<String>)>,
+    /// Start time [s].
+    #[serde(default)]
+    pub start_time: f64,
+    /// Stop time [s], a whole number of steps after the start.
+    pub stop_time: f64,
+    /// Communication step [s].
+    pub step: f64,
+}
+
+/// The recorded columns: names and one row per communication point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    /// `time`, then `fmu.variable`.
+    pub columns: Vec<String>,
+    /// Row-major, `columns.len()` values per row.
+    pub rows: Vec<f64>,
+}
+
+/// A connection resolved to indices: source slot, destination instance.
+struct Link {
+    source: usize,
+    dst: usize,
+    dst_name: String,
+    dst_var: Variable,
+}
+
+/// Where a stepping input's value comes from.
+#[derive(Clone, Copy)]
+enum Feed {
+    /// A connected output (its slot in the sources table).
+    Output(usize),
+    /// A signal of time.
+    Signal(Signal),
+}
+
+/// Inputs of one type set in one call, in the fmpy master's order.
+struct Batch {
+    kind: Kind,
+    vrs: Vec<u32>,
+    feeds: Vec<Feed>,
+}
+
+/// Variables of one type read in one call, and the slots they fill.
+struct Gather {
+    kind: Kind,
+    vrs: Vec<u32>,
+    slots: Vec<usize>,
+}
+
+/// The reads of `vars` (filling `slots`), grouped by type in the order the
+/// types first appear (the fmpy master's reader).
+fn gathers(fmu: &str, vars: &[Variable], slots: &[usize]) -> Result<Vec<Gather>, MasterError> {
+    let mut out: Vec<Gather> = Vec::new();
+    for (v, &slot) in vars.iter().zip(slots) {
+        if v.kind == Kind::String {
+            return Err(MasterError::Description(format!(
+                "{fmu}: a String variable cannot be connected or recorded"
+            )));
+        }
+        match out.iter_mut().find(|g| g.kind == v.kind) {
+            Some(g) => {
+                g.vrs.push(v.vr);
+                g.slots.push(slot);
+            }
+            None => out.push(Gather {
+                kind: v.kind,
+                vrs: vec![v.vr],
+                slots: vec![slot],
+            }),
+        }
+    }
+    Ok(out)
+}
+
+/// Scratch buffers of the value exchange (no allocation per step).
+#[derive(Default)]
+struct Scratch {
+    reals: Vec<f64>,
+    ints: Vec<i32>,
+}
+
+/// One instance in the run.
+struct Unit<'a> {
+    name: String,
+    model: &'a Model,
+    instance: Instance<'a>,
+    /// Signals by variable.
+    signals: Vec<(String, Variable, Signal)>,
+    /// Indices into the sources table of this instance's connected outputs.
+    sources: Vec<usize>,
+    /// The reads of those outputs.
+    outputs: Vec<Gather>,
+    /// The inputs set before each step (built when initialisation ends).
+    inputs: Vec<Batch>,
+}
+
+/// A loaded archive and its variables.
+pub struct Model {
+    fmu: LoadedFmu,
+    variables: HashMap<String, Variable>,
+}
+
+impl Model {
+    /// Extract `path` into `work` and load it.
+    pub fn open(path: &Path, work: &Path) -> Result<Model, MasterError> {
+        let load = |reason: String| MasterError::Load {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let fmu = LoadedFmu::open(path, work).map_err(load)?;
+        let variables = variables(&fmu.model_description).map_err(load)?;
+        Ok(Model { fmu, variables })
+    }
+
+    fn variable(&self, fmu: &str, name: &str) -> Result<Variable, MasterError> {
+        self.variables
+            .get(name)
+            .copied()
+            .ok_or_else(|| MasterError::Unknown {
+                what: "variable",
+                name: format!("{fmu}.{name}"),
+            })
+    }
+}
+
+/// A value to set during initialisation: from a connection or signal
+/// (`f64`), or a start value.
+enum Given<'v> {
+    Number(f64),
+    Json(&'v Value),
+}
+
+/// The fmpy master's conversions: `float(x)`, `int(x)`, `bool(x)`,
+/// `str(x)` by the variable's type.
+fn as_real(g: &Given) -> Option<f64> {
+    match g {
+        Given::Number(x) => Some(*x),
+        Given::Json(Value::Bool(b)) => Some(f64::from(u8::from(*b))),
+        Given::Json(v) => v.as_f64(),
+    }
+}
+
+/// Python's `int(x)`: truncation toward zero; out of range is `None`.
+fn truncated(x: f64) -> Option<i32> {
+    let t = x.trunc();
+    (t.is_finite() && t >= f64::from(i32::MIN) && t <= f64::from(i32::MAX)).then_some(t as i32)
+}
+
+fn as_integer(g: &Given) -> Option<i32> {
+    match g {
+        Given::Json(Value::Bool(b)) => Some(i32::from(*b)),
+        Given::Json(v) => v
+            .as_i64()
+            .and_then(|i| i32::try_from(i).ok())
+            .or_else(|| v.as_f64().and_then(truncated)),
+        Given::Number(x) => truncated(*x),
+    }
+}
+
+fn as_boolean(g: &Given) -> Option<i32> {
+    match g {
+        Given::Number(x) => Some(i32::from(*x != 0.0)),
+        Given::Json(Value::Bool(b)) => Some(i32::from(*b)),
+        Given::Json(v) => v.as_f64().map(|x| i32::from(x != 0.0)),
+    }
+}
+
+fn as_string(g: &Given) -> Option<String> {
+    match g {
+        Given::Json(Value::String(s)) if !s.contains('\0') => Some(s.clone()),
+        _ => None,
+    }
+}
+
+impl Unit<'_> {
+    fn log(&self, host: &Host) -> Vec<String> {
+        let mine: Vec<String> = host
+            .messages()
+            .into_iter()
+            .filter(|m| m.instance == self.name)
+            .map(|m| format!("[{}] {}", m.category, m.text))
+            .collect();
+        mine[mine.len().saturating_sub(5)..].to_vec()
+    }
+
+    fn check(
+        &self,
+        host: &Host,
+        call: &'static str,
+        time: f64,
+        status: u32,
+    ) -> Result<(), MasterError> {
+        if status <= fmi2_testkit::WARNING {
+            return Ok(());
+        }
+        Err(MasterError::Call {
+            fmu: self.name.clone(),
+            call,
+            time,
+            status,
+            log: self.log(host),
+        })
+    }
+
+    /// Set `values` (insertion-ordered) as the fmpy master's `Fmu.set`
+    /// does: all Reals in one call, then Integers, Booleans, Strings.
+    fn set(
+        &self,
+        host: &Host,
+        time: f64,
+        values: &[(String, Variable, Given)],
+    ) -> Result<(), MasterError> {
+        for kind in SET_ORDER {
+            let of_kind = || values.iter().filter(move |(_, v, _)| v.kind == kind);
+            let vrs: Vec<u32> = of_kind().map(|(_, v, _)| v.vr).collect();
+            if vrs.is_empty() {
+                continue;
+            }
+            let bad = |name: &str, g: &Given| MasterError::BadValue {
+                name: format!("{}.{name}", self.name),
+                value: match g {
+                    Given::Number(x) => x.to_string(),
+                    Given::Json(v) => v.to_string(),
+                },
+            };
+            let ints = |f: &dyn Fn(&Given) -> Option<i32>| -> Result<Vec<i32>, MasterError> {
+                of_kind()
+                    .map(|(n, _, g)| f(g).ok_or_else(|| bad(n, g)))
+                    .collect()
+            };
+            let (call, status) = match kind {
+                Kind::Real => {
+                    let x: Result<Vec<f64>, _> = of_kind()
+                        .map(|(n, _, g)| as_real(g).ok_or_else(|| bad(n, g)))
+                        .collect();
+                    ("fmi2SetReal", self.instance.set_real(&vrs, &x?))
+                }
+                Kind::Integer => (
+                    "fmi2SetInteger",
+                    self.instance.set_integer(&vrs, &ints(&as_integer)?),
+                ),
+                Kind::Boolean => (
+                    "fmi2SetBoolean",
+                    self.instance.set_boolean(&vrs, &ints(&as_boolean)?),
+                ),
+                Kind::String => {
+                    let s: Result<Vec<String>, _> = of_kind()
+                        .map(|(n, _, g)| as_string(g).ok_or_else(|| bad(n, g)))
+                        .collect();
+                    let s = s?;
+                    let refs: Vec<&str> = s.iter().map(String::as_str).collect();
+                    ("fmi2SetString", self.instance.set_string(&vrs, &refs))
+                }
+            };
+            self.check(host, call, time, status)?;
+        }
+        Ok(())
+    }
+
+    /// Set the stepping inputs from `latest` and the signals at `t`.
+    fn set_batches(
+        &self,
+        host: &Host,
+        t: f64,
+        latest: &[f64],
+        scratch: &mut Scratch,
+    ) -> Result<(), MasterError> {
+        for b in &self.inputs {
+            let value = |f: &Feed| match f {
+                Feed::Output(slot) => latest[*slot],
+                Feed::Signal(s) => s.at(t),
+            };
+            let (call, status) = match b.kind {
+                Kind::Real => {
+                    scratch.reals.clear();
+                    scratch.reals.extend(b.feeds.iter().map(value));
+                    (
+                        "fmi2SetReal",
+                        self.instance.set_real(&b.vrs, &scratch.reals),
+                    )
+                }
+                Kind::Integer | Kind::Boolean => {
+                    scratch.ints.clear();
+                    for (f, &vr) in b.feeds.iter().zip(&b.vrs) {
+                        let x = value(f);
+                        let converted = if b.kind == Kind::Integer {
+                            truncated(x)
+                        } else {
+                            Some(i32::from(x != 0.0))
+                        };
+                        let name = || {
+                            let var = self.model.variables.iter().find(|(_, v)| v.vr == vr);
+                            format!("{}.{}", self.name, var.map_or("?", |(n, _)| n.as_str()))
+                        };
+                        scratch
+                            .ints
+                            .push(converted.ok_or_else(|| MasterError::BadValue {
+                                name: name(),
+                                value: x.to_string(),
+                            })?);
+                    }
+                    if b.kind == Kind::Integer {
+                        (
+                            "fmi2SetInteger",
+                            self.instance.set_integer(&b.vrs, &scratch.ints),
+                        )
+                    } else {
+                        (
+                            "fmi2SetBoolean",
+                            self.instance.set_boolean(&b.vrs, &scratch.ints),
+                        )
+                    }
+                }
+                Kind::String => unreachable!("String inputs are refused when the plan is built"),
+            };
+            self.check(host, call, t, status)?;
+        }
+        Ok(())
+    }
+
+    /// Read `gathers` as floats into `out[slot]`.
+    fn read(
+        &self,
+        host: &Host,
+        time: f64,
+        gathers: &[Gather],
+        out: &mut [f64],
+        scratch: &mut Scratch,
+    ) -> Result<(), MasterError> {
+        for g in gathers {
+            let (call, status) = match g.kind {
+                Kind::Real => {
+                    scratch.reals.resize(g.vrs.len(), 0.0);
+                    let s = self.instance.get_real_into(&g.vrs, &mut scratch.reals);
+                    for (&slot, &x) in g.slots.iter().zip(&scratch.reals) {
+                        out[slot] = x;
+                    }
+                    ("fmi2GetReal", s)
+                }
+                Kind::Integer | Kind::Boolean => {
+                    scratch.ints.resize(g.vrs.len(), 0);
+                    let s = if g.kind == Kind::Integer {
+                        self.instance.get_integer_into(&g.vrs, &mut scratch.ints)
+                    } else {
+                        self.instance.get_boolean_into(&g.vrs, &mut scratch.ints)
+                    };
+                    let boolean = g.kind == Kind::Boolean;
+                    for (&slot, &x) in g.slots.iter().zip(&scratch.ints) {
+                        out[slot] = if boolean {
+                            f64::from(u8::from(x != 0))
+                        } else {
+                            f64::from(x)
+                        };
+                    }
+                    let call = if boolean {
+                        "fmi2GetBoolean"
+                    } else {
+                        "fmi2GetInteger"
+                    };
+                    (call, s)
+                }
+                Kind::String => unreachable!("String reads are refused when the plan is built"),
+            };
+            self.check(host, call, time, status)?;
+        }
+        Ok(())
+    }
+}
+
+/// Insert or replace by name, keeping the first position (a Python dict's
+/// `d[k] = v`).
+fn put<T>(values: &mut Vec<(String, Variable, T)>, name: &str, var: Variable, x: T) {
+    match values.iter_mut().find(|(n, _, _)| n == name) {
+        Some(slot) => slot.2 = x,
+        None => values.push((name.to_owned(), var, x)),
+    }
+}
+
+/// The run's state: units, links, the latest connected outputs.
+struct Run<'a> {
+    host: &'a Host,
+    units: Vec<Unit<'a>>,
+    order: Vec<usize>,
+    links: Vec<Link>,
+    /// The latest value of each connected output (sources sorted by
+    /// `(instance, variable)` as the fmpy master sorts them) ...
+    latest: Vec<f64>,
+    /// ... and whether it has been read yet (initialisation).
+    seen: Vec<bool>,
+    scratch: Scratch,
+}
+
+impl Run<'_> {
+    /// The initialisation inputs of unit `u`: connected values seen so far,
+    /// then its signals at `t` (a dict built as the fmpy master builds it).
+    fn initial_inputs(&self, u: usize, t: f64) -> Vec<(String, Variable, Given<'static>)> {
+        let mut values = Vec::new();
+        for l in self
+            .links
+            .iter()
+            .filter(|l| l.dst == u && self.seen[l.source])
+        {
+            let x = Given::Number(self.latest[l.source]);
+            put(&mut values, &l.dst_name, l.dst_var, x);
+        }
+        for (name, var, s) in &self.units[u].signals {
+            put(&mut values, name, *var, Given::Number(s.at(t)));
+        }
+        values
+    }
+
+    /// The stepping inputs of unit `u` as batches: every link (all sources
+    /// are read by then), then the signals, in dict order, by type.
+    fn plan_inputs(&self, u: usize) -> Result<Vec<Batch>, MasterError> {
+        let mut feeds = Vec::new();
+        for l in self.links.iter().filter(|l| l.dst == u) {
+            put(&mut feeds, &l.dst_name, l.dst_var, Feed::Output(l.source));
+        }
+        for (name, var, s) in &self.units[u].signals {
+            put(&mut feeds, name, *var, Feed::Signal(*s));
+        }
+        let mut batches = Vec::new();
+        for kind in SET_ORDER {
+            let of_kind: Vec<_> = feeds.iter().filter(|(_, v, _)| v.kind == kind).collect();
+            if let Some((name, _, _)) = of_kind.first().filter(|_| kind == Kind::String) {
+                return Err(MasterError::Description(format!(
+                    "{}.{name}: a String input cannot be connected or driven",
+                    self.units[u].name
+                )));
+            }
+            if !of_kind.is_empty() {
+                batches.push(Batch {
+                    kind,
+                    vrs: of_kind.iter().map(|(_, v, _)| v.vr).collect(),
+                    feeds: of_kind.iter().map(|(_, _, f)| *f).collect(),
+                });
+            }
+        }
+        Ok(batches)
+    }
+
+    /// Read the connected outputs of unit `u` into `latest`.
+    fn refresh(&mut self, u: usize, t: f64) -> Result<(), MasterError> {
+        let unit = &self.units[u];
+        unit.read(
+            self.host,
+            t,
+            &unit.outputs,
+            &mut self.latest,
+            &mut self.scratch,
+        )?;
+        for &s in &unit.sources {
+            self.seen[s] = true;
+        }
+        Ok(())
+    }
+
+    /// Every unit's connected outputs, by instance in name order.
+    fn refresh_all(&mut self, t: f64) -> Result<(), MasterError> {
+        let mut by_name: Vec<usize> = (0..self.units.len()).collect();
+        by_name.sort_by(|&a, &b| self.units[a].name.cmp(&self.units[b].name));
+        for u in by_name {
+            self.refresh(u, t)?;
+        }
+        Ok(())
+    }
+
+    fn set_inputs(&mut self, u: usize, t: f64) -> Result<(), MasterError> {
+        let unit = &self.units[u];
+        unit.set_batches(self.host, t, &self.latest, &mut self.scratch)
+    }
+
+    fn do_step(&self, u: usize, t: f64, h: f64) -> Result<(), MasterError> {
+        let unit = &self.units[u];
+        unit.check(self.host, "fmi2DoStep", t, unit.instance.do_step(t, h))
+    }
+
+    /// One communication step from `t`.
+    fn step(&mut self, coupling: Coupling, t: f64, h: f64) -> Result<(), MasterError> {
+        for i in 0..self.order.len() {
+            let u = self.order[i];
+            self.set_inputs(u, t)?;
+            if coupling == Coupling::GaussSeidel {
+                self.do_step(u, t, h)?;
+                self.refresh(u, t + h)?;
+            }
+        }
+        if coupling == Coupling::Jacobi {
+            for i in 0..self.order.len() {
+                self.do_step(self.order[i], t, h)?;
+            }
+            self.refresh_all(t + h)?;
+        }
+        Ok(())
+    }
+
+    /// The recorded values at `t` into `row` (time first).
+    fn sample(
+        &mut self,
+        record: &[(usize, Vec<Gather>)],
+        t: f64,
+        row: &mut [f64],
+    ) -> Result<(), MasterError> {
+        row[0] = t;
+        for (u, gathers) in record {
+            self.units[*u].read(self.host, t, gathers, row, &mut self.scratch)?;
+        }
+        Ok(())
+    }
+}
+
+fn index_of(names: &[&str], name: &str) -> Result<usize, MasterError> {
+    names
+        .iter()
+        .position(|n| *n == name)
+        .ok_or_else(|| MasterError::Unknown {
+            what: "instance",
+            name: name.to_owned(),
+        })
+}
+
+/// An `(instance, variable)` pair of a connection.
+type End<'s> = (&'s str, &'s str);
+
+/// `"a.x -> b.y"` as `((a, x), (b, y))`.
+fn parse_connection(spec: &str) -> Result<(End<'_>, End<'_>), MasterError> {
+    let bad = || MasterError::Description(format!("connection '{spec}' is not 'a.x -> b.y'"));
+    let (left, right) = spec.split_once("->").ok_or_else(bad)?;
+    let left = left.trim().split_once('.').ok_or_else(bad)?;
+    let right = right.trim().split_once('.').ok_or_else(bad)?;
+    Ok((left, right))
+}
+
+/// The number of communication steps from start to stop.
+fn steps(system: &System) -> Result<usize, MasterError> {
+    let n = ((system.stop_time - system.start_time) / system.step).round();
+    let end = system.start_time + n * system.step;
+    let close = (end - system.stop_time).abs() <= 1e-12 * system.stop_time.abs().max(1.0);
+    if !(system.step > 0.0 && n >= 0.0 && close) {
+        return Err(MasterError::Description(
+            "stop_time - start_time must be a multiple of step".into(),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// Load every distinct archive of `system` once (each in its own folder of
+/// `work`).
+pub fn load(system: &System, work: &Path) -> Result<HashMap<PathBuf, Model>, MasterError> {
+    let mut models = HashMap::new();
+    for (_, path) in &system.fmus {
+        if !models.contains_key(path) {
+            let dir = work.join(models.len().to_string());
+            models.insert(path.clone(), Model::open(path, &dir)?);
+        }
+    }
+    Ok(models)
+}
+
+/// Instantiate every FMU of `system` (logging off, as the fmpy master).
+fn instantiate<'a>(
+    system: &System,
+    models: &'a HashMap<PathBuf, Model>,
+    callbacks: &sys::fmi2CallbackFunctions,
+) -> Result<Vec<Unit<'a>>, MasterError> {
+    let mut units = Vec::new();
+    for (name, path) in &system.fmus {
+        let model = models.get(path).ok_or_else(|| MasterError::Load {
+            path: path.clone(),
+            reason: "not loaded".into(),
+        })?;
+        let uri = format!("file://{}/resources", model.fmu.directory().display());
+        let instance = Instance::instantiate_with(
+            &model.fmu.api,
+            Some(name),
+            sys::fmi2Type_fmi2CoSimulation,
+            Some(&model.fmu.guid),
+            Some(&uri),
+            Some(callbacks),
+            false,
+        )
+        .ok_or_else(|| MasterError::Call {
+            fmu: name.clone(),
+            call: "fmi2Instantiate",
+            time: system.start_time,
+            status: fmi2_testkit::ERROR,
+            log: Vec::new(),
+        })?;
+        units.push(Unit {
+            name: name.clone(),
+            model,
+            instance,
+            signals: Vec::new(),
+            sources: Vec::new(),
+            outputs: Vec::new(),
+            inputs: Vec::new(),
+        });
+    }
+    Ok(units)
+}
+
+/// Resolve the connections and signals of `system` onto `units`: the links,
+/// and the sources table, sorted as the fmpy master sorts it.
+fn wire(system: &System, units: &mut [Unit]) -> Result<(Vec<Link>, usize), MasterError> {
+    let names: Vec<&str> = system.fmus.iter().map(|(n, _)| n.as_str()).collect();
+    for (fmu, signals) in &system.signals {
+        let u = index_of(&names, fmu)?;
+        for (var, s) in signals {
+            let v = units[u].model.variable(fmu, var)?;
+            units[u].signals.push((var.clone(), v, *s));
+        }
+    }
+    let mut sources: Vec<(String, String)> = Vec::new();
+    let mut wiring = Vec::new();
+    for spec in &system.connections {
+        let ((a, av), (b, bv)) = parse_connection(spec)?;
+        let (src, dst) = (index_of(&names, a)?, index_of(&names, b)?);
+        units[src].model.variable(a, av)?;
+        let dst_var = units[dst].model.variable(b, bv)?;
+        if !sources.iter().any(|(f, v)| f == a && v == av) {
+            sources.push((a.to_owned(), av.to_owned()));
+        }
+        wiring.push(((a.to_owned(), av.to_owned()), dst, bv.to_owned(), dst_var));
+    }
+    sources.sort();
+    let links = wiring
+        .into_iter()
+        .map(|(src, dst, dst_name, dst_var)| Link {
+            source: sources.iter().position(|s| *s == src).unwrap_or(0),
+            dst,
+            dst_name,
+            dst_var,
+        })
+        .collect();
+    for (i, (fmu, var)) in sources.iter().enumerate() {
+        let u = index_of(&names, fmu)?;
+        units[u].sources.push(i);
+        let v = units[u].model.variable(fmu, var)?;
+        let mut g = gathers(fmu, &[v], &[i])?;
+        match units[u].outputs.iter_mut().find(|o| o.kind == v.kind) {
+            Some(o) => {
+                o.vrs.push(v.vr);
+                o.slots.push(i);
+            }
+            None => units[u].outputs.append(&mut g),
+        }
+    }
+    Ok((links, sources.len()))
+}
+
+/// Run `system` on the loaded `models` and return its recording.
+pub fn simulate(
+    system: &System,
+    models: &HashMap<PathBuf, Model>,
+) -> Result<Recording, MasterError> {
+    let n = steps(system)?;
+    let host = Host::new();
+    let callbacks = host.callbacks();
+    let names: Vec<&str> = system.fmus.iter().map(|(n, _)| n.as_str()).collect();
+    let mut units = instantiate(system, models, &callbacks)?;
+    let (links, n_sources) = wire(system, &mut units)?;
+    let order = system
+        .order
+        .iter()
+        .map(|n| index_of(&names, n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut run = Run {
+        host: &host,
+        units,
+        order,
+        links,
+        latest: vec![0.0; n_sources],
+        seen: vec![false; n_sources],
+        scratch: Scratch::default(),
+    };
+    let mut record = Vec::new();
+    let mut columns = vec!["time".to_owned()];
+    for (fmu, vars) in &system.record {
+        let u = index_of(&names, fmu)?;
+        let vs = vars
+            .iter()
+            .map(|v| run.units[u].model.variable(fmu, v))
+            .collect::<Result<Vec<_>, _>>()?;
+        let slots: Vec<usize> = (columns.len()..columns.len() + vs.len()).collect();
+        record.push((u, gathers(fmu, &vs, &slots)?));
+        columns.extend(vars.iter().map(|v| format!("{fmu}.{v}")));
+    }
+    let (t0, h) = (system.start_time, system.step);
+    initialise(&mut run, system)?;
+    for u in 0..run.units.len() {
+        run.units[u].inputs = run.plan_inputs(u)?;
+    }
+    let width = columns.len();
+    let mut rows = vec![0.0; (n + 1) * width];
+    run.sample(&record, t0, &mut rows[..width])?;
+    for k in 0..n {
+        let t = t0 + k as f64 * h;
+        run.step(system.coupling, t, h)?;
+        let t_next = t0 + (k + 1) as f64 * h;
+        run.sample(&record, t_next, &mut rows[(k + 1) * width..(k + 2) * width])?;
+    }
+    for u in &run.units {
+        let status = u.instance.terminate();
+        u.check(&host, "fmi2Terminate", t0 + n as f64 * h, status)?;
+    }
+    Ok(Recording { columns, rows })
+}
+
+/// Start values, `fmi2SetupExperiment`, `fmi2EnterInitializationMode`, one
+/// pass per FMU propagating the connected values, `fmi2ExitInitializationMode`.
+fn initialise(run: &mut Run, system: &System) -> Result<(), MasterError> {
+    let t0 = system.start_time;
+    for u in 0..run.units.len() {
+        let unit = &run.units[u];
+        let name = unit.name.as_str();
+        if let Some((_, start)) = system.start_values.iter().find(|(f, _)| f == name) {
+            let mut values = Vec::new();
+            for (var, x) in start {
+                let v = unit.model.variable(name, var)?;
+                put(&mut values, var, v, Given::Json(x));
+            }
+            unit.set(run.host, t0, &values)?;
+        }
+        let status = unit.instance.setup(t0, Some(system.stop_time));
+        unit.check(run.host, "fmi2SetupExperiment", t0, status)?;
+        let status = unit.instance.enter_init();
+        unit.check(run.host, "fmi2EnterInitializationMode", t0, status)?;
+    }
+    for _ in 0..run.units.len() {
+        for i in 0..run.order.len() {
+            let u = run.order[i];
+            let values = run.initial_inputs(u, t0);
+            if !values.is_empty() {
+                run.units[u].set(run.host, t0, &values)?;
+            }
+            run.refresh(u, t0)?;
+        }
+    }
+    for i in 0..run.order.len() {
+        let unit = &run.units[run.order[i]];
+        let status = unit.instance.exit_init();
+        unit.check(run.host, "fmi2ExitInitializationMode", t0, status)?;
+    }
+    run.refresh_all(t0)
+}
+
+impl Recording {
+    /// The recording as a NumPy `.npy` file (format 1.0): a structured
+    /// array of `<f8` fields named after the columns, one element per row.
+    pub fn to_npy(&self) -> Result<Vec<u8>, MasterError> {
+        let mut fields = Vec::new();
+        for c in &self.columns {
+            if c.contains(['\'', '\\']) || !c.is_ascii() {
+                return Err(MasterError::Description(format!("column name {c:?}")));
+            }
+            fields.push(format!("('{c}', '<f8')"));
+        }
+        let rows = self.rows.len() / self.columns.len().max(1);
+        let mut header = format!(
+            "{{'descr': [{}], 'fortran_order': False, 'shape': ({rows},), }}",
+            fields.join(", ")
+        );
+        // Magic (6) + version (2) + length (2) + header, padded with
+        // spaces to a multiple of 64 and ended by a newline.
+        let total = (10 + header.len() + 1).div_ceil(64) * 64;
+        header.push_str(&" ".repeat(total - 10 - header.len() - 1));
+        header.push('\n');
+        let len = u16::try_from(header.len())
+            .map_err(|_| MasterError::Description("too many columns for .npy 1.0".into()))?;
+        let mut out = Vec::with_capacity(total + 8 * self.rows.len());
+        out.extend_from_slice(b"\x93NUMPY\x01\x00");
+        out.extend_from_slice(&len.to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        for x in &self.rows {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variables_are_read_with_their_types() {
+        let xml = r#"<fmiModelDescription><ModelVariables>
+            <ScalarVariable name="z" valueReference="3" causality="output"><Real/></ScalarVariable>
+            <ScalarVariable name="mode" valueReference="4"><Integer start="1"/></ScalarVariable>
+            <ScalarVariable name="valid" valueReference="5"><Boolean/></ScalarVariable>
+            <ScalarVariable name="file" valueReference="6"><String start="a&amp;b"/></ScalarVariable>
+            <ScalarVariable name="kind" valueReference="7"><Enumeration declaredType="K"/></ScalarVariable>
+            </ModelVariables></fmiModelDescription>"#;
+        let v = variables(xml).unwrap_or_default();
+        let kind = |n: &str| v.get(n).map(|x| (x.vr, x.kind));
+        assert_eq!(kind("z"), Some((3, Kind::Real)));
+        assert_eq!(kind("mode"), Some((4, Kind::Integer)));
+        assert_eq!(kind("valid"), Some((5, Kind::Boolean)));
+        assert_eq!(kind("file"), Some((6, Kind::String)));
+        assert_eq!(kind("kind"), Some((7, Kind::Integer)));
+    }
+
+    #[test]
+    fn the_npy_header_is_aligned_and_the_rows_follow() {
+        let r = Recording {
+            columns: vec!["time".into(), "plant.z".into()],
+            rows: vec![0.0, 1.5, 0.01, -2.0],
+        };
+        let bytes = r.to_npy().unwrap_or_default();
+        let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+        assert_eq!((10 + len) % 64, 0);
+        assert_eq!(bytes[10 + len - 1], b'\n');
+        let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap_or("");
+        assert!(header.contains("('plant.z', '<f8')") && header.contains("'shape': (2,)"));
+        let last = &bytes[bytes.len() - 8..];
+        assert_eq!(f64::from_le_bytes(last.try_into().unwrap_or([0; 8])), -2.0);
+        let bad = Recording {
+            columns: vec!["it's".into()],
+            rows: vec![],
+        };
+        assert!(bad.to_npy().is_err());
+    }
+
+    #[test]
+    fn python_conversions_are_kept() {
+        assert_eq!(truncated(-2.7), Some(-2));
+        assert_eq!(truncated(f64::NAN), None);
+        assert_eq!(truncated(3e9), None);
+        assert_eq!(as_boolean(&Given::Number(0.5)), Some(1));
+        assert_eq!(as_string(&Given::Json(&Value::String("a\0b".into()))), None);
+        let s = Signal::Cosine {
+            amplitude: 0.2,
+            omega: 1.5,
+            phase: 0.7,
+        };
+        assert_eq!(s.at(3.0), 0.2 * (1.5f64 * 3.0 + 0.7).cos());
+        assert!(parse_connection("a.x -> b.y").is_ok());
+        assert!(parse_connection("a.x => b.y").is_err());
+    }
+}

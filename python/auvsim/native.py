@@ -1,0 +1,97 @@
+"""The native twin of the fmpy master: a :class:`~auvsim.scenarios.System`
+described as JSON and run by ``target/release/auv-master``
+(``crates/auv-bench/src/cosim.rs``), which makes the same FMI calls in the
+same order with the same values as :class:`auvsim.master.CoSimulation` and
+returns the same recording, bit for bit (``tests/test_native_master.py``),
+at the cost of the FMUs alone.
+
+Signals must be describable (:class:`~auvsim.master.Constant`,
+:class:`~auvsim.master.Sine`, :class:`~auvsim.master.Cosine`); a system with
+any other signal is refused with a :class:`NotDescribable` error naming it,
+and runs only in the fmpy master.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+#: The native master; ``AUV_MASTER`` overrides it.
+BINARY = ROOT / "target" / "release" / "auv-master"
+
+
+class NotDescribable(ValueError):
+    """A system the native master cannot run (a signal that is a Python
+    function rather than one of the describable signal classes)."""
+
+
+class NativeError(RuntimeError):
+    """``auv-master`` failed; its message names the FMU, the call, the time
+    and the FMU's last log messages."""
+
+
+def binary() -> Path:
+    path = Path(os.environ.get("AUV_MASTER", BINARY))
+    if not path.exists():
+        raise FileNotFoundError(
+            f"{path} is missing: build it with `cargo build --release -p auv-bench --bin "
+            "auv-master` (scripts/main.sh and scripts/test.sh do)")
+    return path
+
+
+def _value(fmu: str, name: str, x):
+    if isinstance(x, (bool, int, float, str)):
+        return x
+    if isinstance(x, (np.integer, np.floating, np.bool_)):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    raise NotDescribable(f"start value {fmu}.{name} = {x!r} is not a number, bool or string")
+
+
+def describe(system, stop_time: float, step: float, coupling: str = "gauss-seidel",
+             start_time: float = 0.0) -> dict:
+    """The JSON description ``auv-master`` reads (dict order kept as lists
+    of pairs, so that values are set in the fmpy master's order)."""
+    signals = []
+    for fmu, sig in (system.signals or {}).items():
+        specs = []
+        for name, f in sig.items():
+            if not hasattr(f, "spec"):
+                raise NotDescribable(
+                    f"signal {fmu}.{name} is a Python function; the native master runs "
+                    "Constant, Sine and Cosine signals only")
+            specs.append([name, f.spec()])
+        signals.append([fmu, specs])
+    return {
+        "fmus": [[n, str(Path(p).resolve())] for n, p in system.fmus.items()],
+        "connections": list(system.connections),
+        "order": list(system.order),
+        "coupling": coupling,
+        "start_values": [[fmu, [[k, _value(fmu, k, v)] for k, v in sv.items()]]
+                         for fmu, sv in (system.start_values or {}).items() if sv],
+        "signals": signals,
+        "record": [[fmu, list(names)] for fmu, names in system.record.items()],
+        "start_time": float(start_time),
+        "stop_time": float(stop_time),
+        "step": float(step),
+    }
+
+
+def run(system, stop_time: float, step: float, coupling: str = "gauss-seidel") -> np.ndarray:
+    """Run ``system`` in ``auv-master``; the recorded structured array, as
+    :meth:`auvsim.master.CoSimulation.run` returns it."""
+    spec = json.dumps(describe(system, stop_time, step, coupling))
+    with tempfile.TemporaryDirectory(prefix="auv-master-") as tmp:
+        out = Path(tmp) / "run.npy"
+        p = subprocess.run([str(binary()), "-", str(out)], input=spec, capture_output=True,
+                           text=True, check=False)
+        if p.returncode != 0:
+            raise NativeError(p.stderr.strip() or f"auv-master exited with {p.returncode}")
+        return np.load(out)

@@ -1,0 +1,97 @@
+"""The native master (``auvsim.native``, ``crates/auv-bench/src/cosim.rs``)
+against the fmpy master it is the twin of: the same systems give the same
+recording, column by column, under both couplings; the first draws of the
+seabed campaign give the same metrics; bad descriptions and failing FMUs are
+clear errors."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from auvsim import native, scenarios
+from auvsim import seabed_campaign as sc
+from auvsim.master import Constant, Cosine, Sine
+
+#: What "the same" means: the FMI calls are the same, so the recordings
+#: are expected bit for bit; 1e-9 is the issue's bar.
+TOLERANCE = 1e-9
+
+
+def _largest_difference(a, b):
+    assert a.dtype.names == b.dtype.names
+    assert a.shape == b.shape
+    return max(float(np.max(np.abs(a[n] - b[n]))) for n in a.dtype.names)
+
+
+def _scenario(name):
+    return scenarios.SCENARIOS[name]
+
+
+@pytest.mark.parametrize("name, coupling, stop", [
+    ("bottom-seamount", "gauss-seidel", 60.0),
+    ("bottom-seamount", "jacobi", 20.0),
+    ("vehicle-realistic", "gauss-seidel", 30.0),
+    ("disturbed", "jacobi", 20.0),
+])
+def test_the_native_master_records_what_the_fmpy_master_records(plant_fmu, name, coupling, stop):
+    system = _scenario(name).build(plant_fmu.parent)
+    a = system.run(stop, 0.01, coupling)
+    b = system.run(stop, 0.01, coupling, master="native")
+    assert _largest_difference(a, b) <= TOLERANCE
+    assert len(a.dtype.names) > 10 and np.ptp(a["plant.z"]) > 0.1, "a run that moves"
+
+
+def test_the_first_seabed_draws_give_the_same_metrics_in_both_masters(plant_fmu, tmp_path):
+    for run in sc.draws(2, 1):
+        run = {**run, "duration": 60.0}
+        fmpy = sc.run_one(run, str(plant_fmu.parent), str(tmp_path), master="fmpy")
+        nat = sc.run_one(run, str(plant_fmu.parent), str(tmp_path), master="native")
+        assert fmpy["failed"] is None and nat["failed"] is None, (fmpy, nat)
+        assert fmpy.keys() == nat.keys()
+        for k, v in fmpy.items():
+            if isinstance(v, float):
+                assert abs(v - nat[k]) <= TOLERANCE * max(1.0, abs(v)), (k, v, nat[k])
+            else:
+                assert v == nat[k], k
+
+
+def test_describable_signals_are_the_functions_they_describe():
+    for s in (Constant(2.0), Sine(0.3), Cosine(0.2, 1.5, 0.7)):
+        assert json.loads(json.dumps(s.spec()))["kind"] in ("constant", "sine", "cosine")
+    t = np.linspace(0.0, 120.0, 1201)
+    assert all(Sine(0.3)(x) == 0.3 * np.sin(x) for x in t)
+    assert all(Cosine(0.2, 1.5, 0.7)(x) == 0.2 * np.cos(1.5 * x + 0.7) for x in t)
+
+
+def test_a_python_function_as_signal_is_refused_by_name(plant_fmu):
+    system = _scenario("disturbed").build(plant_fmu.parent)
+    system.signals["controller"]["z_ref"] = lambda t: 20.0
+    with pytest.raises(native.NotDescribable, match="controller.z_ref"):
+        system.run(1.0, 0.01, master="native")
+
+
+def test_errors_name_the_fmu_the_variable_and_the_call(plant_fmu):
+    system = _scenario("disturbed").build(plant_fmu.parent)
+    system.record["plant"] = ["no_such_output"]
+    with pytest.raises(native.NativeError, match="no variable 'plant.no_such_output'"):
+        system.run(1.0, 0.01, master="native")
+    system = _scenario("disturbed").build(plant_fmu.parent)
+    system.start_values["plant"] = {"m": -5.0}
+    with pytest.raises(native.NativeError, match=r"plant: fmi2SetReal at t = 0 returned Error"
+                                                 r"(.|\n)*\bm\b"):
+        system.run(1.0, 0.01, master="native")
+    system = _scenario("disturbed").build(plant_fmu.parent)
+    with pytest.raises(native.NativeError, match="multiple of step"):
+        system.run(1.005, 0.01, master="native")
+
+
+def test_the_binary_says_how_it_is_used():
+    p = subprocess.run([str(native.binary()), "--help"], capture_output=True, text=True)
+    assert p.returncode == 0 and "usage: auv-master SYSTEM.json OUT.npy" in p.stdout
+    p = subprocess.run([str(native.binary())], capture_output=True, text=True)
+    assert p.returncode == 2 and "usage" in p.stderr
+    p = subprocess.run([str(native.binary()), "-", "/dev/null"], input="{", capture_output=True,
+                       text=True)
+    assert p.returncode == 1 and "system description" in p.stderr

@@ -26,4 +26,4 @@ PYTHONPATH=python .venv/bin/python -m auvsim campaign --runs 1000 --seed 1 --no-
     --realistic --ahrs --out out/campaign-ahrs
 PYTHONPATH=python .venv/bin/python -m auvsim seabed-campaign --runs 200 --seed 1 --no-progress
 PYTHONPATH=python .venv/bin/python -m auvsim.follower_limits scenarios
-PYTHONPATH=python .venv/bin/python -m auvsim.flyable
+PYTHONPATH=python .venv/bin/python -m auvsim.flyable --jobs 2

@@ -95,3 +95,18 @@ def test_the_binary_says_how_it_is_used():
     p = subprocess.run([str(native.binary()), "-", "/dev/null"], input="{", capture_output=True,
                        text=True)
     assert p.returncode == 1 and "system description" in p.stderr
+
+
+def test_a_tabulated_reference_runs_the_same_in_both_masters(plant_fmu):
+    """auvsim.flyable's runs: the depth reference as Sampled signals."""
+    from auvsim import flyable
+    case = flyable.Case(flyable.Manoeuvre("trapezoid", 1, 0.5, 0.3, cruise=0.0, t0=2.0),
+                        recover=2.0)
+    system = flyable.build(case, plant_fmu.parent)
+    a = system.run(case.stop_time, flyable.STEP)
+    b = system.run(case.stop_time, flyable.STEP, master="native")
+    assert _largest_difference(a, b) <= TOLERANCE
+    assert np.ptp(a["plant.z"]) > 0.5, "the vehicle follows the 0.83 m dive"
+    short = flyable.build(case, plant_fmu.parent)
+    with pytest.raises(native.NativeError, match="samples"):
+        short.run(case.stop_time + 1.0, flyable.STEP, master="native")

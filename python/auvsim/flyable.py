@@ -15,7 +15,8 @@ AuvController at its defaults with ``shape_reference = false`` (it tracks the
 given reference and derivatives, as in ``scenarios._bottom``), AuvThruster,
 AuvPlant and AuvDepthSensor at their defaults, the paper's disturbances
 ``Z_H = 0.3 sin t``, ``M_P = 0.2 cos 1.5t``, ``u_ref = 2 m/s``, Gauss-Seidel
-at 10 ms through the project's fmpy master. With ``--sensor ideal`` (or
+at 10 ms through the project's native master (``auvsim.native``: the fmpy
+master's calls and recording; ``--master fmpy`` runs fmpy). With ``--sensor ideal`` (or
 ``both``, the default) also the same loop with the sensor ideal and the
 controller told so (``ideal_sensors``; the thruster stays realistic).
 
@@ -81,6 +82,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 import shutil
 import tempfile
 import time
@@ -94,6 +96,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from . import reference as ref
+from .master import Constant, Sampled
 from .scenarios import PLANT_STATES, System, _vehicle
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -234,10 +237,13 @@ def build(case: Case, dist: Path) -> System:
     ctrl, sens = SENSORS[case.sensor]
     system = _vehicle({"thruster": {"rpm0": rpm0}, "sensor": {**sens, "seed": case.seed}},
                       {"shape_reference": False, **ctrl}, {**plant, "z0": m.z0})(dist)
-    system.signals["controller"] = {"u_ref": lambda t: U_REF,
-                                    "z_ref": lambda t: m.reference(t)[0],
-                                    "z_ref_dot": lambda t: m.reference(t)[1],
-                                    "z_ref_ddot": lambda t: m.reference(t)[2]}
+    # The reference tabulated at the communication points (what either
+    # master reads of it), so that the run can go to the native master.
+    stop = case.stop_time
+    system.signals["controller"] = {
+        "u_ref": Constant(U_REF),
+        **{name: Sampled.of(lambda t, i=i: m.reference(t)[i], 0.0, stop, STEP)
+           for i, name in enumerate(("z_ref", "z_ref_dot", "z_ref_ddot"))}}
     system.record = {"plant": PLANT_STATES, "controller": CONTROLLER_RECORD}
     return system
 
@@ -343,14 +349,22 @@ def rescored(results: list[Result], max_error: float, max_saturation: float) -> 
     return out
 
 
-def run_case(args: tuple[Case, str, float, float]) -> Result:
-    """Build, run and score one case (a pool task)."""
-    case, dist, max_error, max_saturation = args
+def run_case(args: tuple[Case, str, float, float, str]) -> Result:
+    """Build, run (in ``master``: the native master or fmpy, the same
+    recording) and score one case (a pool task)."""
+    case, dist, max_error, max_saturation, master = args
     dist_path = Path(dist)
     delta_max = _start(dist_path / "AuvController.fmu")["delta_max"]
-    c0 = time.process_time()
-    data = build(case, dist_path).run(case.stop_time, STEP)
-    return score(case, data, delta_max, max_error, max_saturation, time.process_time() - c0)
+    c0 = _cpu()
+    data = build(case, dist_path).run(case.stop_time, STEP, master=master)
+    return score(case, data, delta_max, max_error, max_saturation, _cpu() - c0)
+
+
+def _cpu() -> float:
+    """CPU time of this process and its finished children (the native
+    master runs as one) [s]."""
+    t = os.times()
+    return time.process_time() + t.children_user + t.children_system
 
 
 def cases(sensors: Sequence[str], accels: Sequence[float], rates: Sequence[float],
@@ -601,7 +615,7 @@ def summary(results: list[Result], opts: argparse.Namespace, wall: float | None)
         "(method in the module's docstring). The realistic four-FMU vehicle "
         "(AuvController at its defaults with `shape_reference = false`, AuvThruster, "
         "AuvPlant, AuvDepthSensor at their defaults), the paper's disturbances, "
-        "u_ref = 2 m/s, 10 ms, fmpy; trimmed at the start depth, "
+        f"u_ref = 2 m/s, 10 ms, the {opts.master} master; trimmed at the start depth, "
         f"{opts.settle:g} s of hold, then one trapezoidal-rate depth change "
         f"(acceleration +-a to rate v, {cruises} s at v, back to rest at -a; dives "
         "20 m -> 20 m + dz, climbs 20 m + dz -> 20 m), scored from its start to "
@@ -718,6 +732,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--max-saturation", type=float, default=0.01,
                    help="flyable: fraction of the window with the fin saturated below this")
     p.add_argument("--jobs", type=int, default=1, help="parallel processes")
+    p.add_argument("--master", choices=("native", "fmpy"), default="native",
+                   help="the master that runs the FMUs: native (target/release/auv-master, "
+                        "default) or the fmpy one (the same recording, several times slower)")
     p.add_argument("--rescore", action="store_true",
                    help="run nothing: judge the runs of <out>/runs.csv with the given criteria "
                         "and rewrite <out>/summary.md (grid, seeds and cruise times from the "
@@ -747,7 +764,7 @@ def main(argv: list[str] | None = None) -> int:
         dist = snapshot(opts.dist, Path(tmp))
         opts.digests = fmu_digests(dist)
         (opts.out / "fmus.json").write_text(json.dumps(opts.digests, indent=1) + "\n")
-        args = [(c, str(dist), opts.max_error, opts.max_saturation) for c in todo]
+        args = [(c, str(dist), opts.max_error, opts.max_saturation, opts.master) for c in todo]
         w0 = time.perf_counter()
         results: list[Result] = []
         # every run's row as soon as it is done: a sweep cut short keeps its runs

@@ -413,11 +413,16 @@ def run_scenarios(names: list[str], dist: Path, bounds=BOUNDS, after: float = SC
                   dt: float = DT, progress: bool = True) -> dict[str, dict]:
     """Run each scenario's FMUs and compute both limits over its seabed."""
     from .metrics import bottom_metrics
+    from .native import unsupported
     from .scenarios import SCENARIOS
     rows = {}
     for name in names:
         t_start = time.perf_counter()
-        data = SCENARIOS[name].run(dist)
+        # The native master where it can run the system (the same
+        # recording), fmpy where it cannot (a PythonFMU in the loop).
+        why = unsupported(SCENARIOS[name].build(dist))
+        master = "fmpy" if why else "native"
+        data = SCENARIOS[name].run(dist, master=master)
         run_s = time.perf_counter() - t_start
         m = bottom_metrics(data)
         err = data["sonar.altitude_true"][data["time"] >= after] - ALTITUDE_REF
@@ -428,7 +433,9 @@ def run_scenarios(names: list[str], dist: Path, bounds=BOUNDS, after: float = SC
                       else math.nan, "limits": lim}
         if progress:
             qp = max(v["full"].solve_s for v in lim.values())
-            print(f"{name}: run {run_s:.1f} s, limits {time.perf_counter() - t_start:.2f} s "
+            print(f"{name}: run {run_s:.1f} s in the {master} master"
+                  + (f" ({why})" if why else "")
+                  + f", limits {time.perf_counter() - t_start:.2f} s "
                   f"(QP solve at most {qp:.2f} s)", flush=True)
     return rows
 

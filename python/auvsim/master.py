@@ -188,6 +188,33 @@ class Sine:
 
 
 @dataclass(frozen=True)
+class Sampled:
+    """A signal given at the communication points ``start + k step`` only
+    (``Sampled.of`` tabulates any function there, so a master that reads it
+    at those instants sees the function's own values, bit for bit)."""
+    start: float
+    step: float
+    values: tuple[float, ...]
+
+    @staticmethod
+    def of(f: Signal, start: float, stop: float, step: float) -> "Sampled":
+        n = int(round((stop - start) / step))
+        return Sampled(start, step, tuple(float(f(start + k * step)) for k in range(n + 1)))
+
+    def __call__(self, t: float) -> float:
+        k = int(round((t - self.start) / self.step))
+        if not 0 <= k < len(self.values) or not math.isclose(
+                self.start + k * self.step, t, rel_tol=1e-12, abs_tol=1e-12):
+            raise ValueError(f"t = {t} is not one of the {len(self.values)} sampled instants "
+                             f"{self.start} + k {self.step}")
+        return self.values[k]
+
+    def spec(self) -> dict:
+        return {"kind": "samples", "start": self.start, "step": self.step,
+                "values": list(self.values)}
+
+
+@dataclass(frozen=True)
 class Cosine:
     """``amplitude * cos(omega * t + phase)``."""
     amplitude: float

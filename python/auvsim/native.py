@@ -6,9 +6,12 @@ returns the same recording, bit for bit (``tests/test_native_master.py``),
 at the cost of the FMUs alone.
 
 Signals must be describable (:class:`~auvsim.master.Constant`,
-:class:`~auvsim.master.Sine`, :class:`~auvsim.master.Cosine`); a system with
-any other signal is refused with a :class:`NotDescribable` error naming it,
-and runs only in the fmpy master.
+:class:`~auvsim.master.Sine`, :class:`~auvsim.master.Cosine`,
+:class:`~auvsim.master.Sampled`); a system with any other signal is refused
+with a :class:`NotDescribable` error naming it, and runs only in the fmpy
+master. So do PythonFMUs (``dist/thirdparty``, ``dist/baseline``): their
+binary needs the Python interpreter of the process that loads it, and
+``auv-master`` has none (``unsupported`` says why a system cannot run here).
 """
 
 from __future__ import annotations
@@ -43,6 +46,22 @@ def binary() -> Path:
             f"{path} is missing: build it with `cargo build --release -p auv-bench --bin "
             "auv-master` (scripts/main.sh and scripts/test.sh do)")
     return path
+
+
+def unsupported(system) -> str | None:
+    """Why ``system`` cannot run in the native master (a signal that is a
+    Python function, a PythonFMU), or None when it can."""
+    from zipfile import ZipFile
+    for fmu, sig in (system.signals or {}).items():
+        for name, f in sig.items():
+            if not hasattr(f, "spec"):
+                return f"signal {fmu}.{name} is a Python function"
+    for fmu, path in system.fmus.items():
+        with ZipFile(path) as z:
+            head = z.read("modelDescription.xml")[:2000].decode(errors="replace")
+        if 'generationTool="PythonFMU' in head:
+            return f"{fmu} ({Path(path).name}) is a PythonFMU"
+    return None
 
 
 def _value(fmu: str, name: str, x):

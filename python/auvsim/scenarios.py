@@ -153,9 +153,10 @@ class Scenario:
     #: ... or the time window (an echo outage and what follows it).
     window_t: tuple[float, float] | None = None
 
-    def run(self, dist: Path, coupling: str = "gauss-seidel"):
-        """Build and run; returns the recorded array with ``aliases`` applied."""
-        data = self.build(dist).run(self.stop_time, self.step, coupling)
+    def run(self, dist: Path, coupling: str = "gauss-seidel", master: str = "fmpy"):
+        """Build and run (``master``: ``System.run``'s); returns the recorded
+        array with ``aliases`` applied."""
+        data = self.build(dist).run(self.stop_time, self.step, coupling, master)
         if not self.aliases:
             return data
         names = [self.aliases.get(n, n) for n in data.dtype.names]

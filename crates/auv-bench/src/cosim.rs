@@ -175,7 +175,7 @@ pub fn variables(xml: &str) -> Result<HashMap<String, Variable>, String> {
 }
 
 /// An input signal, a function of the communication time `t`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Signal {
     /// `value`.
@@ -201,6 +201,16 @@ pub enum Signal {
         /// Phase [rad].
         phase: f64,
     },
+    /// `values[k]` at `t = start + k step` (the communication points; the
+    /// system's start and step, checked when the run is wired).
+    Samples {
+        /// Time of the first value [s].
+        start: f64,
+        /// Spacing [s].
+        step: f64,
+        /// One value per communication point.
+        values: Vec<f64>,
+    },
 }
 
 impl Signal {
@@ -209,6 +219,14 @@ impl Signal {
     pub fn at(&self, t: f64) -> f64 {
         match *self {
             Signal::Constant { value } => value,
+            Signal::Samples {
+                start,
+                step,
+                ref values,
+            } => {
+                let k = ((t - start) / step).round().max(0.0) as usize;
+                values.get(k).or(values.last()).copied().unwrap_or(f64::NAN)
+            }
             Signal::Sine {
                 amplitude,
                 omega,
@@ -288,8 +306,8 @@ struct Link {
 enum Feed {
     /// A connected output (its slot in the sources table).
     Output(usize),
-    /// A signal of time.
-    Signal(Signal),
+    /// A signal of time (its index in the unit's signals).
+    Signal(usize),
 }
 
 /// Inputs of one type set in one call, in the fmpy master's order.
@@ -527,7 +545,7 @@ impl Unit<'_> {
         for b in &self.inputs {
             let value = |f: &Feed| match f {
                 Feed::Output(slot) => latest[*slot],
-                Feed::Signal(s) => s.at(t),
+                Feed::Signal(i) => self.signals[*i].2.at(t),
             };
             let (call, status) = match b.kind {
                 Kind::Real => {
@@ -675,8 +693,8 @@ impl Run<'_> {
         for l in self.links.iter().filter(|l| l.dst == u) {
             put(&mut feeds, &l.dst_name, l.dst_var, Feed::Output(l.source));
         }
-        for (name, var, s) in &self.units[u].signals {
-            put(&mut feeds, name, *var, Feed::Signal(*s));
+        for (i, (name, var, _)) in self.units[u].signals.iter().enumerate() {
+            put(&mut feeds, name, *var, Feed::Signal(i));
         }
         let mut batches = Vec::new();
         for kind in SET_ORDER {
@@ -858,6 +876,30 @@ fn instantiate<'a>(
     Ok(units)
 }
 
+/// A `Samples` signal must hold a value at every communication point of
+/// the run: its start and step are the system's.
+fn check_samples(system: &System, name: &str, s: &Signal) -> Result<(), MasterError> {
+    let Signal::Samples {
+        start,
+        step,
+        values,
+    } = s
+    else {
+        return Ok(());
+    };
+    let n = steps(system)?;
+    if *start != system.start_time || *step != system.step || values.len() < n + 1 {
+        return Err(MasterError::Description(format!(
+            "signal {name}: {} samples from {start} every {step} s, the run needs {} from {} every {} s",
+            values.len(),
+            n + 1,
+            system.start_time,
+            system.step
+        )));
+    }
+    Ok(())
+}
+
 /// Resolve the connections and signals of `system` onto `units`: the links,
 /// and the sources table, sorted as the fmpy master sorts it.
 fn wire(system: &System, units: &mut [Unit]) -> Result<(Vec<Link>, usize), MasterError> {
@@ -866,7 +908,8 @@ fn wire(system: &System, units: &mut [Unit]) -> Result<(Vec<Link>, usize), Maste
         let u = index_of(&names, fmu)?;
         for (var, s) in signals {
             let v = units[u].model.variable(fmu, var)?;
-            units[u].signals.push((var.clone(), v, *s));
+            check_samples(system, &format!("{fmu}.{var}"), s)?;
+            units[u].signals.push((var.clone(), v, s.clone()));
         }
     }
     let mut sources: Vec<(String, String)> = Vec::new();
@@ -1093,6 +1136,15 @@ mod tests {
             phase: 0.7,
         };
         assert_eq!(s.at(3.0), 0.2 * (1.5f64 * 3.0 + 0.7).cos());
+        let samples = Signal::Samples {
+            start: 0.0,
+            step: 0.01,
+            values: vec![1.0, 2.0, 3.0],
+        };
+        assert_eq!(
+            (samples.at(0.0), samples.at(0.02), samples.at(0.03)),
+            (1.0, 3.0, 3.0)
+        );
         assert!(parse_connection("a.x -> b.y").is_ok());
         assert!(parse_connection("a.x => b.y").is_err());
     }

@@ -21,7 +21,8 @@ SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\
   \"order\": [name, ...], \"coupling\": \"gauss-seidel\" | \"jacobi\",
   \"start_values\": [[name, [[variable, value], ...]], ...],
   \"signals\": [[name, [[variable, {\"kind\": \"constant\", \"value\": v} |
-      {\"kind\": \"sine\" | \"cosine\", \"amplitude\": a, \"omega\": w, \"phase\": p}], ...]], ...],
+      {\"kind\": \"sine\" | \"cosine\", \"amplitude\": a, \"omega\": w, \"phase\": p} |
+      {\"kind\": \"samples\", \"start\": t0, \"step\": h, \"values\": [one per point]}], ...]], ...],
   \"record\": [[name, [variable, ...]], ...], \"start_time\": 0, \"stop_time\": T, \"step\": h}
 
 Exit status 0 on success; 1 with the failing FMU, call, time and its last

@@ -201,11 +201,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.cmd == "seabed-campaign":
         from . import seabed_campaign as sc
-        runs, results, wall = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
+        runs, results, timing = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
                                               args.workers, args.scheduler,
                                               progress=not args.no_progress,
                                               master=args.master)
-        s = sc.write_report(runs, results, args.out, wall,
+        s = sc.write_report(runs, results, args.out, timing["wall_s"],
                             args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())
         print(f"written to {args.out}")

@@ -160,7 +160,8 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
                  scheduler: str | None = None, progress: bool = True, master: str = "native"):
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given: the seabed files are written to ``out``,
-    which the workers must see)."""
+    which the workers must see); returns the draws, the results sorted by
+    index and the timing of ``campaign.map_on_dask``."""
     runs = draws(n, seed)
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
@@ -168,7 +169,7 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
                                   dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
                                   master=master)
     results.sort(key=lambda r: r["index"])
-    return runs, results, timing["wall_s"]
+    return runs, results, timing
 
 
 def summary(results: list[dict]) -> dict:

@@ -483,12 +483,24 @@ pub fn predict_state(
 }
 
 /// The scalar Kalman update of state `i` measured as `y` with variance `r`.
+/// In place (no 13x13 temporaries): `P - k P_i'`, then `(P + P') / 2`
+/// entry by entry, the same arithmetic as the matrix expressions.
 fn apply(x: &mut Vector, p: &mut Matrix, i: usize, y: f64, r: f64) {
     let pc: Vector = p.column(i).into_owned();
     let k = pc / (pc[i] + r);
     *x += k * (y - x[i]);
-    *p -= k * pc.transpose();
-    *p = (*p + p.transpose()) * 0.5;
+    for c in 0..N {
+        for (row, ki) in k.iter().enumerate() {
+            p[(row, c)] -= ki * pc[c];
+        }
+    }
+    for c in 0..N {
+        for row in 0..c {
+            let m = (p[(row, c)] + p[(c, row)]) * 0.5;
+            p[(row, c)] = m;
+            p[(c, row)] = m;
+        }
+    }
 }
 
 impl Estimator {
@@ -934,9 +946,9 @@ impl Estimator {
     /// predicted over the longest latency before it counts (conservative
     /// when the latencies differ). What the estimate can resolve, for the
     /// funnel floors and boundary layers of the laws. The covariance is
-    /// predicted from sample step to sample step (and to each step of the
-    /// last second), by the transitions of the design point's model over
-    /// those gaps, each formed once.
+    /// predicted from sample step to sample step (and through the steps of
+    /// the last second), by the transitions of the design point's model
+    /// over those gaps, each formed once.
     pub fn stationary_std<const R: usize>(
         &self,
         rows: &[Vector; R],
@@ -956,6 +968,8 @@ impl Estimator {
         let mut clocks = [-1.0f64; 4];
         let mut worst = [0.0f64; R];
         let mut x = Vector::zeros();
+        // The last step's delayed covariance and the sample it came from.
+        let mut known: Option<(usize, Matrix)> = None;
         for k in 0..steps {
             let t = k as f64 * h;
             let mut taken = false;
@@ -991,16 +1005,18 @@ impl Estimator {
             if k + tail >= steps {
                 // What the delayed filter knows now: the posterior `delay`
                 // steps ago (the newest sample step at or before it,
-                // predicted), predicted to now.
+                // predicted), predicted to now: one step on from the last
+                // step's while that sample stays the newest.
                 let (s, ps) = &samples[0];
-                let pd = if k > *s {
-                    gaps.get(k - s).apply(ps)
-                } else {
-                    *ps
+                let pd = match known {
+                    Some((from, ref prev)) if from == *s && k > *s => gaps.get(1).apply(prev),
+                    _ if k > *s => gaps.get(k - s).apply(ps),
+                    _ => *ps,
                 };
                 for (w, row) in worst.iter_mut().zip(rows) {
                     *w = w.max((row.transpose() * pd * row)[(0, 0)].max(0.0).sqrt());
                 }
+                known = Some((*s, pd));
             }
         }
         worst

@@ -75,15 +75,23 @@ impl Sparse {
 
     /// `X S'`: column `i` is `sum_j S_ij X[:, j]` (contiguous columns).
     pub fn mul_transposed_right(&self, x: &Matrix) -> Matrix {
+        let mut out = Matrix::zeros();
+        self.mul_transposed_right_into(x, &mut out);
+        out
+    }
+
+    /// [`Sparse::mul_transposed_right`] into `out` (overwritten; no
+    /// 13x13 temporary returned by value).
+    pub fn mul_transposed_right_into(&self, x: &Matrix, out: &mut Matrix) {
         let cols = &x.data.0;
-        let mut out = [[0.0f64; N]; N];
+        let out = &mut out.data.0;
+        *out = [[0.0f64; N]; N];
         for &(i, j, v) in self.entries() {
             let (dst, src) = (&mut out[usize::from(i)], &cols[usize::from(j)]);
             for (d, s) in dst.iter_mut().zip(src) {
                 *d += v * s;
             }
         }
-        Matrix::from_data(nalgebra::ArrayStorage(out))
     }
 }
 
@@ -115,16 +123,22 @@ pub fn substeps(a: &Sparse, h: f64) -> f64 {
 /// more than [`DIRECT_PIECES`] pieces: by one piece's [`Transition`]
 /// composed by doubling.
 pub fn predict_covariance(a: &Sparse, q: &Vector, p: &Matrix, h: f64) -> Matrix {
+    let mut p = *p;
+    predict_covariance_in_place(a, q, &mut p, h);
+    p
+}
+
+/// [`predict_covariance`] of `p` in place.
+pub fn predict_covariance_in_place(a: &Sparse, q: &Vector, p: &mut Matrix, h: f64) {
     let n = substeps(a, h);
     if n > DIRECT_PIECES as f64 {
-        return Transition::new(a, q, h).apply(p);
+        *p = Transition::new(a, q, h).apply(p);
+        return;
     }
     let hs = h / n;
-    let mut p = *p;
     for _ in 0..n as usize {
-        p = series(a, q, &p, hs);
+        series_in_place(a, q, p, hs);
     }
-    p
 }
 
 /// One piece `h` of [`predict_covariance`]: the Taylor series of the
@@ -138,9 +152,17 @@ pub fn predict_covariance(a: &Sparse, q: &Vector, p: &Matrix, h: f64) -> Matrix 
 /// [`SERIES_TOLERANCE`] of the largest variance (the largest entry of a
 /// positive semi-definite matrix is on its diagonal).
 pub fn series(a: &Sparse, q: &Vector, p: &Matrix, h: f64) -> Matrix {
-    let mut term = Matrix::zeros();
     let mut sum = *p;
-    add_term(&a.mul_transposed_right(p), h, &mut term, &mut sum);
+    series_in_place(a, q, &mut sum, h);
+    sum
+}
+
+/// [`series`] of `sum` in place (`sum` holds `P` on entry, `P(h)` on
+/// return; the terms reuse two scratch matrices).
+pub fn series_in_place(a: &Sparse, q: &Vector, sum: &mut Matrix, h: f64) {
+    let (mut term, mut t) = (Matrix::zeros(), Matrix::zeros());
+    a.mul_transposed_right_into(sum, &mut t);
+    add_term(&t, h, &mut term, sum);
     let mut scale = 0.0f64;
     for k in 0..N {
         term[(k, k)] += h * q[k];
@@ -148,12 +170,11 @@ pub fn series(a: &Sparse, q: &Vector, p: &Matrix, h: f64) -> Matrix {
         scale = scale.max(sum[(k, k)].abs());
     }
     for k in 2..=SERIES_TERMS {
-        let t = a.mul_transposed_right(&term);
-        if add_term(&t, h / k as f64, &mut term, &mut sum) <= SERIES_TOLERANCE * scale {
+        a.mul_transposed_right_into(&term, &mut t);
+        if add_term(&t, h / k as f64, &mut term, sum) <= SERIES_TOLERANCE * scale {
             break;
         }
     }
-    sum
 }
 
 /// One term of [`predict_covariance`]'s series from `t = X A'`: `term =

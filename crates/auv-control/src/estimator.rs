@@ -41,7 +41,7 @@ use std::collections::VecDeque;
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::covariance::{Sparse, Transition, predict_covariance};
+use crate::covariance::{Sparse, Transition, predict_covariance_in_place};
 use crate::model::{InternalModel, z_dot};
 
 /// Number of estimator states.
@@ -256,8 +256,19 @@ pub struct Commands {
 /// The continuous-time rates of the states (the model of the module
 /// documentation) with the commands held.
 pub fn rates(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Vector {
+    rates_at(model, dm, x, c, x[Ix::Theta as usize].sin_cos())
+}
+
+/// [`rates`] with `trig = (sin theta, cos theta)` of `x` given (the
+/// Jacobian's columns that keep `theta` share one `sin_cos`).
+fn rates_at(
+    model: &InternalModel,
+    dm: &DisturbanceModel,
+    x: &Vector,
+    c: Commands,
+    trig: (f64, f64),
+) -> Vector {
     let (u, w, q, theta) = (x[0], x[1], x[2], x[3]);
-    let trig = theta.sin_cos();
     let (f_u, w_dot, q_dot) = model.accelerations_at(u, w, q, theta, c.delta, trig);
     let [on_w, on_q] = dm.omega.map(|o| if o > 0.0 { 1.0 } else { 0.0 });
     let d_w = x[Ix::Bw as usize] + on_w * x[Ix::Ow1 as usize];
@@ -317,12 +328,18 @@ pub fn noise_intensities(dm: &DisturbanceModel) -> Vector {
 /// disturbances enter linearly).
 pub fn jacobian(model: &InternalModel, dm: &DisturbanceModel, x: &Vector, c: Commands) -> Matrix {
     let mut a = Matrix::zeros();
-    for k in [0, 1, 2, 3, Ix::Zuw as usize] {
+    let theta = Ix::Theta as usize;
+    let trig = x[theta].sin_cos();
+    for k in [0, 1, 2, theta, Ix::Zuw as usize] {
         let step = 1e-6 * (1.0 + x[k].abs());
         let (mut xp, mut xm) = (*x, *x);
         xp[k] += step;
         xm[k] -= step;
-        let col = (rates(model, dm, &xp, c) - rates(model, dm, &xm, c)) / (2.0 * step);
+        let col = if k == theta {
+            rates(model, dm, &xp, c) - rates(model, dm, &xm, c)
+        } else {
+            rates_at(model, dm, &xp, c, trig) - rates_at(model, dm, &xm, c, trig)
+        } / (2.0 * step);
         a.set_column(k, &col);
     }
     let [on_w, on_q] = dm.omega.map(|o| if o > 0.0 { 1.0 } else { 0.0 });
@@ -857,7 +874,7 @@ impl Estimator {
     /// state `x` there) predicted to step `to` over the steps between:
     /// split at steps into pieces of at most [`COVARIANCE_PIECE`], each
     /// with the Jacobian at the state and commands of its middle step
-    /// (extended Kalman filter), summed exactly ([`predict_covariance`]).
+    /// (extended Kalman filter), summed exactly ([`crate::covariance::predict_covariance`]).
     fn propagated(
         &self,
         model: &InternalModel,
@@ -885,7 +902,7 @@ impl Estimator {
             let xm = if m == from { x } else { &e.prior };
             let a = jacobian(model, dm, xm, e.commands);
             let noise = self.noise + self.model_error_noise(model, &a, xm, e.commands);
-            p = predict_covariance(&Sparse::of(&a), &noise, &p, span);
+            predict_covariance_in_place(&Sparse::of(&a), &noise, &mut p, span);
             i = j;
         }
         p
@@ -914,7 +931,9 @@ impl Estimator {
             delta: c.delta - step,
             ..c
         };
-        let b = (rates(model, dm, x, up) - rates(model, dm, x, down)) / (2.0 * step);
+        let trig = x[Ix::Theta as usize].sin_cos();
+        let b =
+            (rates_at(model, dm, x, up, trig) - rates_at(model, dm, x, down, trig)) / (2.0 * step);
         let dx = x - self.op;
         let dd = c.delta - self.op_commands.delta;
         for i in [Ix::U as usize, Ix::W as usize, Ix::Q as usize] {

@@ -63,6 +63,11 @@ pub struct PreviewPlanner {
     dt: f64,
     /// The cost's Hessian in the block accelerations, row-major.
     hessian: Vec<f64>,
+    /// The gradient as the linear map it is ([`PreviewPlanner::gradient`]
+    /// of unit inputs): its coefficients of `p`, `v` and, per sample,
+    /// of `r[k]` (a row of [`BLOCKS`] each, so that [`PreviewPlanner::plan`]
+    /// forms it in `PREVIEW_SAMPLES + 3` vector updates).
+    gradient_map: Vec<Blocks>,
 }
 
 /// The rate gained by sample time `tau` from a unit acceleration over the
@@ -120,7 +125,46 @@ impl PreviewPlanner {
         for b in 0..BLOCKS {
             hessian[b * BLOCKS + b] += block_span(b).1 as f64 * dt / w.powi(4);
         }
-        PreviewPlanner { w, dt, hessian }
+        let mut pl = PreviewPlanner {
+            w,
+            dt,
+            hessian,
+            gradient_map: Vec::new(),
+        };
+        pl.gradient_map = pl.linear_gradient();
+        pl
+    }
+
+    /// The coefficients of [`PreviewPlanner::gradient`] (linear in `p`,
+    /// `v` and `r` with no constant term): its value for `p = 1`, for `v =
+    /// 1`, and for each unit target sample, the others zero.
+    fn linear_gradient(&self) -> Vec<Blocks> {
+        let zero = vec![0.0; PREVIEW_SAMPLES + 1];
+        let unit = |k: usize| {
+            let mut r = zero.clone();
+            r[k] = 1.0;
+            self.gradient(0.0, 0.0, &r)
+        };
+        [
+            self.gradient(1.0, 0.0, &zero),
+            self.gradient(0.0, 1.0, &zero),
+        ]
+        .into_iter()
+        .chain((0..=PREVIEW_SAMPLES).map(unit))
+        .collect()
+    }
+
+    /// [`PreviewPlanner::gradient`] by its linear map (the same value up
+    /// to rounding: a test compares them).
+    fn gradient_by_map(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
+        let (rows, targets) = self.gradient_map.split_at(2);
+        let mut g = [0.0; BLOCKS];
+        for (x, row) in [p, v].iter().chain(r).zip(rows.iter().chain(targets)) {
+            for (gb, c) in g.iter_mut().zip(row) {
+                *gb += c * x;
+            }
+        }
+        g
     }
 
     /// Sample spacing [s].
@@ -186,7 +230,7 @@ impl PreviewPlanner {
         accel_max: f64,
         active: &mut [Bound; BLOCKS],
     ) -> Blocks {
-        let g = self.gradient(p, v, r);
+        let g = self.gradient_by_map(p, v, r);
         solve_box_qp(&self.hessian, &g, accel_max, active)
     }
 }
@@ -334,6 +378,27 @@ mod tests {
             // Within a cell of the block's ends (dt = tau / n).
             assert!((v - gain_rate(tau, t0, tb)).abs() < 2.0 * dt, "{tau}");
             assert!((p - gain_position(tau, t0, tb)).abs() < 2.0 * dt, "{tau}");
+        }
+    }
+
+    /// The gradient's linear map gives the direct sums' value on random
+    /// references and targets, to rounding.
+    #[test]
+    fn the_linear_gradient_is_the_gradient() {
+        let pl = PreviewPlanner::new(0.7, 6.0);
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..200 {
+            let r: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|_| 20.0 + 6.0 * next()).collect();
+            let (p, v) = (20.0 + 4.0 * next(), next());
+            let (direct, fast) = (pl.gradient(p, v, &r), pl.gradient_by_map(p, v, &r));
+            let scale = direct.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            for (d, f) in direct.iter().zip(fast) {
+                assert!((d - f).abs() <= 1e-12 * scale, "case {case}: {d} vs {f}");
+            }
         }
     }
 

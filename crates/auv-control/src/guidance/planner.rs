@@ -63,8 +63,8 @@ pub struct PreviewPlanner {
     dt: f64,
     /// The cost's Hessian in the block accelerations, row-major.
     hessian: Vec<f64>,
-    /// The gradient as the linear map it is ([`PreviewPlanner::gradient`]
-    /// of unit inputs): its coefficients of `p`, `v` and, per sample,
+    /// The gradient as the linear map it is ([`PreviewPlanner::gradient`]):
+    /// its coefficients of `p`, `v` and, per sample,
     /// of `r[k]` (a row of [`BLOCKS`] each, so that [`PreviewPlanner::plan`]
     /// forms it in `PREVIEW_SAMPLES + 3` vector updates).
     gradient_map: Vec<Blocks>,
@@ -135,28 +135,52 @@ impl PreviewPlanner {
         pl
     }
 
-    /// The coefficients of [`PreviewPlanner::gradient`] (linear in `p`,
-    /// `v` and `r` with no constant term): its value for `p = 1`, for `v =
-    /// 1`, and for each unit target sample, the others zero.
+    /// The coefficients of [`PreviewPlanner::gradient`], which is linear in
+    /// `p`, `v` and `r` with no constant term: row 0 multiplies `p`, row 1
+    /// `v`, row `2 + k` the target sample `r[k]`. Read off its two sums
+    /// term by term: `dt S_b (p + v tau - r_j)` and `dt (2/w^2) T_b v` per
+    /// sample, `-(2/w^2) (tb r(T) - trapezoid of r over block b)` per block.
+    // `b` is a column of several rows (p, v and a target's).
+    #[allow(clippy::needless_range_loop)]
     fn linear_gradient(&self) -> Vec<Blocks> {
-        let zero = vec![0.0; PREVIEW_SAMPLES + 1];
-        let unit = |k: usize| {
-            let mut r = zero.clone();
-            r[k] = 1.0;
-            self.gradient(0.0, 0.0, &r)
-        };
-        [
-            self.gradient(1.0, 0.0, &zero),
-            self.gradient(0.0, 1.0, &zero),
-        ]
-        .into_iter()
-        .chain((0..=PREVIEW_SAMPLES).map(unit))
-        .collect()
+        let (dt, rate_weight) = (self.dt, 2.0 / (self.w * self.w));
+        let mut map = vec![[0.0; BLOCKS]; PREVIEW_SAMPLES + 3];
+        for j in 1..=PREVIEW_SAMPLES {
+            let tau = j as f64 * dt;
+            for b in 0..BLOCKS {
+                let (start, len) = block_span(b);
+                if start >= j {
+                    break;
+                }
+                let (t0, tb) = (start as f64 * dt, len as f64 * dt);
+                let s = dt * gain_position(tau, t0, tb);
+                map[0][b] += s;
+                map[1][b] += s * tau + dt * rate_weight * gain_rate(tau, t0, tb);
+                map[2 + j][b] -= s;
+            }
+        }
+        for b in 0..BLOCKS {
+            let (start, len) = block_span(b);
+            map[2 + PREVIEW_SAMPLES][b] -= rate_weight * len as f64 * dt;
+            for k in start..=start + len {
+                let end = k == start || k == start + len;
+                map[2 + k][b] += rate_weight * dt * if end { 0.5 } else { 1.0 };
+            }
+        }
+        map
     }
 
-    /// [`PreviewPlanner::gradient`] by its linear map (the same value up
-    /// to rounding: a test compares them).
-    fn gradient_by_map(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
+    /// The cost's gradient at zero acceleration for the reference `(p, v)`
+    /// and the target samples `r[k]` at `tau = k dt` (`PREVIEW_SAMPLES + 1`
+    /// of them): `dt S' (p + v tau - r)` and the rate term `(2/w^2)
+    /// integral_0^T T_b(tau) (v - r'(tau)) d tau`, its `r'` part integrated
+    /// by parts (`T_b` rises by 1 per second over block `b` only):
+    /// `integral T_b r' = tb r(T) - integral_block r` (trapezoid over the
+    /// block's samples), so that the targets' noise is never differentiated.
+    /// Formed by the map [`PreviewPlanner::linear_gradient`] tabulated at
+    /// construction (the same value as the sums up to rounding: a test
+    /// compares them).
+    fn gradient(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
         let (rows, targets) = self.gradient_map.split_at(2);
         let mut g = [0.0; BLOCKS];
         for (x, row) in [p, v].iter().chain(r).zip(rows.iter().chain(targets)) {
@@ -182,14 +206,10 @@ impl PreviewPlanner {
             .unwrap_or(BLOCKS - 1)
     }
 
-    /// The cost's gradient at zero acceleration for the reference `(p, v)`
-    /// and the target samples `r[k]` at `tau = k dt` (`PREVIEW_SAMPLES + 1`
-    /// of them): `dt S' (p + v tau - r)` and the rate term `(2/w^2)
-    /// integral_0^T T_b(tau) (v - r'(tau)) d tau`, its `r'` part integrated
-    /// by parts (`T_b` rises by 1 per second over block `b` only):
-    /// `integral T_b r' = tb r(T) - integral_block r` (trapezoid over the
-    /// block's samples), so that the targets' noise is never differentiated.
-    fn gradient(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
+    /// [`PreviewPlanner::gradient`] summed over the horizon as written
+    /// there (the reference the tabulated map is tested against).
+    #[cfg(test)]
+    fn gradient_by_sums(&self, p: f64, v: f64, r: &[f64]) -> Blocks {
         let dt = self.dt;
         let rate_weight = 2.0 / (self.w * self.w);
         let mut g = [0.0; BLOCKS];
@@ -230,7 +250,7 @@ impl PreviewPlanner {
         accel_max: f64,
         active: &mut [Bound; BLOCKS],
     ) -> Blocks {
-        let g = self.gradient_by_map(p, v, r);
+        let g = self.gradient(p, v, r);
         solve_box_qp(&self.hessian, &g, accel_max, active)
     }
 }
@@ -394,7 +414,7 @@ mod tests {
         for case in 0..200 {
             let r: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|_| 20.0 + 6.0 * next()).collect();
             let (p, v) = (20.0 + 4.0 * next(), next());
-            let (direct, fast) = (pl.gradient(p, v, &r), pl.gradient_by_map(p, v, &r));
+            let (direct, fast) = (pl.gradient_by_sums(p, v, &r), pl.gradient(p, v, &r));
             let scale = direct.iter().map(|x| x.abs()).fold(0.0, f64::max);
             for (d, f) in direct.iter().zip(fast) {
                 assert!((d - f).abs() <= 1e-12 * scale, "case {case}: {d} vs {f}");

@@ -113,7 +113,7 @@ def test_defaults_are_read_from_the_controller_fmus_model_description(controller
 
 def test_covariance_prediction_matches_scipys_van_loan():
     """The estimator's covariance prediction (the series of the Lyapunov
-    equation's solution over pieces of at most 50 ms) and the constant model's
+    equation's solution over pieces of at most 100 ms) and the constant model's
     transition against scipy's matrix exponential of Van Loan's block matrix,
     from a full covariance, at 10 ms, 50 ms and 0.5 s."""
     p = nl.controller_defaults()

@@ -361,7 +361,7 @@ def jacobian(model, dm, x, delta, f_p):
 
 
 #: Longest piece [s] the covariance series is summed over (covariance::SERIES_SUBSTEP).
-SERIES_SUBSTEP = 0.05
+SERIES_SUBSTEP = 0.1
 #: The series stops at the first term below this fraction of the sum's largest
 #: diagonal entry (covariance::SERIES_TOLERANCE).
 SERIES_TOLERANCE = 1e-9
@@ -369,7 +369,7 @@ SERIES_TOLERANCE = 1e-9
 SERIES_TERMS = 40
 #: Longest piece [s] between covariance points the Jacobian is held over
 #: (estimator::COVARIANCE_PIECE).
-COVARIANCE_PIECE = 0.05
+COVARIANCE_PIECE = 0.1
 #: Steps the oldest covariance point may lag (estimator::BASE_LAG).
 BASE_LAG = 16
 

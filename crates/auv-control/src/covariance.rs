@@ -21,7 +21,7 @@ use crate::estimator::{Matrix, N, Vector};
 /// Largest piece [s] of an interval the series is summed over in one go;
 /// longer intervals are split into equal pieces (also so that
 /// `|A|_inf h <= 1` per piece, [`substeps`]).
-pub const SERIES_SUBSTEP: f64 = 0.05;
+pub const SERIES_SUBSTEP: f64 = 0.1;
 
 /// The series stops at the first term whose largest entry is below this
 /// fraction of the sum's largest variance ([`series`]).

@@ -164,7 +164,7 @@ fn van_loan(
 }
 
 /// The covariance prediction (the series of the Lyapunov equation's
-/// solution, summed over pieces of at most 50 ms) and the constant model's
+/// solution, summed over pieces of at most 100 ms) and the constant model's
 /// transition against Van Loan's exact discretisation, at the trims of 2
 /// and 3 m/s, from a full covariance, over one step, a sample gap and a
 /// long step.
@@ -400,7 +400,7 @@ fn samples_are_taken_on_the_sensors_clock() {
 /// exact discrete prediction; the state by RK4 with 1 ms substeps; latency
 /// by re-filtering every step. The reference for the estimator's
 /// structural shortcuts (the covariance only to the steps a measurement
-/// belongs to, the Jacobian held over pieces of up to 50 ms, Heun's method
+/// belongs to, the Jacobian held over pieces of up to 100 ms, Heun's method
 /// at the step).
 /// One step of the reference's history: (t, prior, prior covariance,
 /// measurements, commands, h).
@@ -574,7 +574,9 @@ fn against_reference(fine: usize) -> ([f64; 5], f64) {
 /// The estimator against the filter it replaces (the Jacobian and the
 /// covariance at every step) and against the near-continuous one (every
 /// millisecond): its estimates within 2 % of a standard deviation, its
-/// standard deviations within 2 %, throughout.
+/// standard deviations within 3 %, throughout (measured: 1.3 % and 2.7 %
+/// with the Jacobian held over pieces of 100 ms, 0.9 % and 1.3 % over
+/// 50 ms; docs/controller.md §3 says why the pieces are 100 ms).
 #[test]
 fn the_filter_matches_a_per_step_reference_filter() {
     for fine in [1, 10] {
@@ -584,7 +586,7 @@ fn the_filter_matches_a_per_step_reference_filter() {
              {worst:.4?} sigma, standard deviations {worst_std:.2e}"
         );
         assert!(worst.iter().all(|w| *w < 0.02), "{worst:?}");
-        assert!(worst_std < 0.02, "{worst_std:e}");
+        assert!(worst_std < 0.03, "{worst_std:e}");
     }
 }
 

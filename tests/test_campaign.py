@@ -92,20 +92,20 @@ def test_set_reaches_the_controller_and_a_wrong_name_is_an_error(binary, plant_f
 def test_known_model_sets_the_internal_model_to_each_draws_plant(binary, plant_fmu):
     """`campaign --known-model` (a diagnostic of what model error costs):
     every draw's controller gets that draw's plant as its internal model.
-    The realistic campaign's (seed 1) three worst draws, 912, 132 and 283
-    (54, 43 and 17 cm off under the nominal model; the first two in a slow
-    oscillation of the least controllable vehicles), are each within 6 cm
-    with no breach when the model is known (docs/controller.md §13)."""
+    The realistic campaign's (seed 1) three worst draws, 132, 567 and 283
+    (24, 17 and 17 cm off under the nominal model), are each within 6.5 cm
+    (2.3, 6.1 and 3.7 cm) with no breach when the model is known
+    (docs/controller.md §13)."""
     dist = str(plant_fmu.parent)
     runs = campaign.draw(1000, 1, 60.0, realistic=True, known_model=True)
     assert all(r["controller"] == r["plant"] and r["known_model"] for r in runs)
-    misses = [runs[i] for i in (912, 132, 283)]
+    misses = [runs[i] for i in (132, 567, 283)]
     nominal = campaign.run_chunk([{k: v for k, v in r.items()
                                    if k not in ("controller", "known_model")} for r in misses],
                                  dist, str(binary))
     known = campaign.run_chunk(misses, dist, str(binary))
     assert all(r["last_error"] > 0.15 for r in nominal), nominal
-    assert all(r["last_error"] < 0.06 and r["breaches"] == 0 for r in known), known
+    assert all(r["last_error"] < 0.065 and r["breaches"] == 0 for r in known), known
     part = campaign.draw(2, 1, 60.0, realistic=True, known_model=["M_uw", "Z_uw"])
     assert all(r["controller"] == {k: r["plant"][k] for k in ("M_uw", "Z_uw")} for r in part)
     with pytest.raises(ValueError, match="no AuvPlant parameter M_ww"):

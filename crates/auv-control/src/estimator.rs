@@ -385,7 +385,7 @@ pub struct Start {
 /// Longest piece [s] of an interval between covariance points over which
 /// the Jacobian is held (evaluated at the piece's middle step). 100 ms:
 /// at the default sensors the 100 ms gaps between depth points without a
-/// speed sample are one piece (a third fewer Jacobians and series than at
+/// speed sample are one piece (15 Jacobians and series per second instead of 20 at
 /// 50 ms, the campaigns no worse: docs/controller.md §3).
 pub const COVARIANCE_PIECE: f64 = 0.1;
 

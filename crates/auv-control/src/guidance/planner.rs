@@ -401,16 +401,21 @@ mod tests {
         }
     }
 
+    /// Uniform numbers in `[-0.5, 0.5)` from `seed` (a linear congruential
+    /// generator: the random cases are the same on every run).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The gradient's linear map gives the direct sums' value on random
     /// references and targets, to rounding.
     #[test]
     fn the_linear_gradient_is_the_gradient() {
         let pl = PreviewPlanner::new(0.7, 6.0);
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(11);
         for case in 0..200 {
             let r: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|_| 20.0 + 6.0 * next()).collect();
             let (p, v) = (20.0 + 4.0 * next(), next());
@@ -429,11 +434,7 @@ mod tests {
     #[test]
     fn box_qp_meets_the_kkt_conditions() {
         let pl = PreviewPlanner::new(0.7, 6.0);
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(7);
         for case in 0..200 {
             let r: Vec<f64> = (0..=PREVIEW_SAMPLES).map(|_| 20.0 + 6.0 * next()).collect();
             let (p, v, bound) = (20.0 + 4.0 * next(), next(), 0.05 + 0.2 * (next() + 0.5));

@@ -69,12 +69,14 @@ pub fn implicit_magnitude(b: f64, a: f64, rho: f64) -> f64 {
     if (rho - 1.0).abs() < 1e-15 {
         return b / (1.0 + a);
     }
-    let g = |x: f64| x + a * x.powf(rho) - b;
     let (mut lo, mut hi) = (0.0_f64, b);
     // Start from the smaller of b and the root of the power term alone.
     let mut x = b.min((b / a).powf(1.0 / rho));
     for _ in 0..200 {
-        let gx = g(x);
+        // One power per iteration: x^(rho - 1) = x^rho / x (x > 0 inside
+        // the bracket).
+        let power = x.powf(rho);
+        let gx = x + a * power - b;
         if gx == 0.0 {
             return x;
         }
@@ -83,7 +85,7 @@ pub fn implicit_magnitude(b: f64, a: f64, rho: f64) -> f64 {
         } else {
             lo = x;
         }
-        let dg = 1.0 + a * rho * x.powf(rho - 1.0);
+        let dg = 1.0 + a * rho * (power / x);
         let mut next = x - gx / dg;
         let inside = next > lo && next < hi && next.is_finite();
         if !inside {

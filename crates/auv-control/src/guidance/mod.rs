@@ -635,18 +635,18 @@ impl Guidance {
     fn clear_ahead(&self, a: f64, age: f64) -> f64 {
         let margin = self.p.altitude_ref - self.p.altitude_min;
         let (z, v, dt) = (self.out.z_ref, self.out.z_ref_dot, self.planner.dt());
-        let clear = self
-            .targets
-            .iter()
-            .enumerate()
-            .skip(1)
-            .fold(a, |a, (k, rk)| {
-                let tau = k as f64 * dt - age;
-                if tau <= 0.0 {
-                    return a;
+        // A plain comparison, not `f64::min` (whose NaN handling costs a
+        // branch per point): the targets are clamped, so finite.
+        let mut clear = a;
+        for (k, rk) in self.targets.iter().enumerate().skip(1) {
+            let tau = k as f64 * dt - age;
+            if tau > 0.0 {
+                let bound = 2.0 * (rk + margin - z - v * tau) / (tau * tau);
+                if bound < clear {
+                    clear = bound;
                 }
-                a.min(2.0 * (rk + margin - z - v * tau) / (tau * tau))
-            });
+            }
+        }
         clear.max(-self.p.accel_max)
     }
 

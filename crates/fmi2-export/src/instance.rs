@@ -331,13 +331,20 @@ impl<M: FmuModel> Instance<M> {
         Ok(computed)
     }
 
+    /// Whether a Get of `vrs` (of a type with `count` variables) needs no
+    /// per-variable lookup: every value reference known and the outputs
+    /// current (always outside Initialization Mode).
+    fn outputs_plain(&self, vrs: &[u32], count: usize) -> bool {
+        (self.outputs_current || self.mode != Mode::InitializationMode)
+            && vrs.iter().all(|&vr| (vr as usize) < count)
+    }
+
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
         // The common case (outputs current, every value reference known)
         // needs no per-variable lookup; anything else takes the checks, which
         // give the same values or the message.
-        let plain = (self.outputs_current || self.mode != Mode::InitializationMode)
-            && vrs.iter().all(|&vr| (vr as usize) < self.values.real.len());
+        let plain = self.outputs_plain(vrs, self.values.real.len());
         if !plain && self.check_known(BaseType::Real, vrs)? {
             self.refresh_initial_outputs()?;
         }
@@ -349,7 +356,8 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        if self.check_known(BaseType::Integer, vrs)? {
+        let plain = self.outputs_plain(vrs, self.values.integer.len());
+        if !plain && self.check_known(BaseType::Integer, vrs)? {
             self.refresh_initial_outputs()?;
         }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
@@ -360,7 +368,8 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetBoolean`: writes 1 or 0 (`fmi2Boolean` is a C int).
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        if self.check_known(BaseType::Boolean, vrs)? {
+        let plain = self.outputs_plain(vrs, self.values.boolean.len());
+        if !plain && self.check_known(BaseType::Boolean, vrs)? {
             self.refresh_initial_outputs()?;
         }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
@@ -422,9 +431,12 @@ impl<M: FmuModel> Instance<M> {
         Ok(tunable_touched)
     }
 
-    fn after_set(&mut self, tunable_touched: bool, previous: Values) -> CallResult {
+    /// After a batch is stored: the model told of a tunable parameter's
+    /// change (`previous`: the values before the batch, kept only when the
+    /// batch touched one), and restored if it refuses the change.
+    fn after_set(&mut self, previous: Option<Values>) -> CallResult {
         self.outputs_current = false;
-        if tunable_touched
+        if let Some(previous) = previous
             && self.mode == Mode::StepComplete
             && let Some(model) = self.model.as_mut()
             && let Err(e) = model.tunables_changed(&self.values)
@@ -445,44 +457,33 @@ impl<M: FmuModel> Instance<M> {
         // a tunable parameter. Anything else goes through the full checks.
         let tunable = !self.layout.plain_real_inputs(vrs, values)
             && self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
-        let previous = if tunable {
-            self.values.clone()
-        } else {
-            Values::empty()
-        };
+        let previous = tunable.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values.real[vr as usize] = value;
         }
-        self.after_set(tunable, previous)
+        self.after_set(previous)
     }
 
     /// `fmi2SetInteger`.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::Integer, vrs, values, check_integer)?;
-        let previous = if tunable {
-            self.values.clone()
-        } else {
-            Values::empty()
-        };
+        let previous = tunable.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values.integer[vr as usize] = value;
         }
-        self.after_set(tunable, previous)
+        self.after_set(previous)
     }
 
     /// `fmi2SetBoolean`.
     /// Any nonzero `fmi2Boolean` is true.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
-        let tunable = self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
-        let previous = if tunable {
-            self.values.clone()
-        } else {
-            Values::empty()
-        };
+        let tunable = !(vrs.len() == values.len() && self.layout.plain_boolean_inputs(vrs))
+            && self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
+        let previous = tunable.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values.boolean[vr as usize] = value != 0;
         }
-        self.after_set(tunable, previous)
+        self.after_set(previous)
     }
 
     /// Whether `vr` is a String variable settable now (checked by
@@ -496,15 +497,11 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetString`: atomic, like the other types.
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::String, vrs, values, |_, _| Ok(()))?;
-        let previous = if tunable {
-            self.values.clone()
-        } else {
-            Values::empty()
-        };
+        let previous = tunable.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values.set_string(vr, value);
         }
-        self.after_set(tunable, previous)
+        self.after_set(previous)
     }
 
     // ---- stepping -----------------------------------------------------------
@@ -775,16 +772,6 @@ impl Values {
             BaseType::Integer => self.integer.len(),
             BaseType::Boolean => self.boolean.len(),
             BaseType::String => self.string.len(),
-        }
-    }
-
-    /// An empty store (placeholder when no rollback copy is needed).
-    pub(crate) fn empty() -> Values {
-        Values {
-            real: Vec::new(),
-            integer: Vec::new(),
-            boolean: Vec::new(),
-            string: Vec::new(),
         }
     }
 }

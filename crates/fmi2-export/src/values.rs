@@ -106,6 +106,8 @@ pub struct Layout {
     /// Per Real value reference: `[min, max]` if it is an input (settable
     /// in every state that allows fmi2SetReal, no side effect), else None.
     real_input_range: Vec<Option<(f64, f64)>>,
+    /// Per Boolean value reference: whether it is an input.
+    boolean_input: Vec<bool>,
 }
 
 /// The tables' readers (`model_description::parameter_table!`) read the
@@ -145,6 +147,7 @@ impl Layout {
             boolean: Vec::new(),
             string: Vec::new(),
             real_input_range: Vec::new(),
+            boolean_input: Vec::new(),
         };
         for (i, v) in table.iter().enumerate() {
             match v.ty {
@@ -160,7 +163,12 @@ impl Layout {
                     }));
                 }
                 VarType::Integer { .. } => l.integer.push(i),
-                VarType::Boolean { .. } => l.boolean.push(i),
+                VarType::Boolean { .. } => {
+                    l.boolean.push(i);
+                    l.boolean_input.push(
+                        v.causality == Causality::Input && v.variability != Variability::Constant,
+                    );
+                }
                 VarType::String { .. } => l.string.push(i),
             }
         }
@@ -183,6 +191,15 @@ impl Layout {
         };
         vrs.len() == values.len()
             && vrs.iter().zip(values).all(in_range)
+            && (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
+    }
+
+    /// Whether a Boolean batch is inputs only, each listed once (what
+    /// `plain_real_inputs` is for Reals: any value is legal).
+    #[inline]
+    pub fn plain_boolean_inputs(&self, vrs: &[u32]) -> bool {
+        vrs.iter()
+            .all(|&vr| self.boolean_input.get(vr as usize) == Some(&true))
             && (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
     }
 

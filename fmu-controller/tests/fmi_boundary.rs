@@ -189,3 +189,50 @@ fn every_parameter_reaches_its_own_field() {
         fmi2_testkit::mapping::parameter_mapping::<auv_controller::ControllerFmu>(&[], &[]);
     assert!(findings.is_empty(), "{findings:#?}");
 }
+
+/// fmi2ExitInitializationMode takes the controller built for the outputs
+/// read in Initialization Mode while they are current, and builds afresh
+/// after a Set: every order of Gets and Sets that ends with the same inputs
+/// gives the same steps, bit for bit, as an instance whose outputs were
+/// never read before the end of initialisation.
+#[test]
+fn the_model_built_for_initial_outputs_is_the_one_exit_would_build() {
+    let host = Host::new();
+    // Calls before fmi2ExitInitializationMode: Some((z, u)) a Set, None a
+    // Get of every output. Each ends with z = 7, u = 1.2 set.
+    let last = Some((7.0, 1.2));
+    let orders: [&[Option<(f64, f64)>]; 5] = [
+        &[last],
+        &[None, last],
+        &[last, None],
+        &[Some((5.0, 1.0)), None, last, None],
+        &[last, None, last],
+    ];
+    let runs: Vec<Vec<Vec<f64>>> = orders
+        .iter()
+        .enumerate()
+        .map(|(i, order)| {
+            let fmu = Instance::new(&API, &host, &format!("order{i}"), GUID);
+            assert_eq!(fmu.setup(0.0, None), OK);
+            assert_eq!(fmu.enter_init(), OK);
+            for call in *order {
+                match call {
+                    Some((z, u)) => assert_eq!(fmu.set_real(&[vr::z, vr::u], &[*z, *u]), OK),
+                    None => assert_eq!(fmu.get_real(&OUTPUTS).0, OK),
+                }
+            }
+            assert_eq!(fmu.exit_init(), OK, "{}", host.dump());
+            (0..200)
+                .map(|k| {
+                    let t = f64::from(k) * 0.01;
+                    assert_eq!(fmu.set_real(&[vr::z, vr::u], &[7.0 + 0.02 * t, 1.2]), OK);
+                    assert_eq!(fmu.do_step(t, 0.01), OK, "{}", host.dump());
+                    fmu.get_real(&OUTPUTS).1
+                })
+                .collect()
+        })
+        .collect();
+    for (i, run) in runs.iter().enumerate().skip(1) {
+        assert_eq!(run, &runs[0], "order {:?}", orders[i]);
+    }
+}

@@ -95,6 +95,11 @@ pub struct Instance<M: FmuModel> {
     start_values: Values,
     experiment: Experiment,
     model: Option<M>,
+    /// The model built for the outputs in Initialization Mode while they
+    /// are current (`outputs_current`): what fmi2ExitInitializationMode
+    /// would build again from the same values and experiment, so it is
+    /// taken instead (a controller's construction is its dearest call).
+    initial_model: Option<M>,
     time: f64,
     last_successful_time: f64,
     outputs_current: bool,
@@ -162,6 +167,7 @@ impl<M: FmuModel> Instance<M> {
             values,
             experiment: Experiment::default(),
             model: None,
+            initial_model: None,
             time: 0.0,
             last_successful_time: 0.0,
             outputs_current: false,
@@ -257,14 +263,18 @@ impl<M: FmuModel> Instance<M> {
         self.time = self.experiment.start_time;
         self.last_successful_time = self.time;
         self.outputs_current = false;
+        self.initial_model = None;
         self.mode = Mode::InitializationMode;
         Ok(Status::Ok)
     }
 
     /// `fmi2ExitInitializationMode`: build the model and compute outputs.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
-        let model = M::initialize(&self.values, &self.setup())
-            .map_err(|e| FmiError::error(e.to_string()))?;
+        let model = match self.initial_model.take() {
+            Some(model) if self.outputs_current => model,
+            _ => M::initialize(&self.values, &self.setup())
+                .map_err(|e| FmiError::error(e.to_string()))?,
+        };
         model.write_outputs(&mut self.values);
         self.model = Some(model);
         self.outputs_current = true;
@@ -290,6 +300,7 @@ impl<M: FmuModel> Instance<M> {
         self.values = self.start_values.clone();
         self.experiment = Experiment::default();
         self.model = None;
+        self.initial_model = None;
         self.time = 0.0;
         self.last_successful_time = 0.0;
         self.outputs_current = false;
@@ -311,6 +322,7 @@ impl<M: FmuModel> Instance<M> {
                 ))
             })?;
             model.write_outputs(&mut self.values);
+            self.initial_model = Some(model);
             self.outputs_current = true;
         }
         Ok(())
@@ -436,6 +448,7 @@ impl<M: FmuModel> Instance<M> {
     /// batch touched one), and restored if it refuses the change.
     fn after_set(&mut self, previous: Option<Values>) -> CallResult {
         self.outputs_current = false;
+        self.initial_model = None;
         if let Some(previous) = previous
             && self.mode == Mode::StepComplete
             && let Some(model) = self.model.as_mut()
@@ -738,6 +751,7 @@ impl<M: FmuModel> Instance<M> {
         self.experiment = s.experiment;
         self.values = s.values.clone();
         self.model = s.model.clone();
+        self.initial_model = None;
         self.logger.event(&format!(
             "fmi2SetFMUstate: restored mode {} at t = {}",
             self.mode, self.time

@@ -1,6 +1,7 @@
 //! An FMU's shared library loaded at run time (`dlopen` through
 //! libloading), as a compiled host does: the [`Api`] of a packaged `.fmu`.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::Api;
@@ -14,8 +15,35 @@ pub struct LoadedFmu {
     pub model_description: String,
     /// The GUID from `modelDescription.xml`.
     pub guid: String,
+    /// Value reference by variable name (read from the XML once).
+    value_references: HashMap<String, u32>,
     _dir: PathBuf,
     _lib: libloading::Library,
+}
+
+/// Every `<ScalarVariable name="..." ... valueReference="...">` of `xml`
+/// (this project's generated XML writes `name` first).
+fn value_references(xml: &str) -> HashMap<String, u32> {
+    const OPEN: &str = "<ScalarVariable name=\"";
+    let mut out = HashMap::new();
+    for (at, _) in xml.match_indices(OPEN) {
+        let rest = &xml[at + OPEN.len()..];
+        let Some(tag) = rest.find('>').map(|end| &rest[..end]) else {
+            continue;
+        };
+        let Some(name) = tag.split('"').next() else {
+            continue;
+        };
+        let vr = tag
+            .split("valueReference=\"")
+            .nth(1)
+            .and_then(|v| v.split('"').next())
+            .and_then(|v| v.parse().ok());
+        if let Some(vr) = vr {
+            out.insert(name.to_owned(), vr);
+        }
+    }
+    out
 }
 
 fn attribute<'a>(xml: &'a str, element: &str, name: &str) -> Option<&'a str> {
@@ -102,6 +130,7 @@ impl LoadedFmu {
         };
         Ok(LoadedFmu {
             api,
+            value_references: value_references(&xml),
             model_description: xml,
             guid,
             _dir: dir,
@@ -118,12 +147,6 @@ impl LoadedFmu {
     /// Value reference of the variable called `name` (this project's
     /// generated XML writes `name` first in `<ScalarVariable>`).
     pub fn vr(&self, name: &str) -> Option<u32> {
-        let key = format!("<ScalarVariable name=\"{name}\"");
-        let at = self.model_description.find(&key)?;
-        let rest = &self.model_description[at..];
-        let tag_end = rest.find('>')?;
-        let tag = &rest[..tag_end];
-        let v = tag.split("valueReference=\"").nth(1)?;
-        v.split('"').next()?.parse().ok()
+        self.value_references.get(name).copied()
     }
 }

@@ -244,25 +244,34 @@ fn simulate(loaded: &Loaded, devices: &Devices, run: &Run) -> Result<Value, Stri
     let mut first_breach = f64::NAN;
     let mut z = 0.0;
     let (mut fin_sum, mut fin_sq, mut fin_n) = (0.0, 0.0, 0usize);
+    // The loop's buffers (no allocation per step).
+    let (mut y, mut o, mut truth) = ([0.0; 4], [0.0; 6], [0.0; 4]);
+    let (mut one, mut count) = ([0.0; 1], [0i32; 1]);
+    let c_out = [c_fp, c_delta, c_e_z, c_f_z, c_e_u, c_f_u];
     for k in 0..n {
         let t = k as f64 * H;
-        let y = match &dev {
-            None => plant.get_real(&p_truth).1,
-            Some(d) => d.sensor.get_real(&d.s_vr[4..]).1,
+        let s = match &dev {
+            None => plant.get_real_into(&p_truth, &mut y),
+            Some(d) => d.sensor.get_real_into(&d.s_vr[4..], &mut y),
         };
+        st(s, "measurements")?;
         st(controller.set_real(&c_meas, &y), "controller inputs")?;
         st(controller.do_step(t, H), "controller fmi2DoStep")?;
-        let (_, o) = controller.get_real(&[c_fp, c_delta, c_e_z, c_f_z, c_e_u, c_f_u]);
+        st(
+            controller.get_real_into(&c_out, &mut o),
+            "controller outputs",
+        )?;
         let thrust = match &dev {
             None => o[0],
             Some(d) => {
-                let (_, u) = plant.get_real(&[p_u]);
+                st(plant.get_real_into(&[p_u], &mut one), "plant u")?;
                 st(
-                    d.thruster.set_real(&d.t_vr[..2], &[o[0], u[0]]),
+                    d.thruster.set_real(&d.t_vr[..2], &[o[0], one[0]]),
                     "thruster inputs",
                 )?;
                 st(d.thruster.do_step(t, H), "thruster fmi2DoStep")?;
-                d.thruster.get_real(&d.t_vr[2..]).1[0]
+                st(d.thruster.get_real_into(&d.t_vr[2..], &mut one), "thrust")?;
+                one[0]
             }
         };
         let zh = run.z_h.0 * (t + run.z_h.1).sin();
@@ -273,11 +282,12 @@ fn simulate(loaded: &Loaded, devices: &Devices, run: &Run) -> Result<Value, Stri
         )?;
         st(plant.do_step(t, H), "plant fmi2DoStep")?;
         if let Some(d) = &dev {
-            let (_, truth) = plant.get_real(&p_truth);
+            st(plant.get_real_into(&p_truth, &mut truth), "plant outputs")?;
             st(d.sensor.set_real(&d.s_vr[..4], &truth), "sensor inputs")?;
             st(d.sensor.do_step(t, H), "sensor fmi2DoStep")?;
         }
-        z = plant.get_real(&[p_z]).1[0];
+        st(plant.get_real_into(&[p_z], &mut one), "plant z")?;
+        z = one[0];
         if t >= 40.0 {
             fin_sum += o[1];
             fin_sq += o[1] * o[1];
@@ -297,8 +307,14 @@ fn simulate(loaded: &Loaded, devices: &Devices, run: &Run) -> Result<Value, Stri
             n_chat += 1;
         }
         (last_delta, last_fp) = (o[1], o[0]);
-        if first_breach.is_nan() && controller.get_integer(&[c_breaches]).1[0] > 0 {
-            first_breach = t;
+        if first_breach.is_nan() {
+            st(
+                controller.get_integer_into(&[c_breaches], &mut count),
+                "funnel_breaches",
+            )?;
+            if count[0] > 0 {
+                first_breach = t;
+            }
         }
         if t_end > run.duration - 10.0 {
             last_error = last_error.max((z - 20.0).abs());

@@ -152,6 +152,66 @@ def test_campaign_seabed_orders_the_limits():
     assert lim[(0.8, 0.3)]["full"].rms <= lim[(0.8, 0.15)]["full"].rms + TOL
 
 
+@pytest.mark.parametrize("index", [0, 1])
+def test_full_preview_qp_equals_cvxpy_model_of_it(index):
+    """The QP as ``full_preview_qp`` writes it for Clarabel against the same
+    problem stated in cvxpy (its own modelling and scaling, the same
+    solver), written out here from the docstring's formulas, on two campaign
+    seabeds at both bounds: the window's RMS agrees to 1e-7 m and both keep
+    every bound."""
+    import cvxpy as cp
+    run = seabed_campaign.draws(2, 1)[index]
+    points = seabed_campaign.fractal_seabed(
+        np.random.default_rng(np.random.SeedSequence(run["seabed_seed"])))
+    t = np.arange(0.0, 120.0 + 0.05, fl.DT)
+    tr = fl.track_from_points(points, t, SPEED * t, z0=6.0)
+    n, h, t0 = len(tr.t), tr.dt, 45.0
+    idx = np.nonzero(tr.t >= t0 - 1e-9)[0]
+    for rate_max, accel_max in fl.BOUNDS:
+        z, v = cp.Variable(n), cp.Variable(n)
+        dv = v[1:] - v[:-1]
+        problem = cp.Problem(
+            cp.Minimize(cp.sum_squares(z[idx] - (tr.seabed[idx] - fl.ALTITUDE_REF)) / len(idx)),
+            [z[0] == tr.z0, v[0] == 0.0, z[1:] - z[:-1] == 0.5 * h * (v[1:] + v[:-1]),
+             dv <= h * accel_max, dv >= -h * accel_max, v <= rate_max, v >= -rate_max,
+             z <= tr.seabed - fl.ALTITUDE_MIN])
+        problem.solve(solver="CLARABEL")
+        assert problem.status == cp.OPTIMAL
+        reference = fl._rms(tr, np.asarray(z.value), t0, fl.ALTITUDE_REF)
+        full = fl.full_preview_limit(tr, t0, rate_max=rate_max, accel_max=accel_max)
+        assert abs(full.rms - reference) <= 1e-7, (full.rms, reference)
+        assert_bounds(tr, full, rate_max, accel_max, fl.ALTITUDE_MIN)
+
+
+def test_follow_is_its_formulas_step_by_step():
+    """``follow``'s in-place vectorised step against the docstring's
+    recursion in plain Python floats, column by column, for three
+    bandwidths and per-column bounds (as ``causal_limits`` passes them):
+    equal bit for bit (the same operations in the same order)."""
+    run = seabed_campaign.draws(1, 1)[0]
+    points = seabed_campaign.fractal_seabed(
+        np.random.default_rng(np.random.SeedSequence(run["seabed_seed"])))
+    t = np.arange(0.0, 60.0 + 0.05, fl.DT)
+    tr = fl.track_from_points(points, t, SPEED * t, z0=6.0)
+    w = [0.1, 0.6, 2.0]
+    rate_max, accel_max = [0.8, 0.8, 0.5], [0.15, 0.3, 0.15]
+    z, v, a = fl.follow(tr, w, fl.ALTITUDE_REF, rate_max, accel_max)
+    h = tr.dt
+    for j, wj in enumerate(w):
+        zj, vj = [tr.z0], [0.0]
+        for k in range(len(tr.t) - 1):
+            r, rd = float(tr.seabed[k]) - fl.ALTITUDE_REF, float(tr.seabed_rate[k])
+            acc = min(max(wj * wj * (r - zj[k]) + 2.0 * wj * (rd - vj[k]), -accel_max[j]),
+                      accel_max[j])
+            vj.append(min(max(vj[k] + h * acc, -rate_max[j]), rate_max[j]))
+            zj.append(zj[k] + 0.5 * h * (vj[k] + vj[k + 1]))
+        assert z[:, j].tolist() == zj and v[:, j].tolist() == vj
+    assert np.array_equal(a, np.diff(v, axis=0) / h)
+    both = fl.causal_limits(tr, 45.0, bounds=fl.BOUNDS)
+    assert [c.rms for c in both] == [fl.causal_limit(tr, 45.0, rate_max=vm, accel_max=am).rms
+                                     for vm, am in fl.BOUNDS]
+
+
 def test_receding_horizon_follower_between_the_limits():
     """A campaign seabed: the receding-horizon follower with 5 m and 20 m of
     exact preview keeps the bounds and the floor, so it is a feasible point

@@ -15,8 +15,8 @@ the grid points of the evaluation window ``t >= t0``.
 
 * ``full_preview_limit``: knowing the whole seabed, the trajectory that
   minimises that RMS, with the hard floor ``z <= seabed - altitude_min``
-  at every grid point: a convex QP (cvxpy, solver Clarabel, an
-  interior-point solver shipped as a PyPI wheel). No follower, however it
+  at every grid point: a convex QP (Clarabel, an interior-point solver
+  shipped as a PyPI wheel, called directly). No follower, however it
   looks ahead, does better under the same bounds.
 * ``causal_limit``: the best follower that knows the true seabed depth and
   its rate under the vehicle at each instant and nothing ahead, in the
@@ -98,8 +98,8 @@ SCENARIO_AFTER, CAMPAIGN_AFTER = 40.0, 45.0
 #: with ``w dt <= W_DT_MAX`` on a grid of ``dt``.
 BANDWIDTHS = np.geomspace(0.05, 8.0, 57)
 W_DT_MAX = 0.8
-#: The QP's solver (cvxpy's name for it).
-SOLVER = "CLARABEL"
+#: The full-preview QP's gap and feasibility tolerances (Clarabel's).
+QP_TOLERANCE = 1e-10
 #: The receding-horizon follower (``preview_limit``): its re-planning
 #: interval, the length of its acceleration blocks and how far its horizon
 #: reaches beyond the preview [s].
@@ -203,38 +203,74 @@ def _rms(track: Track, z: np.ndarray, t0: float, altitude_ref: float) -> float:
     return float(np.sqrt(np.mean(e * e)))
 
 
-def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
-                       altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
-                       rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1],
-                       solver: str = SOLVER) -> Limit:
-    """The trajectory that minimises the RMS altitude error over ``t >=
-    t0`` knowing the whole seabed, subject to ``|z'| <= rate_max``,
-    ``|z''| <= accel_max``, ``z <= seabed - altitude_min`` and ``z(0) =
-    z0``, ``z'(0) = 0`` (module docstring): a QP in the depths and rates at
-    the grid points, solved by cvxpy with ``solver``. Raises
-    ``RuntimeError`` unless the solver reports an optimum."""
-    import cvxpy as cp
+def full_preview_qp(track: Track, t0: float, altitude_ref: float, altitude_min: float,
+                    rate_max: float, accel_max: float):
+    """``full_preview_limit``'s QP in Clarabel's form: minimise ``x' P x / 2
+    + q' x`` subject to ``A x + s = b``, ``s`` in the cones, for ``x = (z,
+    v)`` at the grid points: the objective ``sum_i (z_i - target_i)^2 / m``
+    over the window's ``m`` points (``P = 2 / m`` on their diagonal, ``q =
+    -2 target / m``); the equalities ``z_0 = z0``, ``v_0 = 0`` and ``z_{k+1}
+    - z_k = h (v_k + v_{k+1}) / 2``; the inequalities ``+/-(v_{k+1} - v_k)
+    <= h accel_max``, ``+/-v <= rate_max`` and ``z <= seabed -
+    altitude_min``. Returns ``(P, q, A, b, cones)``."""
+    import clarabel
+    import scipy.sparse as sp
     n, h = len(track.t), track.dt
     idx = np.nonzero(track.t >= t0 - 1e-9)[0]
     if len(idx) == 0:
         raise ValueError(f"no grid point at or after t0 = {t0} s")
-    z, v = cp.Variable(n), cp.Variable(n)
-    dv = v[1:] - v[:-1]
-    constraints = [z[0] == track.z0, v[0] == 0.0,
-                   z[1:] - z[:-1] == 0.5 * h * (v[1:] + v[:-1]),
-                   dv <= h * accel_max, dv >= -h * accel_max,
-                   v <= rate_max, v >= -rate_max,
-                   z <= track.seabed - altitude_min]
-    target = track.seabed[idx] - altitude_ref
-    problem = cp.Problem(cp.Minimize(cp.sum_squares(z[idx] - target) / len(idx)), constraints)
+    m = len(idx)
+    weight = np.zeros(n)
+    weight[idx] = 2.0 / m
+    P = sp.block_diag([sp.diags(weight), sp.csc_matrix((n, n))], format="csc")
+    q = np.zeros(2 * n)
+    q[idx] = -2.0 * (track.seabed[idx] - altitude_ref) / m
+    eye = sp.eye(n, format="csc")
+    diff = sp.eye(n - 1, n, 1) - sp.eye(n - 1, n)      # x_{k+1} - x_k
+    mean = 0.5 * h * (sp.eye(n - 1, n, 1) + sp.eye(n - 1, n))
+    first = sp.csc_matrix(([1.0], ([0], [0])), shape=(1, n))
+    zero_1, zero_d, zero_n = (sp.csc_matrix(s) for s in ((1, n), (n - 1, n), (n, n)))
+    A = sp.bmat([[first, zero_1], [zero_1, first], [diff, -mean],        # equalities
+                 [zero_d, diff], [zero_d, -diff],                         # acceleration
+                 [zero_n, eye], [zero_n, -eye],                           # rate
+                 [eye, zero_n]], format="csc")                            # floor
+    b = np.concatenate([[track.z0, 0.0], np.zeros(n - 1),
+                        np.full(2 * (n - 1), h * accel_max), np.full(2 * n, rate_max),
+                        track.seabed - altitude_min])
+    cones = [clarabel.ZeroConeT(n + 1), clarabel.NonnegativeConeT(2 * (n - 1) + 3 * n)]
+    return P, q, A, b, cones
+
+
+def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
+                       altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
+                       rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]) -> Limit:
+    """The trajectory that minimises the RMS altitude error over ``t >=
+    t0`` knowing the whole seabed, subject to ``|z'| <= rate_max``,
+    ``|z''| <= accel_max``, ``z <= seabed - altitude_min`` and ``z(0) =
+    z0``, ``z'(0) = 0`` (module docstring): the QP of ``full_preview_qp``
+    in the depths and rates at the grid points, solved by Clarabel (called
+    directly: cvxpy's modelling of the same problem, which
+    tests/test_follower_limits.py solves too, cost as much as the solve).
+    Raises ``RuntimeError`` unless the solver reports an optimum."""
+    import clarabel
+    P, q, A, b, cones = full_preview_qp(track, t0, altitude_ref, altitude_min, rate_max,
+                                        accel_max)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    # Tighter than Clarabel's 1e-8 defaults: the window's RMS then agrees
+    # with cvxpy's scaled model of the same problem to about 1e-9 m.
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = QP_TOLERANCE
     t_start = time.perf_counter()
-    problem.solve(solver=solver)
+    solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
     solve_s = time.perf_counter() - t_start
-    if problem.status != cp.OPTIMAL:
-        raise RuntimeError(f"full-preview QP: solver {solver} returned {problem.status}")
-    zv, vv = np.asarray(z.value), np.asarray(v.value)
+    status = str(solution.status)
+    if solution.status != clarabel.SolverStatus.Solved:
+        raise RuntimeError(f"full-preview QP: Clarabel returned {status}")
+    n, h = len(track.t), track.dt
+    x = np.asarray(solution.x)
+    zv, vv = x[:n], x[n:]
     return Limit(_rms(track, zv, t0, altitude_ref), zv, vv, np.diff(vv) / h,
-                 float(np.min(track.seabed - zv)), solve_s=solve_s, status=problem.status)
+                 float(np.min(track.seabed - zv)), solve_s=solve_s, status=status)
 
 
 def preview_limit(track: Track, x: np.ndarray, preview: float, t0: float = SCENARIO_AFTER,
@@ -305,27 +341,71 @@ def preview_limit(track: Track, x: np.ndarray, preview: float, t0: float = SCENA
 
 
 def follow(track: Track, bandwidths, altitude_ref: float = ALTITUDE_REF,
-           rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]):
+           rate_max=BOUNDS[0][0], accel_max=BOUNDS[0][1]):
     """The bounded critically damped follower with rate feed-forward over
     ``track`` for each bandwidth (vectorised): ``a_k = clamp(w^2 (r_k -
     z_k) + 2 w (r'_k - v_k), -accel_max, accel_max)``, ``v_{k+1} =
     clamp(v_k + h a_k, -rate_max, rate_max)``, ``z_{k+1} = z_k + h (v_k +
-    v_{k+1}) / 2`` from ``z0`` at rest. Returns ``z, v`` of shape ``(n,
+    v_{k+1}) / 2`` from ``z0`` at rest. ``rate_max`` and ``accel_max`` are
+    numbers or one per bandwidth. Returns ``z, v`` of shape ``(n,
     len(bandwidths))`` and the acceleration flown over each step ``(n - 1,
-    len(bandwidths))``."""
+    len(bandwidths))``. The step is written as in-place operations on two
+    scratch rows (the same arithmetic in the same order as the formulas:
+    the loop over the ~1200 grid points is the cost, not the width)."""
     w = np.atleast_1d(np.asarray(bandwidths, dtype=float))
     n, h = len(track.t), track.dt
+    vm = np.broadcast_to(np.asarray(rate_max, dtype=float), w.shape)
+    am = np.broadcast_to(np.asarray(accel_max, dtype=float), w.shape)
+    vm_neg, am_neg = -vm, -am
     r = track.seabed - altitude_ref
     rd = track.seabed_rate
     z = np.empty((n, len(w)))
     v = np.empty((n, len(w)))
     z[0], v[0] = track.z0, 0.0
     w2, w1 = w * w, 2.0 * w
+    a, b = np.empty(len(w)), np.empty(len(w))
     for k in range(n - 1):
-        a = np.clip(w2 * (r[k] - z[k]) + w1 * (rd[k] - v[k]), -accel_max, accel_max)
-        v[k + 1] = np.clip(v[k] + h * a, -rate_max, rate_max)
-        z[k + 1] = z[k] + 0.5 * h * (v[k] + v[k + 1])
+        np.subtract(r[k], z[k], out=a)
+        np.multiply(w2, a, out=a)
+        np.subtract(rd[k], v[k], out=b)
+        np.multiply(w1, b, out=b)
+        np.add(a, b, out=a)
+        np.maximum(a, am_neg, out=a)   # clamp: np.clip's arithmetic, cheaper per call
+        np.minimum(a, am, out=a)
+        vn, zn = v[k + 1], z[k + 1]
+        np.multiply(h, a, out=vn)
+        np.add(v[k], vn, out=vn)
+        np.maximum(vn, vm_neg, out=vn)
+        np.minimum(vn, vm, out=vn)
+        np.add(v[k], vn, out=zn)
+        np.multiply(0.5 * h, zn, out=zn)
+        np.add(z[k], zn, out=zn)
     return z, v, np.diff(v, axis=0) / h
+
+
+def causal_limits(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float = ALTITUDE_REF,
+                  bounds=BOUNDS, bandwidths=None) -> list[Limit]:
+    """``causal_limit`` for each ``(rate_max, accel_max)`` of ``bounds``, all
+    bandwidths of every bound in one pass of ``follow``."""
+    if bandwidths is None:
+        bandwidths = BANDWIDTHS[BANDWIDTHS * track.dt <= W_DT_MAX]
+    w = np.atleast_1d(np.asarray(bandwidths, dtype=float))
+    if len(w) == 0:
+        raise ValueError(f"no bandwidth to scan on a grid of {track.dt} s")
+    bounds = list(bounds)
+    vm = np.repeat([vm for vm, _ in bounds], len(w))
+    am = np.repeat([am for _, am in bounds], len(w))
+    z, v, a = follow(track, np.tile(w, len(bounds)), altitude_ref, vm, am)
+    out = []
+    for i in range(len(bounds)):
+        cols = range(i * len(w), (i + 1) * len(w))
+        rms = [_rms(track, z[:, j], t0, altitude_ref) for j in cols]
+        best = i * len(w) + int(np.argmin(rms))
+        out.append(Limit(min(rms), z[:, best], v[:, best], a[:, best],
+                         float(np.min(track.seabed - z[:, best])),
+                         bandwidth=float(w[best - i * len(w)]),
+                         scan={float(wi): ri for wi, ri in zip(w, rms)}))
+    return out
 
 
 def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float = ALTITUDE_REF,
@@ -335,17 +415,7 @@ def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float =
     (default: those of ``BANDWIDTHS`` with ``w dt <= W_DT_MAX``) that gives
     the smallest RMS altitude error over ``t >= t0`` (the first on a tie);
     ``scan`` holds the RMS of every bandwidth."""
-    if bandwidths is None:
-        bandwidths = BANDWIDTHS[BANDWIDTHS * track.dt <= W_DT_MAX]
-    w = np.atleast_1d(np.asarray(bandwidths, dtype=float))
-    if len(w) == 0:
-        raise ValueError(f"no bandwidth to scan on a grid of {track.dt} s")
-    z, v, a = follow(track, w, altitude_ref, rate_max, accel_max)
-    rms = [_rms(track, z[:, j], t0, altitude_ref) for j in range(len(w))]
-    best = int(np.argmin(rms))
-    return Limit(rms[best], z[:, best], v[:, best], a[:, best],
-                 float(np.min(track.seabed - z[:, best])), bandwidth=float(w[best]),
-                 scan={float(wi): ri for wi, ri in zip(w, rms)})
+    return causal_limits(track, t0, altitude_ref, [(rate_max, accel_max)], bandwidths)[0]
 
 
 def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUDE_REF,
@@ -355,9 +425,10 @@ def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUD
     receding-horizon follower for each preview length of ``previews`` [m]
     (keys ``"preview L"``; needs the path ``x`` on the track's grid)."""
     out = {}
-    for vm, am in bounds:
+    causal = causal_limits(track, t0, altitude_ref, bounds)
+    for (vm, am), causal_row in zip(bounds, causal):
         row = {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
-               "causal": causal_limit(track, t0, altitude_ref, vm, am)}
+               "causal": causal_row}
         for length in previews:
             row[f"preview {length:g}"] = preview_limit(track, x, length, t0, altitude_ref,
                                                        altitude_min, vm, am)

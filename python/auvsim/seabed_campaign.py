@@ -128,7 +128,7 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
     master of ``auvsim.native`` by default, or the fmpy one: the same
     recording), once with each altimeter configuration, and the two limits of its seabed along its
     two-beam run's path (``auvsim.follower_limits``) at ``LIMIT_BOUNDS``."""
-    from .follower_limits import causal_limit, full_preview_limit, track_from_run
+    from .follower_limits import causal_limits, full_preview_limit, track_from_run
     from .scenarios import _bottom
     file = write_seabed(run, Path(seabeds))
     z_h, m_p = run["z_h"], run["m_p"]
@@ -147,9 +147,11 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
         out.update({prefix + k: v for k, v in run_metrics(d).items()})
         if not prefix:
             track = track_from_run(d)
-    for (vm, am), (full, causal) in zip(LIMIT_BOUNDS, zip(LIMIT_METRICS[::2], LIMIT_METRICS[1::2])):
+    causal_rows = causal_limits(track, 45.0, bounds=LIMIT_BOUNDS)
+    for (vm, am), full, causal, row in zip(LIMIT_BOUNDS, LIMIT_METRICS[::2], LIMIT_METRICS[1::2],
+                                           causal_rows):
         out[full] = full_preview_limit(track, 45.0, rate_max=vm, accel_max=am).rms
-        out[causal] = causal_limit(track, 45.0, rate_max=vm, accel_max=am).rms
+        out[causal] = row.rms
     pts = np.loadtxt(file, delimiter=",", comments="#", skiprows=2)
     out["slope_max_deg"] = float(np.degrees(np.arctan(np.abs(np.diff(pts[:, 1])
                                                              / np.diff(pts[:, 0]))).max()))

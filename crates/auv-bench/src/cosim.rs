@@ -460,6 +460,7 @@ impl Unit<'_> {
         mine[mine.len().saturating_sub(5)..].to_vec()
     }
 
+    #[inline]
     fn check(
         &self,
         host: &Host,
@@ -470,13 +471,21 @@ impl Unit<'_> {
         if status <= fmi2_testkit::WARNING {
             return Ok(());
         }
-        Err(MasterError::Call {
+        Err(self.failure(host, call, time, status))
+    }
+
+    /// The error of a call that returned `status` (out of line: the
+    /// per-step path is the comparison above).
+    #[cold]
+    #[inline(never)]
+    fn failure(&self, host: &Host, call: &'static str, time: f64, status: u32) -> MasterError {
+        MasterError::Call {
             fmu: self.name.clone(),
             call,
             time,
             status,
             log: self.log(host),
-        })
+        }
     }
 
     /// Set `values` (insertion-ordered) as the fmpy master's `Fmu.set`

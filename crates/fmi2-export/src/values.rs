@@ -110,6 +110,13 @@ pub struct Layout {
     boolean_input: Vec<bool>,
 }
 
+/// Whether no value reference is listed twice (pairwise: the batches a
+/// master sets are a few values long, where this beats any set).
+#[inline]
+fn each_once(vrs: &[u32]) -> bool {
+    (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
+}
+
 /// The tables' readers (`model_description::parameter_table!`) read the
 /// store through this trait.
 impl model_description::ValueSource for Values {
@@ -189,9 +196,7 @@ impl Layout {
                 Some(&Some((lo, hi))) if value.is_finite() && value >= lo && value <= hi
             )
         };
-        vrs.len() == values.len()
-            && vrs.iter().zip(values).all(in_range)
-            && (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
+        vrs.len() == values.len() && vrs.iter().zip(values).all(in_range) && each_once(vrs)
     }
 
     /// Whether a Boolean batch is inputs only, each listed once (what
@@ -200,7 +205,7 @@ impl Layout {
     pub fn plain_boolean_inputs(&self, vrs: &[u32]) -> bool {
         vrs.iter()
             .all(|&vr| self.boolean_input.get(vr as usize) == Some(&true))
-            && (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
+            && each_once(vrs)
     }
 
     /// The variable of base type `ty` with value reference `vr`.

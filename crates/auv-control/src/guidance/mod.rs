@@ -306,8 +306,19 @@ pub struct SeabedPoint {
 /// `g` per metre (item 1 of the module documentation): from the direction
 /// inside the cone closest to the seabed's normal.
 pub fn seabed_point(beam: &BeamGeometry, r: f64, z: f64, theta: f64, g: f64) -> SeabedPoint {
+    seabed_point_at_normal(beam, r, z, theta, g.atan())
+}
+
+/// [`seabed_point`] with the seabed's normal `atan g` given (one `atan`
+/// per step for both beams).
+pub fn seabed_point_at_normal(
+    beam: &BeamGeometry,
+    r: f64,
+    z: f64,
+    theta: f64,
+    normal: f64,
+) -> SeabedPoint {
     let psi = beam.angle + theta;
-    let normal = g.atan();
     let seen = normal.clamp(psi - beam.half_width, psi + beam.half_width);
     let (sin, cos) = seen.sin_cos();
     SeabedPoint {
@@ -420,13 +431,13 @@ impl Guidance {
     /// if it is an echo in the valid range: placed from the pose of the
     /// ping, its `ahead` measured from where the vehicle is now (a held
     /// range stays the same seabed point as the vehicle moves on).
-    fn point(&self, i: usize, g: f64) -> Option<SeabedPoint> {
+    fn point(&self, i: usize, normal: f64) -> Option<SeabedPoint> {
         let p = &self.p;
         let ping = self.pings[i]?;
         let (r, valid) = ping.input;
         let usable = valid && r.is_finite() && r > p.range_valid_min && r < p.range_valid_max;
         usable.then(|| {
-            let pt = seabed_point(&p.beams[i], r, ping.z, ping.theta, g);
+            let pt = seabed_point_at_normal(&p.beams[i], r, ping.z, ping.theta, normal);
             SeabedPoint {
                 ahead: ping.track + pt.ahead - self.track,
                 ..pt
@@ -442,9 +453,10 @@ impl Guidance {
         let predicted = self.estimate.map(|(d, g)| (d - g * x_dot * h, g));
         let g_now = predicted.map_or(0.0, |(_, g)| g);
         let fresh = self.note_pings(inp);
-        let down = self.point(0, g_now);
+        let normal = g_now.atan();
+        let down = self.point(0, normal);
         let forward = if p.use_forward {
-            let seen = self.point(1, g_now);
+            let seen = self.point(1, normal);
             self.gate_forward(seen, fresh[1], predicted)
         } else {
             None

@@ -97,6 +97,29 @@ def test_the_binary_says_how_it_is_used():
     assert p.returncode == 1 and "system description" in p.stderr
 
 
+def test_several_systems_in_one_process_record_what_each_records_alone(plant_fmu):
+    """``native.run_many``: two different systems (the closed loop and the
+    six-FMU bottom follower, sharing AuvPlant and AuvController) in one
+    ``auv-master``, each archive loaded once, record bit for bit what each
+    records in a process of its own; a failing second system is reported
+    as the second (index 1) with its own message, and an odd or doubly
+    stdin argument list is a usage error."""
+    loop = _scenario("disturbed").build(plant_fmu.parent)
+    follower = _scenario("bottom-seamount").build(plant_fmu.parent)
+    alone = [native.run(loop, 5.0, 0.01), native.run(follower, 10.0, 0.01)]
+    together = native.run_many([(loop, 5.0, 0.01), (follower, 10.0, 0.01)])
+    for a, b in zip(alone, together):
+        assert _largest_difference(a, b) == 0.0
+    bad = _scenario("disturbed").build(plant_fmu.parent)
+    bad.start_values["plant"] = {"m": -5.0}
+    with pytest.raises(native.NativeError, match=r"plant: fmi2SetReal at t = 0") as e:
+        native.run_many([(loop, 1.0, 0.01), (bad, 1.0, 0.01)])
+    assert e.value.index == 1 and "system1.json" not in str(e.value)
+    for args in (["-", "a.npy", "-", "b.npy"], ["a.json", "a.npy", "b.json"]):
+        p = subprocess.run([str(native.binary()), *args], capture_output=True, text=True)
+        assert p.returncode == 2 and "usage" in p.stderr, args
+
+
 def test_a_tabulated_reference_runs_the_same_in_both_masters(plant_fmu):
     """auvsim.flyable's runs: the depth reference as Sampled signals."""
     from auvsim import flyable

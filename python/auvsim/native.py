@@ -36,7 +36,12 @@ class NotDescribable(ValueError):
 
 class NativeError(RuntimeError):
     """``auv-master`` failed; its message names the FMU, the call, the time
-    and the FMU's last log messages."""
+    and the FMU's last log messages; ``index`` is the failing system's
+    position in a :func:`run_many` (0 for :func:`run`)."""
+
+    def __init__(self, message: str, index: int = 0):
+        super().__init__(message)
+        self.index = index
 
 
 def binary() -> Path:
@@ -114,3 +119,25 @@ def run(system, stop_time: float, step: float, coupling: str = "gauss-seidel") -
         if p.returncode != 0:
             raise NativeError(p.stderr.strip() or f"auv-master exited with {p.returncode}")
         return np.load(out)
+
+
+def run_many(runs) -> list[np.ndarray]:
+    """:func:`run` of each ``(system, stop_time, step[, coupling])`` of
+    ``runs`` in one ``auv-master`` process, one after the other, each
+    distinct archive unpacked and loaded once for all of them; the
+    recordings in order. The first failure raises :class:`NativeError`
+    with the failing run's ``index`` (the runs before it are discarded)."""
+    runs = list(runs)
+    with tempfile.TemporaryDirectory(prefix="auv-master-") as tmp:
+        args = []
+        for i, spec in enumerate(runs):
+            path = Path(tmp) / f"system{i}.json"
+            path.write_text(json.dumps(describe(*spec)))
+            args += [str(path), str(Path(tmp) / f"run{i}.npy")]
+        p = subprocess.run([str(binary()), *args], capture_output=True, text=True, check=False)
+        if p.returncode != 0:
+            message = p.stderr.strip() or f"auv-master exited with {p.returncode}"
+            failing = [i for i, a in enumerate(args[::2]) if f"{a}: " in message]
+            index = failing[0] if failing else 0
+            raise NativeError(message.replace(f"{args[2 * index]}: ", "", 1), index)
+        return [np.load(Path(tmp) / f"run{i}.npy") for i in range(len(runs))]

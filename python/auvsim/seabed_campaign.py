@@ -128,25 +128,40 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
     master of ``auvsim.native`` by default, or the fmpy one: the same
     recording), once with each altimeter configuration, and the two limits of its seabed along its
     two-beam run's path (``auvsim.follower_limits``) at ``LIMIT_BOUNDS``."""
+    from . import native
     from .follower_limits import causal_limits, full_preview_limit, track_from_run
     from .scenarios import _bottom
     file = write_seabed(run, Path(seabeds))
     z_h, m_p = run["z_h"], run["m_p"]
     out = {"index": run["index"], "failed": None}
-    for prefix, (name, guidance) in zip(("", "sb_"), ALTIMETERS.items()):
+    systems = []
+    for guidance in ALTIMETERS.values():
         system = _bottom({"seabed_profile": 5, "seabed_file": str(file), "seed": run["index"] + 1},
                          guidance=guidance, controller=None)(Path(dist))
         system.start_values["plant"].update(run["plant"])
         system.start_values["sensor"]["seed"] = run["sensor_seed"]
         system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
                                    "M_P": Cosine(m_p[0], 1.5, m_p[1])}
-        try:
-            d = system.run(run["duration"], 0.01, master=master)
-        except Exception as e:  # a failed run is a result: reported, not hidden
-            return {"index": run["index"], "failed": f"{name}: " + " | ".join(str(e).split("\n"))}
+        systems.append(system)
+    names = list(ALTIMETERS)
+    try:  # a failed run is a result: reported, not hidden
+        if master == "native":
+            # Both configurations in one auv-master process (the archives
+            # unpacked once).
+            recordings = native.run_many([(s, run["duration"], 0.01) for s in systems])
+        else:
+            recordings = []
+            for system in systems:
+                try:
+                    recordings.append(system.run(run["duration"], 0.01, master=master))
+                except Exception as e:
+                    raise native.NativeError(str(e), len(recordings)) from e
+    except native.NativeError as e:
+        return {"index": run["index"],
+                "failed": f"{names[e.index]}: " + " | ".join(str(e).split("\n"))}
+    for prefix, d in zip(("", "sb_"), recordings):
         out.update({prefix + k: v for k, v in run_metrics(d).items()})
-        if not prefix:
-            track = track_from_run(d)
+    track = track_from_run(recordings[0])
     causal_rows = causal_limits(track, 45.0, bounds=LIMIT_BOUNDS)
     for (vm, am), full, causal, row in zip(LIMIT_BOUNDS, LIMIT_METRICS[::2], LIMIT_METRICS[1::2],
                                            causal_rows):

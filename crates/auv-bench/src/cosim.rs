@@ -834,13 +834,24 @@ fn steps(system: &System) -> Result<usize, MasterError> {
 /// `work`).
 pub fn load(system: &System, work: &Path) -> Result<HashMap<PathBuf, Model>, MasterError> {
     let mut models = HashMap::new();
+    load_into(&mut models, system, work)?;
+    Ok(models)
+}
+
+/// [`load`] into `models`: only the archives of `system` not loaded yet
+/// (several systems of one process share their archives).
+pub fn load_into(
+    models: &mut HashMap<PathBuf, Model>,
+    system: &System,
+    work: &Path,
+) -> Result<(), MasterError> {
     for (_, path) in &system.fmus {
         if !models.contains_key(path) {
             let dir = work.join(models.len().to_string());
             models.insert(path.clone(), Model::open(path, &dir)?);
         }
     }
-    Ok(models)
+    Ok(())
 }
 
 /// Instantiate every FMU of `system` (logging off, as the fmpy master).

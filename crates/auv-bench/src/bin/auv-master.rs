@@ -3,6 +3,7 @@
 //! recording as a NumPy `.npy` file. Driven by `auvsim.native`, which
 //! describes a `scenarios.System` as JSON.
 
+use std::collections::HashMap;
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,12 +11,14 @@ use std::process::ExitCode;
 use auv_bench::cosim::{self, System};
 
 const HELP: &str = "\
-usage: auv-master SYSTEM.json OUT.npy
+usage: auv-master SYSTEM.json OUT.npy [SYSTEM.json OUT.npy ...]
 
 Runs the co-simulation SYSTEM.json describes (- reads it from stdin) with the
 packaged FMUs it names, the same FMI calls in the same order as the fmpy
 master of python/auvsim/master.py, and writes the recorded variables at every
 communication point to OUT.npy (a structured array: time, fmu.variable ...).
+With several pairs the systems run one after the other in this process, each
+distinct archive unpacked and loaded once for all of them (- only once).
 
 SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\", ...],
   \"order\": [name, ...], \"coupling\": \"gauss-seidel\" | \"jacobi\",
@@ -25,8 +28,9 @@ SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\
       {\"kind\": \"samples\", \"start\": t0, \"step\": h, \"values\": [one per point]}], ...]], ...],
   \"record\": [[name, [variable, ...]], ...], \"start_time\": 0, \"stop_time\": T, \"step\": h}
 
-Exit status 0 on success; 1 with the failing FMU, call, time and its last
-log messages on stderr; 2 on a usage error.";
+Exit status 0 on success; 1 with the failing system, FMU, call, time and its
+last log messages on stderr (the recordings of the systems before it are
+written); 2 on a usage error.";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,12 +38,13 @@ fn main() -> ExitCode {
         println!("{HELP}");
         return ExitCode::SUCCESS;
     }
-    let [system, out] = args.as_slice() else {
+    let stdin_uses = args.iter().step_by(2).filter(|a| *a == "-").count();
+    if args.is_empty() || args.len() % 2 != 0 || stdin_uses > 1 {
         eprintln!("{HELP}");
         return ExitCode::from(2);
-    };
+    }
     let work = std::env::temp_dir().join(format!("auv-master-{}", std::process::id()));
-    let result = run(system, &PathBuf::from(out), &work);
+    let result = run_all(&args, &work);
     let _ = std::fs::remove_dir_all(&work);
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -50,7 +55,29 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(system: &str, out: &std::path::Path, work: &std::path::Path) -> Result<(), String> {
+/// Each `(SYSTEM.json, OUT.npy)` pair of `args` in turn, the archives
+/// loaded once; the first failure ends the run, named by its description.
+fn run_all(args: &[String], work: &std::path::Path) -> Result<(), String> {
+    let mut models = HashMap::new();
+    for pair in args.chunks(2) {
+        let (system, out) = (&pair[0], PathBuf::from(&pair[1]));
+        run(system, &out, work, &mut models).map_err(|e| {
+            if args.len() > 2 {
+                format!("{system}: {e}")
+            } else {
+                e
+            }
+        })?;
+    }
+    Ok(())
+}
+
+fn run(
+    system: &str,
+    out: &std::path::Path,
+    work: &std::path::Path,
+    models: &mut HashMap<PathBuf, cosim::Model>,
+) -> Result<(), String> {
     let text = if system == "-" {
         let mut s = String::new();
         std::io::stdin()
@@ -62,8 +89,8 @@ fn run(system: &str, out: &std::path::Path, work: &std::path::Path) -> Result<()
     };
     let system: System =
         serde_json::from_str(&text).map_err(|e| format!("system description: {e}"))?;
-    let models = cosim::load(&system, work).map_err(|e| e.to_string())?;
-    let recording = cosim::simulate(&system, &models).map_err(|e| e.to_string())?;
+    cosim::load_into(models, &system, work).map_err(|e| e.to_string())?;
+    let recording = cosim::simulate(&system, models).map_err(|e| e.to_string())?;
     let bytes = recording.to_npy().map_err(|e| e.to_string())?;
     std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))
 }

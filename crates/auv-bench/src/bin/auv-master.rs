@@ -39,7 +39,7 @@ fn main() -> ExitCode {
         return ExitCode::SUCCESS;
     }
     let stdin_uses = args.iter().step_by(2).filter(|a| *a == "-").count();
-    if args.is_empty() || args.len() % 2 != 0 || stdin_uses > 1 {
+    if args.is_empty() || !args.len().is_multiple_of(2) || stdin_uses > 1 {
         eprintln!("{HELP}");
         return ExitCode::from(2);
     }

@@ -490,7 +490,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetBoolean`.
     /// Any nonzero `fmi2Boolean` is true.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
-        let tunable = !(vrs.len() == values.len() && self.layout.plain_boolean_inputs(vrs))
+        let tunable = !self.layout.plain_boolean_inputs(vrs, values)
             && self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {

@@ -110,8 +110,8 @@ pub struct Layout {
     boolean_input: Vec<bool>,
 }
 
-/// Whether no value reference is listed twice (pairwise: the batches a
-/// master sets are a few values long, where this beats any set).
+/// Whether no value reference is listed twice (pairwise: for the few values
+/// a master sets per call, measured cheaper than a bit mask).
 #[inline]
 fn each_once(vrs: &[u32]) -> bool {
     (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
@@ -199,12 +199,15 @@ impl Layout {
         vrs.len() == values.len() && vrs.iter().zip(values).all(in_range) && each_once(vrs)
     }
 
-    /// Whether a Boolean batch is inputs only, each listed once (what
-    /// `plain_real_inputs` is for Reals: any value is legal).
+    /// Whether a Boolean batch can be stored as it is: every value
+    /// reference a Boolean input, listed once, as many values (what
+    /// `plain_real_inputs` is for Reals; any value is legal).
     #[inline]
-    pub fn plain_boolean_inputs(&self, vrs: &[u32]) -> bool {
-        vrs.iter()
-            .all(|&vr| self.boolean_input.get(vr as usize) == Some(&true))
+    pub fn plain_boolean_inputs(&self, vrs: &[u32], values: &[i32]) -> bool {
+        vrs.len() == values.len()
+            && vrs
+                .iter()
+                .all(|&vr| self.boolean_input.get(vr as usize) == Some(&true))
             && each_once(vrs)
     }
 
@@ -541,5 +544,49 @@ mod tests {
         assert!(!l.plain_real_inputs(&[y], &[1.0]), "output");
         assert!(!l.plain_real_inputs(&[99], &[1.0]), "unknown");
         assert!(!l.plain_real_inputs(&[a, b], &[0.0]), "lengths");
+    }
+
+    static BOOLEANS: &[Variable] = &[
+        Variable::discrete_boolean_input("on", false, "input"),
+        Variable::discrete_boolean_output("flag", "output"),
+        Variable::boolean_parameter("fixed", true, "fixed parameter"),
+        Variable::boolean_parameter("tuned", true, "tunable parameter").tunable(),
+        Variable::discrete_boolean_input("other", true, "second input"),
+    ];
+
+    /// `plain_boolean_inputs` is exactly what the full checks of
+    /// `Instance::set_boolean` accept without touching a parameter, on every
+    /// batch of up to three value references (known or not).
+    #[test]
+    fn plain_boolean_inputs_are_exactly_what_the_full_checks_accept_for_inputs() {
+        let l = Layout::new(BOOLEANS);
+        let full = |vrs: &[u32]| {
+            STATES.iter().all(|&state| {
+                vrs.iter().enumerate().all(|(k, &vr)| {
+                    l.lookup(BaseType::Boolean, vr).is_ok_and(|var| {
+                        check_settable(var, state).is_ok()
+                            && var.causality != Causality::Parameter
+                            && !vrs[..k].contains(&vr)
+                    })
+                })
+            })
+        };
+        let refs = [0u32, 1, 2, 3, 4, 99];
+        let mut batches: Vec<Vec<u32>> = vec![vec![]];
+        for &r1 in &refs {
+            batches.push(vec![r1]);
+            for &r2 in &refs {
+                batches.push(vec![r1, r2]);
+                for &r3 in &refs {
+                    batches.push(vec![r1, r2, r3]);
+                }
+            }
+        }
+        for vrs in &batches {
+            let values = vec![1; vrs.len()];
+            assert_eq!(l.plain_boolean_inputs(vrs, &values), full(vrs), "{vrs:?}");
+        }
+        assert!(l.plain_boolean_inputs(&[0, 4], &[1, 0]));
+        assert!(!l.plain_boolean_inputs(&[0, 4], &[1]), "lengths");
     }
 }

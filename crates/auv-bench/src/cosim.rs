@@ -830,16 +830,9 @@ fn steps(system: &System) -> Result<usize, MasterError> {
     Ok(n as usize)
 }
 
-/// Load every distinct archive of `system` once (each in its own folder of
-/// `work`).
-pub fn load(system: &System, work: &Path) -> Result<HashMap<PathBuf, Model>, MasterError> {
-    let mut models = HashMap::new();
-    load_into(&mut models, system, work)?;
-    Ok(models)
-}
-
-/// [`load`] into `models`: only the archives of `system` not loaded yet
-/// (several systems of one process share their archives).
+/// Load every distinct archive of `system` not in `models` yet, each in its
+/// own folder of `work` (several systems of one process share their
+/// archives).
 pub fn load_into(
     models: &mut HashMap<PathBuf, Model>,
     system: &System,

@@ -111,14 +111,7 @@ def describe(system, stop_time: float, step: float, coupling: str = "gauss-seide
 def run(system, stop_time: float, step: float, coupling: str = "gauss-seidel") -> np.ndarray:
     """Run ``system`` in ``auv-master``; the recorded structured array, as
     :meth:`auvsim.master.CoSimulation.run` returns it."""
-    spec = json.dumps(describe(system, stop_time, step, coupling))
-    with tempfile.TemporaryDirectory(prefix="auv-master-") as tmp:
-        out = Path(tmp) / "run.npy"
-        p = subprocess.run([str(binary()), "-", str(out)], input=spec, capture_output=True,
-                           text=True, check=False)
-        if p.returncode != 0:
-            raise NativeError(p.stderr.strip() or f"auv-master exited with {p.returncode}")
-        return np.load(out)
+    return run_many([(system, stop_time, step, coupling)])[0]
 
 
 def run_many(runs) -> list[np.ndarray]:

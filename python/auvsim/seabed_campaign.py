@@ -143,22 +143,25 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
         system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
                                    "M_P": Cosine(m_p[0], 1.5, m_p[1])}
         systems.append(system)
-    names = list(ALTIMETERS)
-    try:  # a failed run is a result: reported, not hidden
-        if master == "native":
-            # Both configurations in one auv-master process (the archives
-            # unpacked once).
-            recordings = native.run_many([(s, run["duration"], 0.01) for s in systems])
-        else:
-            recordings = []
-            for system in systems:
-                try:
-                    recordings.append(system.run(run["duration"], 0.01, master=master))
-                except Exception as e:
-                    raise native.NativeError(str(e), len(recordings)) from e
-    except native.NativeError as e:
+
+    def failed(i: int, e: Exception) -> dict:  # a failed run is a result: reported, not hidden
         return {"index": run["index"],
-                "failed": f"{names[e.index]}: " + " | ".join(str(e).split("\n"))}
+                "failed": f"{list(ALTIMETERS)[i]}: " + " | ".join(str(e).split("\n"))}
+
+    if master == "native":
+        # Both configurations in one auv-master process (the archives
+        # unpacked once).
+        try:
+            recordings = native.run_many([(s, run["duration"], 0.01) for s in systems])
+        except Exception as e:
+            return failed(getattr(e, "index", 0), e)
+    else:
+        recordings = []
+        for i, system in enumerate(systems):
+            try:
+                recordings.append(system.run(run["duration"], 0.01, master=master))
+            except Exception as e:
+                return failed(i, e)
     for prefix, d in zip(("", "sb_"), recordings):
         out.update({prefix + k: v for k, v in run_metrics(d).items()})
     track = track_from_run(recordings[0])

@@ -43,3 +43,26 @@ def test_a_small_campaign_runs_on_dask(plant_fmu, tmp_path):
     text = (out / "summary.md").read_text()
     assert "| never_closer_than_1m_fraction | 1 |" in text, text
     assert (out / "histograms.png").stat().st_size > 1000
+
+
+def test_one_beam_keeps_altitude_min_over_the_draws_it_used_to_hit(plant_fmu, tmp_path):
+    """The unseen-rise bound (docs/guidance.md item 5) on the packaged FMUs:
+    the campaign's one-beam runs that came closest before it (draws 63 and
+    5 of seed 1 went 2.8 m and 0.5 m into the seabed, 148 to 0.18 m above
+    it) stay at least altitude_min (2 m) above the seabed at the default
+    slope_unseen, and the same draws with slope_unseen = 0 (a flat worst
+    case, which never binds at these rates) still go below 1 m: the bound
+    is what keeps them clear."""
+    from auvsim import native
+    runs = {r["index"]: r for r in sc.draws(149, 1)}
+    altimeters = {"default": {"use_forward": False},
+                  "no bound": {"use_forward": False, "slope_unseen": 0.0}}
+    jobs = []
+    for index in (63, 5, 148):
+        file = sc.write_seabed(runs[index], tmp_path)
+        jobs += [(s, 120.0, 0.01) for s in sc.draw_systems(runs[index], plant_fmu.parent, file,
+                                                           altimeters)]
+    closest = [sc.run_metrics(d)["closest_m"] for d in native.run_many(jobs)]
+    bounded, unbounded = closest[0::2], closest[1::2]
+    assert min(bounded) >= 2.0, bounded
+    assert max(unbounded) < 1.0, unbounded

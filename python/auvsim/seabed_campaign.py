@@ -123,6 +123,25 @@ def run_metrics(d, after: float = 45.0) -> dict:
             "mode_max": int(d["guidance.mode"][t >= 1.0].max())}
 
 
+def draw_systems(run: dict, dist: Path, seabed_file: Path, altimeters=None) -> list:
+    """The six-FMU systems of draw ``run`` over its seabed file, one per
+    altimeter configuration (AuvGuidance start values; default
+    ``ALTIMETERS``): the draw's plant, disturbances and sensor seed, the
+    sonar's seed ``index + 1``."""
+    from .scenarios import _bottom
+    z_h, m_p = run["z_h"], run["m_p"]
+    systems = []
+    for guidance in (ALTIMETERS if altimeters is None else altimeters).values():
+        system = _bottom({"seabed_profile": 5, "seabed_file": str(seabed_file),
+                          "seed": run["index"] + 1}, guidance=guidance, controller=None)(dist)
+        system.start_values["plant"].update(run["plant"])
+        system.start_values["sensor"]["seed"] = run["sensor_seed"]
+        system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
+                                   "M_P": Cosine(m_p[0], 1.5, m_p[1])}
+        systems.append(system)
+    return systems
+
+
 def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
     """One draw through the six FMUs (a Dask task) in ``master`` (the native
     master of ``auvsim.native`` by default, or the fmpy one: the same
@@ -130,19 +149,9 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
     two-beam run's path (``auvsim.follower_limits``) at ``LIMIT_BOUNDS``."""
     from . import native
     from .follower_limits import causal_limits, full_preview_limit, track_from_run
-    from .scenarios import _bottom
     file = write_seabed(run, Path(seabeds))
-    z_h, m_p = run["z_h"], run["m_p"]
     out = {"index": run["index"], "failed": None}
-    systems = []
-    for guidance in ALTIMETERS.values():
-        system = _bottom({"seabed_profile": 5, "seabed_file": str(file), "seed": run["index"] + 1},
-                         guidance=guidance, controller=None)(Path(dist))
-        system.start_values["plant"].update(run["plant"])
-        system.start_values["sensor"]["seed"] = run["sensor_seed"]
-        system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
-                                   "M_P": Cosine(m_p[0], 1.5, m_p[1])}
-        systems.append(system)
+    systems = draw_systems(run, Path(dist), file)
 
     def failed(i: int, e: Exception) -> dict:  # a failed run is a result: reported, not hidden
         return {"index": run["index"],

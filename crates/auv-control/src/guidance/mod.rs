@@ -38,6 +38,12 @@
 //!    position, so `z_ref'` is the derivative of `z_ref`). Echo lost: hold
 //!    the depth; lost longer than `dropout_timeout`: climb to
 //!    `depth_safe`.
+//! 5. Beyond the farthest return seen the seabed may rise at up to
+//!    `slope_unseen`: the reference stays able to brake at `accel_max` and
+//!    keep `altitude_min` above such a seabed ([`UnseenRise`], hard), so
+//!    that no turn of the seabed the beams have not yet seen can bring the
+//!    vehicle closer than `altitude_min` (one beam: over the seabed under
+//!    the vehicle, which it sees only as it passes).
 
 pub mod planner;
 pub mod profile;
@@ -139,6 +145,10 @@ macro_rules! guidance_parameter_table {
                 k_path: f64 = 2.0 => real k_path "Bandwidth of the one-beam observer of depth and slope along the path (no forward echo, or a single-beam altimeter)" .unit("1/s").range(1e-3, 1e3);
                 /// Largest slope the estimate takes [rad].
                 slope_max: f64 = core::f64::consts::FRAC_PI_6 => real slope_max "Largest slope the estimate takes" .unit("rad").display("deg").range(0.0, 1.5);
+                /// Steepest rise the seabed may have beyond the farthest return
+                /// seen: the reference is always able to brake at `accel_max` and
+                /// stay `altitude_min` above such a seabed (item 5) [rad].
+                slope_unseen: f64 = 0.349_065_850_398_865_9 => real slope_unseen "Steepest rise the seabed may have beyond the farthest return seen: the reference can always brake at accel_max to stay altitude_min above such a seabed" .unit("rad").display("deg").range(0.0, 1.5);
             }
             /// The defaults (`docs/guidance.md`): 5 m altitude, never closer than
             /// 2 m, the AuvSonar's default beams, 0.8 m/s and 0.15 m/s^2 (what the
@@ -178,6 +188,7 @@ impl GuidanceParams {
             ("k_slope", self.k_slope),
             ("range_valid_min", self.range_valid_min),
             ("slope_max", self.slope_max),
+            ("slope_unseen", self.slope_unseen),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(GuidanceError::Negative { name, value });
@@ -355,6 +366,11 @@ pub struct Guidance {
     track: f64,
     /// The accepted returns along the track (item 3).
     profile: SeabedProfile,
+    /// The farthest of them along the track: its track position and depth
+    /// [m] (item 5; `None` before the first).
+    farthest: Option<(f64, f64)>,
+    /// `tan(slope_unseen)`, the worst rise per metre beyond it.
+    rise_unseen: f64,
     /// The reference's planner (item 4).
     planner: PreviewPlanner,
     /// The last plan: its block accelerations, active bounds, targets
@@ -385,6 +401,8 @@ impl Guidance {
             time: 0.0,
             track: 0.0,
             profile: SeabedProfile::default(),
+            farthest: None,
+            rise_unseen: p.slope_unseen.tan(),
             planner: PreviewPlanner::new(p.bandwidth, p.preview_horizon),
             plan: [0.0; BLOCKS],
             active: [Bound::Free; BLOCKS],
@@ -533,17 +551,14 @@ impl Guidance {
     /// (item 3), once per ping: the downward (or only) beam's when the gate
     /// took it, the forward beam's when it passed its own gate.
     fn remember(&mut self, seen: Seen, accepted: bool, fresh: [bool; 2]) {
-        let (s, t) = (self.track, self.time);
-        if fresh[0]
-            && accepted
-            && let Some(pt) = seen.down
-        {
-            self.profile.add(s + pt.ahead, pt.depth, t);
-        }
-        if fresh[1]
-            && let Some(pt) = seen.forward
-        {
-            self.profile.add(s + pt.ahead, pt.depth, t);
+        let down = seen.down.filter(|_| fresh[0] && accepted);
+        let forward = seen.forward.filter(|_| fresh[1]);
+        for pt in [down, forward].into_iter().flatten() {
+            let at = self.track + pt.ahead;
+            self.profile.add(at, pt.depth, self.time);
+            if self.farthest.is_none_or(|(s, _)| at >= s) {
+                self.farthest = Some((at, pt.depth));
+            }
         }
     }
 
@@ -699,10 +714,25 @@ impl Guidance {
             self.targets[PREVIEW_SAMPLES] - o.z_ref,
             p.accel_max,
         );
-        let a = if self.mode == GuidanceMode::Following {
-            self.clear_ahead(a, age)
-        } else {
-            a
+        let a = match (self.mode, self.estimate) {
+            (GuidanceMode::Following, Some((d, _))) => {
+                // From the farthest return ahead, else from the estimate under
+                // the vehicle (a held range is not a new return).
+                let (ahead, depth) = match self.farthest {
+                    Some((s, depth)) if s > self.track => (s - self.track, depth),
+                    _ => (0.0, d),
+                };
+                let unseen = UnseenRise {
+                    floor: depth - p.altitude_min,
+                    ahead,
+                    rise: self.rise_unseen,
+                    x_dot,
+                };
+                let a = self.clear_ahead(a, age);
+                a.min(unseen.accel_bound(o.z_ref, o.z_ref_dot, h, p.accel_max))
+                    .max(-p.accel_max)
+            }
+            _ => a,
         };
         let o = &mut self.out;
         let v = (o.z_ref_dot + a * h).clamp(-p.rate_max, p.rate_max);
@@ -747,6 +777,58 @@ pub fn brake_in_time(a: f64, v: f64, e: f64, accel_max: f64) -> f64 {
         -accel_max * v.signum()
     } else {
         a
+    }
+}
+
+/// The seabed beyond the farthest return seen, as the worst case the
+/// reference must survive (item 5): at the return's depth and rising from
+/// there at up to `rise` per metre, seen from a vehicle moving at `x_dot`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnseenRise {
+    /// The depth the reference must stay above at the return:
+    /// its depth less `altitude_min` [m].
+    pub floor: f64,
+    /// The return's distance ahead of the vehicle (negative: behind) [m].
+    pub ahead: f64,
+    /// The steepest rise, `tan(slope_unseen)` [m/m].
+    pub rise: f64,
+    /// The vehicle's speed along the track [m/s].
+    pub x_dot: f64,
+}
+
+impl UnseenRise {
+    /// The largest acceleration of a reference at depth `z`, rate `v` over
+    /// the next step of `h` after which it can still brake at `accel_max`
+    /// and stay above the worst-case seabed (`docs/guidance.md` item 5).
+    ///
+    /// With `c = v + rise x_dot` (the closing rate on a seabed rising at
+    /// `rise`) and the margin `C = floor + rise ahead - z`, braking from now
+    /// at `accel_max` keeps the reference above the worst case for all time
+    /// iff `c^2 <= 2 accel_max C` (the minimum of the gap `C - c tau +
+    /// accel_max tau^2 / 2`, at `tau = c / accel_max`), needed only while
+    /// that minimum lies beyond the return (`c x_dot > accel_max ahead`;
+    /// before it the profile's clearance holds). After a step with the
+    /// trapezoid of `advance_reference` (`C_1 = C - rise x_dot h - h (v +
+    /// v_1) / 2`) the condition reads `y^2 + accel_max h y <= accel_max (2
+    /// C - h c)` for `y = v_1 + rise x_dot`: the largest `v_1` from its
+    /// positive root, the acceleration `(v_1 - v) / h`; `-inf` if no rate
+    /// satisfies it (the caller climbs at `accel_max`), `+inf` where the
+    /// condition is not needed.
+    pub fn accel_bound(&self, z: f64, v: f64, h: f64, accel_max: f64) -> f64 {
+        let x_dot = self.x_dot.max(0.0);
+        let rate = self.rise * x_dot;
+        let c = v + rate;
+        if self.ahead > 0.0 && c * x_dot <= accel_max * self.ahead {
+            return f64::INFINITY;
+        }
+        let margin = self.floor + self.rise * self.ahead - z;
+        let q = 0.5 * accel_max * h;
+        let r = 2.0 * accel_max * margin - accel_max * h * c + q * q;
+        if r < 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        let v1 = r.sqrt() - q - rate;
+        (v1 - v) / h
     }
 }
 
@@ -990,6 +1072,136 @@ mod tests {
         }
         let o = g.output();
         assert!((o.seabed_slope - 10f64.to_radians()).abs() < 1e-3, "{o:?}");
+    }
+
+    /// A reference diving as hard as it may toward a seabed that, beyond
+    /// the return `ahead` metres ahead, rises at `slope_unseen`: flown
+    /// with the bound of [`UnseenRise`] (then within `+/-accel_max`, as
+    /// `advance_reference` does), the closest gap to that seabed; the worst
+    /// case is realised.
+    fn closest_gap_to_the_worst_case(bounded: bool, v0: f64, ahead: f64) -> f64 {
+        let (h, x_dot, am, vm): (f64, f64, f64, f64) = (0.01, 2.0, 0.15, 0.8);
+        let rise = 20f64.to_radians().tan();
+        let (floor, return_at) = (23.0, ahead); // the return's depth less altitude_min, at x = ahead
+        let worst = |x: f64| floor - rise * (x - return_at).max(0.0);
+        let (mut z, mut v, mut x, mut closest) = (12.0, v0, 0.0, f64::INFINITY);
+        for _ in 0..6000 {
+            let unseen = UnseenRise {
+                floor,
+                ahead: return_at - x,
+                rise,
+                x_dot,
+            };
+            let mut a = am; // a plan diving as hard as the bound lets it
+            if bounded {
+                a = a.min(unseen.accel_bound(z, v, h, am)).max(-am);
+            }
+            let v1 = (v + a * h).clamp(-vm, vm);
+            z += 0.5 * (v + v1) * h;
+            v = v1;
+            x += x_dot * h;
+            closest = closest.min(worst(x) - z);
+        }
+        closest
+    }
+
+    /// The bound of item 5 keeps a reference that dives as hard as it may
+    /// above the worst-case seabed (to rounding) from any start that allows
+    /// it, whether the return is under, behind or ahead of the vehicle;
+    /// without it the same dive goes metres through that seabed.
+    #[test]
+    fn the_unseen_rise_bound_keeps_the_floor_in_the_worst_case() {
+        for v0 in [0.0, 0.4, 0.8] {
+            for ahead in [-2.0, 0.0, 5.0, 12.0] {
+                let gap = closest_gap_to_the_worst_case(true, v0, ahead);
+                assert!(gap > -1e-9, "v0 {v0}, ahead {ahead}: {gap}");
+                // It is tight: braking is what keeps the floor, not distance.
+                assert!(gap < 1e-3, "v0 {v0}, ahead {ahead}: {gap}");
+                assert!(closest_gap_to_the_worst_case(false, v0, ahead) < -1.0);
+            }
+        }
+    }
+
+    /// The bound is the braking curve: `+inf` while the gap's minimum lies
+    /// before the return, and where it binds the next state sits on the
+    /// curve `c^2 = 2 accel_max C`.
+    #[test]
+    fn the_unseen_rise_bound_is_the_braking_curve() {
+        let (h, am) = (0.01, 0.15);
+        let unseen = UnseenRise {
+            floor: 23.0,
+            ahead: 12.0,
+            rise: 0.3,
+            x_dot: 2.0,
+        };
+        // Level, closing on the worst case at 0.6 m/s: the gap's minimum
+        // would come 4 s (8 m) on, before the return 12 m ahead.
+        assert_eq!(unseen.accel_bound(18.0, 0.0, h, am), f64::INFINITY);
+        let near = UnseenRise {
+            ahead: 1.0,
+            ..unseen
+        };
+        let (z, v) = (19.0, 0.6);
+        let a = near.accel_bound(z, v, h, am);
+        assert!(a.is_finite() && a < am, "{a}");
+        let v1 = v + a * h;
+        let z1 = z + 0.5 * (v + v1) * h;
+        let after = UnseenRise {
+            ahead: near.ahead - near.x_dot * h,
+            ..near
+        };
+        let c1 = v1 + after.rise * after.x_dot;
+        let margin = after.floor + after.rise * after.ahead - z1;
+        assert!((c1 * c1 - 2.0 * am * margin).abs() < 1e-12, "{c1} {margin}");
+        // Already past the curve: climb as hard as allowed.
+        assert_eq!(near.accel_bound(23.5, 0.8, h, am), f64::NEG_INFINITY);
+    }
+
+    /// One beam over a seabed falling at 15 deg that turns to rise at
+    /// 15 deg (the random seabeds' steepest): with the default
+    /// `slope_unseen` the reference stays above `altitude_min`, where
+    /// without the bound (`slope_unseen` 0, a flat worst case) it closes to
+    /// under 1 m.
+    #[test]
+    fn one_beam_keeps_altitude_min_where_a_descent_turns_into_a_rise() {
+        let closest = |slope_unseen: f64| {
+            let p = GuidanceParams {
+                use_forward: false,
+                slope_unseen,
+                ..GuidanceParams::DEFAULT
+            };
+            let t = 15f64.to_radians().tan();
+            let seabed =
+                |x: f64| 25.0 + t * (x - 40.0).clamp(0.0, 60.0) - t * (x - 100.0).clamp(0.0, 60.0);
+            let mut g = Guidance::new(p, 20.0).unwrap();
+            let (h, u) = (0.01, 2.0);
+            let (mut z, mut range, mut closest) = (20.0, 5.0, f64::INFINITY);
+            for k in 0..9000 {
+                let x = u * k as f64 * h;
+                if k % 20 == 0 {
+                    // A ping every 0.2 s, a narrow vertical beam over the
+                    // seabed under the vehicle.
+                    range = seabed(x) - z;
+                }
+                g.step(
+                    h,
+                    &GuidanceInputs {
+                        down: (range, true),
+                        forward: (0.0, false),
+                        z,
+                        theta: 0.0,
+                        u,
+                    },
+                );
+                z = g.output().z_ref;
+                closest = closest.min(seabed(x + u * h) - z);
+            }
+            closest
+        };
+        let bounded = closest(GuidanceParams::DEFAULT.slope_unseen);
+        let unbounded = closest(0.0);
+        assert!(bounded >= 2.0, "{bounded}");
+        assert!(unbounded < 1.0, "{unbounded}");
     }
 
     /// Echo lost: hold, then after the timeout climb to the safe depth.

@@ -871,10 +871,17 @@ struct Seen {
 }
 
 impl Seen {
-    /// The point that measures the depth: the downward beam's, else the
-    /// forward one's.
+    /// The point that measures the depth: of the two, the one nearer the
+    /// vehicle along the track (the downward beam's on a tie or alone): the
+    /// shortest carry along the estimated slope, and the shortest lever of
+    /// a pitch error. In level flight that is the downward beam; in a steep
+    /// dive a hull-fixed downward beam looks behind and the forward one
+    /// comes under the vehicle (a DVL's Janus pair: each in turn).
     fn used(&self) -> Option<SeabedPoint> {
-        self.down.or(self.forward)
+        match (self.down, self.forward) {
+            (Some(a), Some(b)) if b.ahead.abs() < a.ahead.abs() => Some(b),
+            (down, forward) => down.or(forward),
+        }
     }
 }
 
@@ -1202,6 +1209,72 @@ mod tests {
         let unbounded = closest(0.0);
         assert!(bounded >= 2.0, "{bounded}");
         assert!(unbounded < 1.0, "{unbounded}");
+    }
+
+    /// A DVL's Janus pair (hull-fixed at -30 and +30 deg, narrow) pitched
+    /// 20 deg nose-down over a sinusoidal seabed (3 m, 60 m wavelength,
+    /// slopes to 17 deg): the aft beam then looks 50 deg behind and the
+    /// fore one 10 deg ahead, so the depth is measured by the fore beam's
+    /// point, the nearer one, and the estimate under the vehicle stays
+    /// within 0.3 m (0.26 m; taking the aft beam's point, 5 m and more
+    /// behind, carried along a lagging slope, it was 3.9 m off).
+    #[test]
+    fn a_janus_pair_measures_the_depth_with_the_beam_nearer_the_vehicle() {
+        let deg = 1f64.to_radians();
+        let mut p = GuidanceParams::DEFAULT;
+        p.beams = [
+            BeamGeometry {
+                angle: -30.0 * deg,
+                half_width: 0.0,
+            },
+            BeamGeometry {
+                angle: 30.0 * deg,
+                half_width: 0.0,
+            },
+        ];
+        let seabed = |x: f64| 25.0 + 3.0 * (2.0 * std::f64::consts::PI * x / 60.0).sin();
+        // The range along a ray from (x, z) at `psi` from the downward
+        // vertical: the first crossing of the seabed, by bisection.
+        let ray = |x: f64, z: f64, psi: f64| {
+            let below = |r: f64| z + r * psi.cos() >= seabed(x + r * psi.sin());
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while !below(hi) {
+                (lo, hi) = (hi, 2.0 * hi);
+            }
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if below(mid) { hi = mid } else { lo = mid }
+            }
+            hi
+        };
+        let (theta, u, z, h) = (-20.0 * deg, 2.0, 17.0, 0.01);
+        let mut g = Guidance::new(p, z).unwrap();
+        let mut ranges = (0.0, 0.0);
+        let mut worst = 0.0_f64;
+        for k in 0..6000 {
+            let x = u * theta.cos() * k as f64 * h;
+            if k % 20 == 0 {
+                ranges = (
+                    ray(x, z, p.beams[0].angle + theta),
+                    ray(x, z, p.beams[1].angle + theta),
+                );
+            }
+            g.step(
+                h,
+                &GuidanceInputs {
+                    down: (ranges.0, true),
+                    forward: (ranges.1, true),
+                    z,
+                    theta,
+                    u,
+                },
+            );
+            if k >= 1000 {
+                let x_next = x + u * theta.cos() * h;
+                worst = worst.max((g.output().seabed_depth - seabed(x_next)).abs());
+            }
+        }
+        assert!(worst < 0.3, "{worst}");
     }
 
     /// Echo lost: hold, then after the timeout climb to the safe depth.

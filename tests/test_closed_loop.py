@@ -53,9 +53,10 @@ def test_controller_validates_and_declares_its_structure(controller_fmu):
 def test_nominal_meets_the_issue_metrics(runs, controller_fmu):
     data, m = runs("nominal")
     print("nominal", m)
-    # The speed loop is slow by design (k_u = 0.1, a0_u = 0.3: the real
-    # thruster's lag and the DVL's rate and latency bound its bandwidth).
-    assert m["u_settle_2pct"] <= 6.0
+    # The paper's transient (its Figure 2): with ideal sensors the speed
+    # loop takes k_u_exact (1.7 s; 4.5 s with the sampled sensors' k_u,
+    # which keeps the DVL's noise from the thrust).
+    assert m["u_settle_2pct"] <= 2.0, m
     assert m["z_settle_2pct"] <= 45.0
     assert m["z_overshoot"] <= 0.02
     assert m["z_final_error"] <= 0.005
@@ -114,11 +115,13 @@ def test_paper_output_without_lookahead_diverges(runs):
 
 
 def test_paper_reaching_law_leaves_the_funnel_where_the_robust_one_does_not(runs, plant_fmu):
-    """Both against the same tight depth funnel (0.07/0.03/0.1)."""
+    """Both against the same tight depth funnel (0.07/0.03/0.1), with the
+    speed loop of the sampled sensors (SLOW_SPEED)."""
     from auvsim.metrics import closed_loop_metrics
-    from auvsim.scenarios import TIGHT_DEPTH_FUNNEL, _closed_loop, scaled_plant
+    from auvsim.scenarios import SLOW_SPEED, TIGHT_DEPTH_FUNNEL, _closed_loop, scaled_plant
     _, paper = runs("paper-reaching-law")
-    robust = closed_loop_metrics(_closed_loop(scaled_plant(0.8, "all"), TIGHT_DEPTH_FUNNEL,
+    robust = closed_loop_metrics(_closed_loop(scaled_plant(0.8, "all"),
+                                              {**TIGHT_DEPTH_FUNNEL, **SLOW_SPEED},
                                               disturbed=True)(plant_fmu.parent).run(90.0, 0.01))
     assert paper["funnel_breaches"] > 0 and robust["funnel_breaches"] == 0
     assert paper["z_last_error"] > robust["z_last_error"]

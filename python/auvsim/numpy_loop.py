@@ -1084,7 +1084,9 @@ class Controller:
         e_u = u - r.u
         tu = self._transformed(self.speed_funnel, t, e_u, 0.0)
         fu = self.speed_funnel.eval(t)
-        c1 = reaching_gain(self.robust, p["k_u"], fu.f, tu.phi)
+        # k_u_exact with ideal sensors (controller.rs speed_gain)
+        k_u = p["k_u_exact"] if self.estimator.exact() else p["k_u"]
+        c1 = reaching_gain(self.robust, k_u, fu.f, tu.phi)
         s0_dot = reach_with_layer(tu.sigma, c1, p["rho_u"], h, p["kappa"], self.layer_u / fu.f)
         sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi
         f_u = model.f_u(u, w, q, theta, delta) + d_u

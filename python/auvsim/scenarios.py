@@ -13,7 +13,8 @@ Gauss-Seidel with the controller first, 10 ms communication step:
 * ``depth-profile``: a smooth dive to 20 m, hold, climb to 10 m, given with
   its derivatives (reference shaping off), 130 s;
 * ``paper-no-lookahead``, ``paper-reaching-law``: the paper's printed forms
-  (look-ahead l = 0; reaching term divided by F Phi, with every parameter x0.8);
+  (look-ahead l = 0; reaching term divided by F Phi, with every parameter x0.8
+  and the speed loop of the sampled sensors);
 * ``third-party-plant``: the controller driving RemusVehicle, a PythonFMU
   plant with other variable and parameter names;
 * ``vehicle-ideal``, ``vehicle-thruster``, ``vehicle-sensor``,
@@ -419,6 +420,11 @@ def _fin_step(t: float) -> float:
 #: campaign widened it): the paper's reaching law is compared with the
 #: robust one against it (docs/controller.md section 5).
 TIGHT_DEPTH_FUNNEL = {"gamma0_z": 0.07, "gamma_inf_z": 0.03, "a0_z": 0.1}
+#: The speed loop as slow as with sampled sensors (k_u_exact = k_u): the
+#: long acceleration while the depth loop dives in which the printed
+#: reaching law shows that it has no robustness bound (docs/controller.md
+#: §5; with the paper's fast transient it survives these cases).
+SLOW_SPEED = {"k_u_exact": 0.1}
 
 LOOP_PLOTS = ["speed", "depth", "states", "controls", "funnels"]
 BOTTOM_PLOTS = ["profile", "altitude", "controls"]
@@ -448,9 +454,10 @@ SCENARIOS: dict[str, Scenario] = {
                  "non-minimum phase, diverges", 6.0,
                  _closed_loop(controller_start={"lookahead": 0.0}), LOOP_PLOTS, closed_loop=True),
         Scenario("paper-reaching-law", "Paper's reaching law (divided by F Phi), disturbances, "
-                 "every parameter x0.8, tight depth funnel: the depth error reaches its funnel "
-                 "boundary", 90.0,
-                 _closed_loop(scaled_plant(0.8, "all"), {"reaching_law": 0, **TIGHT_DEPTH_FUNNEL},
+                 "every parameter x0.8, tight depth funnel, the speed loop of the sampled "
+                 "sensors (k_u_exact = 0.1): the depth error reaches its funnel boundary", 90.0,
+                 _closed_loop(scaled_plant(0.8, "all"),
+                              {"reaching_law": 0, **TIGHT_DEPTH_FUNNEL, **SLOW_SPEED},
                               disturbed=True),
                  LOOP_PLOTS, closed_loop=True),
         Scenario("third-party-plant", "AuvController driving RemusVehicle, a PythonFMU plant "

@@ -303,6 +303,7 @@ fn apply_controller(c: &mut auv_control::ControllerParams, v: &Value) {
     set!("lookahead", c.depth.lookahead);
     set!("ki_z", c.depth.integral_gain);
     set!("k_u", c.speed.k);
+    set!("k_u_exact", c.speed.k_exact);
     set!("gamma_inf_u", c.speed.funnel.gamma_inf);
     set!("a0_u", c.speed.funnel.a0);
     set!("rho_u", c.speed.rho);

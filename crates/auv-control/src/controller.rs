@@ -197,6 +197,10 @@ pub struct Controller {
     /// `e' + alpha e` [m/s], speed on `e_u` [m/s].
     layer_z: f64,
     layer_u: f64,
+    /// The fin filter's bandwidth and the speed loop's reaching gain for
+    /// these sensors ([`fin_bandwidth`], [`speed_gain`]).
+    fin_omega: f64,
+    speed_k: f64,
     speed_funnel: Funnel,
     depth_funnel: Funnel,
     armed: bool,
@@ -312,6 +316,18 @@ fn fin_bandwidth(p: &ControllerParams) -> f64 {
     }
 }
 
+/// The speed loop's reaching gain (eq. 39, §11): `k_u` for sampled
+/// sensors, whose noise it keeps from the thrust; `k_u_exact` with exact
+/// measurements (`ideal_sensors`, or every setting of the used channels
+/// 0), where only the thrust bounds it (the paper's transient).
+fn speed_gain(p: &ControllerParams) -> f64 {
+    if p.estimator.exact() {
+        p.speed.k_exact
+    } else {
+        p.speed.k
+    }
+}
+
 /// The fin command after the first-order filter of bandwidth `omega`
 /// [rad/s] (exact for a command held over the step; `omega <= 0`: none).
 fn fin_filter(previous: f64, command: f64, omega: f64, h: f64) -> f64 {
@@ -383,6 +399,8 @@ impl Controller {
             depth_funnel: Funnel::armed(depth_shape, t0, 0.0, p.arm_margin),
             layer_z: res.layer_sigma * std_s,
             layer_u: res.layer_sigma * std_u,
+            fin_omega: fin_bandwidth(&p),
+            speed_k: speed_gain(&p),
             armed: false,
             shaper,
             zeta: 0.0,
@@ -718,7 +736,7 @@ impl Controller {
             0.0
         };
         DepthCommand {
-            delta: fin_filter(self.out.delta, delta, fin_bandwidth(&p), h),
+            delta: fin_filter(self.out.delta, delta, self.fin_omega, h),
             e_z,
             funnel: fz,
             active,
@@ -749,7 +767,7 @@ impl Controller {
             p.arm_margin,
         );
         let fu = self.speed_funnel.eval(t);
-        let c1 = p.law.gain(sp.k, fu.f, tu.phi);
+        let c1 = p.law.gain(self.speed_k, fu.f, tu.phi);
         let s0 = tu.sigma;
         let s0_dot = reach_with_layer(s0, c1, sp.rho, h, p.kappa, self.layer_u / fu.f);
         // S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd

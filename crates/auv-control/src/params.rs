@@ -40,6 +40,11 @@ macro_rules! controller_parameter_table {
                     k: f64 = 0.1 => real k_u "Speed reaching gain k = 1/beta (eq. 39)" .min(0.0);
                     /// Reaching exponent `rho = p/q` (finite time for `0 < rho < 1`).
                     rho: f64 = 0.6 => real rho_u "Speed reaching exponent p/q (eq. 39; < 1 for finite time, the paper prints q/p)" .range(0.01, 5.0);
+                    /// Reaching gain with exact measurements (`ideal_sensors`, or
+                    /// every setting of the used channels 0) [1/s]: no measurement
+                    /// noise to keep from the thrust, so the paper's transient
+                    /// (`docs/controller.md` §11).
+                    k_exact: f64 = 1.0 => real k_u_exact "Speed reaching gain k = 1/beta with exact measurements (ideal_sensors, or every setting of the used channels 0; eq. 39)" .min(0.0);
                     /// Funnel on `sigma = u - u_d` [m/s].
                     funnel: FunnelShape {
                         gamma0 = 1.45 => real gamma0_u "Speed funnel gamma_0 (eq. 35)" .unit("m/s").min(0.0);

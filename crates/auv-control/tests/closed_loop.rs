@@ -209,9 +209,10 @@ fn nominal_meets_issue_3_metrics() {
         obs_q.to_degrees(),
         delta_max.to_degrees()
     );
-    // The speed loop is slow by design (k_u, a0_u: the real thruster's lag
-    // and the DVL's rate and latency bound its bandwidth): 4.5 s.
-    assert!(u_settle <= 6.0);
+    // The paper's transient (its Figure 2): with exact measurements the
+    // speed loop takes k_u_exact (1.7 s; 4.5 s with the sampled sensors'
+    // k_u, which keeps the DVL's noise from the thrust).
+    assert!(u_settle <= 2.0, "{u_settle}");
     assert!(z_settle <= 45.0);
     assert!(overshoot <= 0.02);
     assert!((last.z - 20.0).abs() <= 0.005);
@@ -277,7 +278,10 @@ fn paper_output_without_lookahead_diverges() {
 
 /// The printed reaching law (corrective term divided by F Phi), all else
 /// equal, lets the depth error leave its funnel under +/-20 % model error,
-/// where the robust form (multiplied by F Phi) keeps it inside.
+/// where the robust form (multiplied by F Phi) keeps it inside; with the
+/// speed loop of the sampled sensors (`k_u_exact = k_u`: a long
+/// acceleration while the depth loop dives; with the paper's fast speed
+/// transient neither form breaches in these four cases).
 #[test]
 fn paper_reaching_law_breaches_the_funnel_under_model_error() {
     let cases = [
@@ -289,6 +293,7 @@ fn paper_reaching_law_breaches_the_funnel_under_model_error() {
     let breaches = |law: ReachingLaw| {
         let mut p = tight_depth_funnel(PAPER);
         p.law = law;
+        p.speed.k_exact = p.speed.k;
         cases
             .iter()
             .filter(|plant| {

@@ -38,12 +38,14 @@
 //!    position, so `z_ref'` is the derivative of `z_ref`). Echo lost: hold
 //!    the depth; lost longer than `dropout_timeout`: climb to
 //!    `depth_safe`.
-//! 5. Beyond the farthest return seen the seabed may rise at up to
-//!    `slope_unseen`: the reference stays able to brake at `accel_max` and
-//!    keep `altitude_min` above such a seabed ([`UnseenRise`], hard), so
-//!    that no turn of the seabed the beams have not yet seen can bring the
-//!    vehicle closer than `altitude_min` (one beam: over the seabed under
-//!    the vehicle, which it sees only as it passes).
+//! 5. While following, beyond the farthest return seen the seabed may
+//!    rise at up to `slope_unseen`: the reference stays able to brake at
+//!    `accel_max` and keep `altitude_min` above such a seabed
+//!    ([`UnseenRise`], hard), so that no turn of the seabed the beams have
+//!    not yet seen can bring the reference closer than `altitude_min` (one
+//!    beam: over the seabed under the vehicle, which it sees only as it
+//!    passes), as long as the reference can outclimb it (`tan(slope_unseen)
+//!    u cos(theta) <= rate_max`). An echo lost: item 4's hold and climb.
 
 pub mod planner;
 pub mod profile;
@@ -548,10 +550,12 @@ impl Guidance {
     }
 
     /// Put the new pings' accepted returns into the along-track profile
-    /// (item 3), once per ping: the downward (or only) beam's when the gate
-    /// took it, the forward beam's when it passed its own gate.
+    /// (item 3), once per ping: the downward (or only) beam's when it
+    /// measured the depth and the gate took it, the forward beam's when it
+    /// passed its own gate; the farthest of them is kept for item 5.
     fn remember(&mut self, seen: Seen, accepted: bool, fresh: [bool; 2]) {
-        let down = seen.down.filter(|_| fresh[0] && accepted);
+        let measured = seen.down.is_some() && seen.used() == seen.down;
+        let down = seen.down.filter(|_| fresh[0] && accepted && measured);
         let forward = seen.forward.filter(|_| fresh[1]);
         for pt in [down, forward].into_iter().flatten() {
             let at = self.track + pt.ahead;
@@ -677,6 +681,28 @@ impl Guidance {
         clear.max(-self.p.accel_max)
     }
 
+    /// The largest acceleration over the next step of `h` that the
+    /// unseen-rise bound allows (item 5, [`UnseenRise`]): the worst case
+    /// starts at the farthest return if it is ahead of the vehicle, else at
+    /// the estimate under it (a held range is not a new return); none
+    /// before the first estimate.
+    fn unseen_bound(&self, h: f64, x_dot: f64) -> f64 {
+        let Some((d, _)) = self.estimate else {
+            return f64::INFINITY;
+        };
+        let (ahead, depth) = match self.farthest {
+            Some((s, depth)) if s > self.track => (s - self.track, depth),
+            _ => (0.0, d),
+        };
+        let unseen = UnseenRise {
+            floor: depth - self.p.altitude_min,
+            ahead,
+            rise: self.rise_unseen,
+            x_dot,
+        };
+        unseen.accel_bound(self.out.z_ref, self.out.z_ref_dot, h, self.p.accel_max)
+    }
+
     /// Plan again (item 4): at a new ping (`fresh`), a change of mode, a
     /// plan whose first block has been flown, or the first step.
     fn replan(&mut self, x_dot: f64, fresh: bool) {
@@ -699,9 +725,10 @@ impl Guidance {
     }
 
     /// The planned reference (item 4): the plan's acceleration for its
-    /// current block, braking in time and the clearance, the rate within
-    /// `+/-rate_max`, integrated over the step (trapezoid for the position,
-    /// so that `z_ref'` is the derivative of `z_ref`).
+    /// current block, braking in time, and while following the clearance
+    /// and the unseen-rise bound (item 5), the rate within `+/-rate_max`,
+    /// integrated over the step (trapezoid for the position, so that
+    /// `z_ref'` is the derivative of `z_ref`).
     fn advance_reference(&mut self, h: f64, x_dot: f64, fresh: bool) {
         self.replan(x_dot, fresh);
         let age = self.plan_age.unwrap_or(0.0);
@@ -714,25 +741,11 @@ impl Guidance {
             self.targets[PREVIEW_SAMPLES] - o.z_ref,
             p.accel_max,
         );
-        let a = match (self.mode, self.estimate) {
-            (GuidanceMode::Following, Some((d, _))) => {
-                // From the farthest return ahead, else from the estimate under
-                // the vehicle (a held range is not a new return).
-                let (ahead, depth) = match self.farthest {
-                    Some((s, depth)) if s > self.track => (s - self.track, depth),
-                    _ => (0.0, d),
-                };
-                let unseen = UnseenRise {
-                    floor: depth - p.altitude_min,
-                    ahead,
-                    rise: self.rise_unseen,
-                    x_dot,
-                };
-                let a = self.clear_ahead(a, age);
-                a.min(unseen.accel_bound(o.z_ref, o.z_ref_dot, h, p.accel_max))
-                    .max(-p.accel_max)
-            }
-            _ => a,
+        let a = if self.mode == GuidanceMode::Following {
+            let a = self.clear_ahead(a, age);
+            a.min(self.unseen_bound(h, x_dot)).max(-p.accel_max)
+        } else {
+            a
         };
         let o = &mut self.out;
         let v = (o.z_ref_dot + a * h).clamp(-p.rate_max, p.rate_max);
@@ -788,7 +801,8 @@ pub struct UnseenRise {
     /// The depth the reference must stay above at the return:
     /// its depth less `altitude_min` [m].
     pub floor: f64,
-    /// The return's distance ahead of the vehicle (negative: behind) [m].
+    /// The return's distance ahead of the vehicle [m] (the guidance passes
+    /// 0 for the estimate under the vehicle; negative, behind, is allowed).
     pub ahead: f64,
     /// The steepest rise, `tan(slope_unseen)` [m/m].
     pub rise: f64,
@@ -805,9 +819,12 @@ impl UnseenRise {
     /// `rise`) and the margin `C = floor + rise ahead - z`, braking from now
     /// at `accel_max` keeps the reference above the worst case for all time
     /// iff `c^2 <= 2 accel_max C` (the minimum of the gap `C - c tau +
-    /// accel_max tau^2 / 2`, at `tau = c / accel_max`), needed only while
-    /// that minimum lies beyond the return (`c x_dot > accel_max ahead`;
-    /// before it the profile's clearance holds). After a step with the
+    /// accel_max tau^2 / 2`, at `tau = c / accel_max`), not needed for a
+    /// return ahead while that minimum lies before it (`c x_dot <= accel_max
+    /// ahead`: the profile's clearance holds there). The braking climb must
+    /// be able to outclimb the worst case: the guarantee needs `rise x_dot
+    /// <= rate_max` (at 2 m/s and 0.8 m/s, `slope_unseen` up to 21.8 deg);
+    /// beyond it no margin suffices for an unbounded rise. After a step with the
     /// trapezoid of `advance_reference` (`C_1 = C - rise x_dot h - h (v +
     /// v_1) / 2`) the condition reads `y^2 + accel_max h y <= accel_max (2
     /// C - h c)` for `y = v_1 + rise x_dot`: the largest `v_1` from its

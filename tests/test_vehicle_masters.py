@@ -151,3 +151,41 @@ def test_ssp_default_set_matches_the_sensor_defaults(dist):
               if v.causality == "parameter" and v.type == "Real"}
     for name, value in VEHICLE_SSP_PARAMETER_SETS["realistic"]["sensor"].items():
         assert starts[name] == value, name
+
+
+def _ssp_set(dist, name):
+    """The four-FMU system as dist/AuvVehicle.ssp's parameter set ``name``
+    describes it (no disturbances: SSP 1.0 has no signal sources)."""
+    from auvsim.scenarios import VEHICLE_SSP_PARAMETER_SETS
+    system = SCENARIOS["vehicle-realistic"].build(dist)
+    system.signals.pop("plant")
+    values = VEHICLE_SSP_PARAMETER_SETS[name]
+    system.start_values["sensor"] = dict(values["sensor"])
+    system.start_values["controller"].update(values["controller"])
+    return system
+
+
+def test_every_vehicle_system_keeps_its_funnels_in_both_couplings(dist):
+    """Issue #22 item 4: every four-FMU scenario and both parameter sets of
+    the SSP archive, Gauss-Seidel and Jacobi (what libcosim, Ecos and
+    OMSimulator use), 90 s in the native master: no funnel breach, and with
+    exact measurements no hunting of the thrust command after 40 s (a Jacobi
+    chain adds a step of delay per link; before the speed law filtered its
+    disturbance estimate, vehicle-ideal breached 42 times there with the
+    command's deviation at 27 N)."""
+    from auvsim import native
+    systems = {name: SCENARIOS[name].build(dist)
+               for name in ("vehicle-ideal", "vehicle-thruster", "vehicle-sensor",
+                            "vehicle-realistic", "vehicle-ahrs")}
+    systems.update({f"ssp {s}": _ssp_set(dist, s) for s in ("realistic", "sensor-off")})
+    exact = {"vehicle-ideal", "vehicle-thruster", "ssp sensor-off"}
+    jobs = [(name, coupling) for name in systems for coupling in ("gauss-seidel", "jacobi")]
+    runs = native.run_many([(systems[name], 90.0, 0.01, coupling) for name, coupling in jobs])
+    failures = []
+    for (name, coupling), d in zip(jobs, runs):
+        breaches = int(d["controller.funnel_breaches"][-1])
+        hunting = float(np.std(d["controller.F_P"][d["time"] >= 40.0]))
+        print(f"{name} {coupling}: breaches {breaches}, F_P std after 40 s {hunting:.3f} N")
+        if breaches or (name in exact and hunting > 1.0):
+            failures.append((name, coupling, breaches, hunting))
+    assert not failures, failures

@@ -924,6 +924,10 @@ def resolution_rows(op, l, alpha):  # noqa: E741
     return [y, y_dot + y * alpha, e_u]
 
 
+#: controller.rs EXACT_DISTURBANCE_BANDWIDTH [rad/s]
+EXACT_DISTURBANCE_BANDWIDTH = 10.0
+
+
 def fin_filter(previous, command, omega, h):
     """The first-order fin-command filter of bandwidth omega [rad/s]."""
     if omega > 0.0:
@@ -963,6 +967,9 @@ class Controller:
         self.last_refs = r
         self.depth_active = False
         self.breaches = 0
+        # the speed law's surge-disturbance filter (controller.rs disturbance_bandwidth)
+        self.d_u_omega = EXACT_DISTURBANCE_BANDWIDTH if self.estimator.exact() else 0.0
+        self.d_u_law = 0.0
         self.u_missing = self.z_missing = False
         self.rearm_speed = self.rearm_depth = False
         self.last_measurements = m
@@ -1089,7 +1096,8 @@ class Controller:
         c1 = reaching_gain(self.robust, k_u, fu.f, tu.phi)
         s0_dot = reach_with_layer(tu.sigma, c1, p["rho_u"], h, p["kappa"], self.layer_u / fu.f)
         sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi
-        f_u = model.f_u(u, w, q, theta, delta) + d_u
+        self.d_u_law = fin_filter(self.d_u_law, d_u, self.d_u_omega, h)
+        f_u = model.f_u(u, w, q, theta, delta) + self.d_u_law
         f_p = _clamp((sigma_dot_cmd + r.u_dot - f_u) / model.g_u, p["F_P_min"], p["F_P_max"])
         if not math.isfinite(f_p):
             f_p = 0.0

@@ -201,6 +201,10 @@ pub struct Controller {
     /// these sensors ([`fin_bandwidth`], [`speed_gain`]).
     fin_omega: f64,
     speed_k: f64,
+    /// The bandwidth of the speed law's surge-disturbance filter
+    /// ([`disturbance_bandwidth`]) and its state [m/s^2].
+    d_u_omega: f64,
+    d_u_law: f64,
     speed_funnel: Funnel,
     depth_funnel: Funnel,
     armed: bool,
@@ -328,6 +332,29 @@ fn speed_gain(p: &ControllerParams) -> f64 {
     }
 }
 
+/// The bandwidth [rad/s] of the first-order filter through which the speed
+/// law takes the surge-disturbance estimate `d_u` (eq. 40, §8): none for
+/// sampled sensors; [`EXACT_DISTURBANCE_BANDWIDTH`] with exact
+/// measurements, whose estimate follows every communication step, so that
+/// the extra steps of delay of a Jacobi master's four-FMU chain
+/// (controller, thruster, plant, sensor) do not turn it into a
+/// step-to-step oscillation of the thrust.
+fn disturbance_bandwidth(p: &ControllerParams) -> f64 {
+    if p.estimator.exact() {
+        EXACT_DISTURBANCE_BANDWIDTH
+    } else {
+        0.0
+    }
+}
+
+/// [`disturbance_bandwidth`] with exact measurements [rad/s]: five times
+/// the speed loop's bandwidth (its phase at 2 rad/s moved by 11 deg).
+/// Measured (docs/controller.md §8): 20 rad/s still lets a Jacobi chain
+/// with a 0.2 s thruster hunt (thrust command's deviation 7.5 N), 10 rad/s
+/// does not (0.01 N), and moves the paper scenarios' speed settling by at
+/// most 0.03 s.
+pub const EXACT_DISTURBANCE_BANDWIDTH: f64 = 10.0;
+
 /// The fin command after the first-order filter of bandwidth `omega`
 /// [rad/s] (exact for a command held over the step; `omega <= 0`: none).
 fn fin_filter(previous: f64, command: f64, omega: f64, h: f64) -> f64 {
@@ -401,6 +428,8 @@ impl Controller {
             layer_u: res.layer_sigma * std_u,
             fin_omega: fin_bandwidth(&p),
             speed_k: speed_gain(&p),
+            d_u_omega: disturbance_bandwidth(&p),
+            d_u_law: 0.0,
             armed: false,
             shaper,
             zeta: 0.0,
@@ -772,7 +801,8 @@ impl Controller {
         let s0_dot = reach_with_layer(s0, c1, sp.rho, h, p.kappa, self.layer_u / fu.f);
         // S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd
         let sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi;
-        let f_u = self.model.f_u(est.u, est.w, est.q, est.theta, delta) + est.d_u;
+        self.d_u_law = fin_filter(self.d_u_law, est.d_u, self.d_u_omega, h);
+        let f_u = self.model.f_u(est.u, est.w, est.q, est.theta, delta) + self.d_u_law;
         // eq. (40) with + u_d' (printed with the wrong sign)
         let f_p = ((sigma_dot_cmd + r.u_dot - f_u) / self.model.g_u())
             .clamp(p.limits.f_p_min, p.limits.f_p_max);

@@ -158,3 +158,20 @@ def test_the_echo_sounder_ssp_runs_in_fmpy_ssp(exported, tmp_path):
     assert np.max(np.abs(altitude[late] - 5.0)) <= 1.0, "at the ramp's foot"
     assert np.max(np.abs(altitude[r["plant.x"] >= 120.0] - 5.0)) <= 0.3, "on the ramp"
     assert r["plant.x"][-1] > 150.0 and r["plant.z"][-1] < 15.0, "up the ramp"
+
+
+def test_the_files_sets_keep_their_funnels_in_both_couplings(dist):
+    """Issue #22 item 4 for the six-FMU files: each parameter set of
+    dist/AuvBottomFollower.ssp (the system the runner builds from it, as the
+    tests above compare with libcosim and Ecos), Gauss-Seidel and Jacobi,
+    90 s in the native master: no funnel breach, and the altitude within
+    10 cm of 5 m at the end."""
+    from auvsim import native
+    jobs = [(s, c) for s in BOTTOM_SSP_PARAMETER_SETS for c in ("gauss-seidel", "jacobi")]
+    runs = native.run_many([(_with_set(dist, s), 90.0, 0.01, c) for s, c in jobs])
+    for (name, coupling), d in zip(jobs, runs):
+        breaches = int(d["controller.funnel_breaches"][-1])
+        print(f"{name} {coupling}: breaches {breaches}, "
+              f"final altitude {d['sonar.altitude_true'][-1]:.3f} m")
+        assert breaches == 0, (name, coupling)
+        assert abs(d["sonar.altitude_true"][-1] - 5.0) < 0.1, (name, coupling)

@@ -906,6 +906,14 @@ impl Seen {
 mod tests {
     use super::*;
 
+    /// One downward beam (no forward echo), level at 2 m/s.
+    fn one_beam(range: f64, z: f64) -> GuidanceInputs {
+        GuidanceInputs {
+            forward: (0.0, false),
+            ..level(range, 0.0, z)
+        }
+    }
+
     fn level(down: f64, forward: f64, z: f64) -> GuidanceInputs {
         GuidanceInputs {
             down: (down, true),
@@ -1082,16 +1090,7 @@ mod tests {
             let x = u * k as f64 * h;
             let a = t.atan();
             let range = (25.0 - t * x - z) * a.cos() / (a - p.beams[0].half_width).cos();
-            g.step(
-                h,
-                &GuidanceInputs {
-                    down: (range, true),
-                    forward: (0.0, false),
-                    z,
-                    theta: 0.0,
-                    u,
-                },
-            );
+            g.step(h, &one_beam(range, z));
             z = g.output().z_ref;
         }
         let o = g.output();
@@ -1207,16 +1206,7 @@ mod tests {
                     // seabed under the vehicle.
                     range = seabed(x) - z;
                 }
-                g.step(
-                    h,
-                    &GuidanceInputs {
-                        down: (range, true),
-                        forward: (0.0, false),
-                        z,
-                        theta: 0.0,
-                        u,
-                    },
-                );
+                g.step(h, &one_beam(range, z));
                 z = g.output().z_ref;
                 closest = closest.min(seabed(x + u * h) - z);
             }

@@ -60,11 +60,7 @@ def undisturbed(dist):
     sources: no disturbances)."""
     realistic = SCENARIOS["vehicle-realistic"].build(dist)
     realistic.signals.pop("plant")
-    off = SCENARIOS["vehicle-realistic"].build(dist)
-    off.signals.pop("plant")
-    from auvsim.scenarios import VEHICLE_SSP_PARAMETER_SETS
-    off.start_values["sensor"] = dict(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["sensor"])
-    off.start_values["controller"].update(VEHICLE_SSP_PARAMETER_SETS["sensor-off"]["controller"])
+    off = _ssp_set(dist, "sensor-off")
     return {"libcosim": run_libcosim(realistic, 90.0, 0.01),
             "libcosim-sensor-off": run_libcosim(off, 90.0, 0.01),
             "ecos-realistic": run_ecos(realistic, 90.0, 0.01),

@@ -47,9 +47,11 @@
 //!    passes), as long as the reference can outclimb it (`tan(slope_unseen)
 //!    u cos(theta) <= rate_max`). An echo lost: item 4's hold and climb.
 
+pub mod clearance;
 pub mod planner;
 pub mod profile;
 
+use clearance::Clearance;
 use planner::{BLOCKS, Blocks, Bound, PREVIEW_SAMPLES, PreviewPlanner};
 use profile::SeabedProfile;
 
@@ -382,6 +384,8 @@ pub struct Guidance {
     plan: Blocks,
     active: [Bound; BLOCKS],
     targets: Vec<f64>,
+    /// The targets' [`clearance::group_floors`].
+    target_floors: [f64; clearance::GROUPS],
     target_rate: f64,
     plan_age: Option<f64>,
     plan_mode: GuidanceMode,
@@ -409,6 +413,7 @@ impl Guidance {
             plan: [0.0; BLOCKS],
             active: [Bound::Free; BLOCKS],
             targets: vec![z; PREVIEW_SAMPLES + 1],
+            target_floors: [z; clearance::GROUPS],
             target_rate: 0.0,
             plan_age: None,
             plan_mode: GuidanceMode::Holding,
@@ -634,12 +639,18 @@ impl Guidance {
         let (fill, rate) = match (self.mode, self.estimate) {
             (GuidanceMode::Following, Some((d, g))) => {
                 let step = x_dot * self.planner.dt();
+                let reach = step * PREVIEW_SAMPLES as f64;
+                let profile = self.profile.stretch(
+                    self.track + reach.min(0.0),
+                    self.track + reach.max(0.0),
+                    self.time,
+                );
                 let mut last = None;
                 r[0] = (d - p.altitude_ref).clamp(lo, hi);
                 for (k, rk) in r.iter_mut().enumerate().skip(1) {
                     let ahead = step * k as f64;
                     let plane = d - g * ahead;
-                    let depth = match self.profile.depth_at(self.track + ahead, self.time, g) {
+                    let depth = match profile.depth_at(self.track + ahead, g) {
                         Some(seen) => {
                             let depth = plane + shrink(seen - plane, p.preview_deadband);
                             last = Some((ahead, depth));
@@ -662,23 +673,17 @@ impl Guidance {
     /// `altitude_min` above every previewed point of the plan made `age`
     /// seconds ago (`p + v tau + a tau^2 / 2 <= r[k] + altitude_ref -
     /// altitude_min`, `tau = k dt - age`), and never a climb harder than
-    /// `accel_max`: the hard clearance of item 4.
+    /// `accel_max`: the hard clearance of item 4 ([`Clearance::bound`]).
     fn clear_ahead(&self, a: f64, age: f64) -> f64 {
-        let margin = self.p.altitude_ref - self.p.altitude_min;
-        let (z, v, dt) = (self.out.z_ref, self.out.z_ref_dot, self.planner.dt());
-        // A plain comparison, not `f64::min` (whose NaN handling costs a
-        // branch per point): the targets are clamped, so finite.
-        let mut clear = a;
-        for (k, rk) in self.targets.iter().enumerate().skip(1) {
-            let tau = k as f64 * dt - age;
-            if tau > 0.0 {
-                let bound = 2.0 * (rk + margin - z - v * tau) / (tau * tau);
-                if bound < clear {
-                    clear = bound;
-                }
-            }
-        }
-        clear.max(-self.p.accel_max)
+        let check = Clearance {
+            targets: &self.targets,
+            floors: &self.target_floors,
+            dt: self.planner.dt(),
+            margin: self.p.altitude_ref - self.p.altitude_min,
+        };
+        check
+            .bound(self.out.z_ref, self.out.z_ref_dot, age, a)
+            .max(-self.p.accel_max)
     }
 
     /// The largest acceleration over the next step of `h` that the
@@ -719,6 +724,7 @@ impl Guidance {
         self.plan = self
             .planner
             .plan(o.z_ref, o.z_ref_dot, &r, self.p.accel_max, &mut self.active);
+        self.target_floors = clearance::group_floors(&r);
         self.targets = r;
         self.plan_age = Some(0.0);
         self.plan_mode = self.mode;

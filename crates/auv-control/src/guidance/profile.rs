@@ -49,9 +49,18 @@ impl Default for SeabedProfile {
     }
 }
 
-/// The bin index of the track position `s` [m].
+/// The bin index of the track position `s` [m]: `floor(s / BIN_LENGTH)`
+/// as an integer (saturating as `f64::floor(..) as i64`), by truncation and
+/// one comparison, without the library call `f64::floor` is on a baseline
+/// x86-64 (no SSE4.1).
 fn index_of(s: f64) -> i64 {
-    (s / BIN_LENGTH).floor() as i64
+    let x = s / BIN_LENGTH;
+    let truncated = x as i64;
+    if (truncated as f64) > x {
+        truncated.saturating_sub(1)
+    } else {
+        truncated
+    }
 }
 
 /// The ring slot of bin `index`.
@@ -96,19 +105,92 @@ impl SeabedProfile {
     /// by at most `c SMOOTHING^2 / 2`; the noise of one return divided by
     /// the root of the returns in the window.
     pub fn depth_at(&self, s: f64, t: f64, g: f64) -> Option<f64> {
-        let j = index_of(s);
-        let (mut sum, mut weight) = (0.0, 0.0);
-        let reach = (SMOOTHING / BIN_LENGTH).ceil() as i64;
-        for i in j - reach..=j + reach {
-            if let Some(bin) = self.bin(i, t)
-                && (bin.position - s).abs() <= SMOOTHING
-            {
-                let w = f64::from(bin.count);
-                sum += w * (bin.depth + g * (bin.position - s));
-                weight += w;
+        window_mean(s, g, |i| window_entry(self.bin(i, t)))
+    }
+
+    /// The bins known at time `t` over the track positions `[from, to]`
+    /// and [`SMOOTHING`] either side, each looked up once: for reading
+    /// many depths of that stretch ([`Stretch::depth_at`]).
+    pub fn stretch(&self, from: f64, to: f64, t: f64) -> Stretch<'_> {
+        let first = index_of(from).saturating_sub(REACH);
+        let last = index_of(to).saturating_add(REACH);
+        let len = usize::try_from(last.saturating_sub(first).saturating_add(1))
+            .map_or(0, |n| n.min(PROFILE_BINS));
+        let mut stretch = Stretch {
+            profile: self,
+            t,
+            first,
+            len,
+            position: [f64::NAN; PROFILE_BINS],
+            depth: [0.0; PROFILE_BINS],
+            weight: [0.0; PROFILE_BINS],
+        };
+        for (k, i) in (first..).take(len).enumerate() {
+            if let Some(bin) = self.bin(i, t) {
+                stretch.position[k] = bin.position;
+                stretch.depth[k] = bin.depth;
+                stretch.weight[k] = f64::from(bin.count);
             }
         }
-        (weight > 0.0).then(|| sum / weight)
+        stretch
+    }
+}
+
+/// Bins either side of a position's own that [`SMOOTHING`] reaches.
+const REACH: i64 = (SMOOTHING / BIN_LENGTH).ceil() as i64;
+
+/// [`SeabedProfile::depth_at`] at `s` along the slope `g` over the bins
+/// `bin(i)` gives as `(position, depth, weight)` (an unknown bin as a NaN
+/// position, which no window holds): the known bins within
+/// [`SMOOTHING`] of `s`, in order of their index.
+#[inline]
+fn window_mean(s: f64, g: f64, bin: impl Fn(i64) -> (f64, f64, f64)) -> Option<f64> {
+    let j = index_of(s);
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for i in j - REACH..=j + REACH {
+        let (position, depth, w) = bin(i);
+        if (position - s).abs() <= SMOOTHING {
+            sum += w * (depth + g * (position - s));
+            weight += w;
+        }
+    }
+    (weight > 0.0).then(|| sum / weight)
+}
+
+/// A bin as [`window_mean`] reads it.
+fn window_entry(bin: Option<&Bin>) -> (f64, f64, f64) {
+    bin.map_or((f64::NAN, 0.0, 0.0), |b| {
+        (b.position, b.depth, f64::from(b.count))
+    })
+}
+
+/// A stretch of the profile with its known bins gathered
+/// ([`SeabedProfile::stretch`]) as `(position, depth, weight)` arrays, an
+/// unknown bin's position NaN; a window reaching outside it is read from
+/// the profile.
+pub struct Stretch<'a> {
+    profile: &'a SeabedProfile,
+    t: f64,
+    first: i64,
+    len: usize,
+    position: [f64; PROFILE_BINS],
+    depth: [f64; PROFILE_BINS],
+    weight: [f64; PROFILE_BINS],
+}
+
+impl Stretch<'_> {
+    /// [`SeabedProfile::depth_at`] at `s` along the slope `g`, at the
+    /// stretch's time: the same bins, summed in the same order.
+    pub fn depth_at(&self, s: f64, g: f64) -> Option<f64> {
+        let j = index_of(s);
+        let start = usize::try_from(j.wrapping_sub(REACH).wrapping_sub(self.first)).ok();
+        match start {
+            Some(k0) if k0 + 2 * (REACH as usize) < self.len => window_mean(s, g, |i| {
+                let k = k0 + (i - (j - REACH)) as usize;
+                (self.position[k], self.depth[k], self.weight[k])
+            }),
+            _ => window_mean(s, g, |i| window_entry(self.profile.bin(i, self.t))),
+        }
     }
 }
 
@@ -144,5 +226,48 @@ mod tests {
         pr.add(0.25 + BIN_LENGTH * PROFILE_BINS as f64, 20.0, 0.0);
         assert!(pr.bin(0, 0.0).is_none());
         assert!(pr.bin(1, BIN_MAX_AGE + 1.0).is_none(), "aged out");
+    }
+
+    /// A stretch reads the profile's depths bit for bit, inside it and
+    /// beyond it, on a ragged profile with gaps, aged and reused bins.
+    #[test]
+    fn a_stretch_reads_what_the_profile_reads() {
+        let mut pr = SeabedProfile::default();
+        for k in 0..400 {
+            let s = 0.37 * k as f64 - 30.0;
+            if k % 7 != 3 && (k / 40) % 3 != 1 {
+                pr.add(
+                    s,
+                    20.0 + (0.3 * s).sin() + 0.01 * (k % 5) as f64,
+                    0.1 * k as f64,
+                );
+            }
+        }
+        let t = 40.0;
+        for (from, to) in [(10.0, 22.0), (-40.0, 120.0), (95.0, 95.0), (80.0, 60.0)] {
+            let stretch = pr.stretch(from, to, t);
+            for k in 0..=400 {
+                let s = -45.0 + 0.41 * k as f64;
+                let (a, b) = (stretch.depth_at(s, 0.07), pr.depth_at(s, t, 0.07));
+                assert_eq!(
+                    a.map(f64::to_bits),
+                    b.map(f64::to_bits),
+                    "{from}..{to} at {s}"
+                );
+            }
+        }
+        for x in [
+            -3.5,
+            -3.0,
+            -0.0,
+            0.0,
+            0.2,
+            2.999_999_999,
+            1e300,
+            -1e300,
+            f64::NAN,
+        ] {
+            assert_eq!(index_of(x), x.floor() as i64, "{x}");
+        }
     }
 }

@@ -12,7 +12,7 @@ use auv_dynamics::{ParamError, level_trim};
 use crate::estimator::{Commands, DesignPoint, Estimator, EstimatorError, Ix, Start, Vector};
 use crate::events::ControllerEvent;
 use crate::funnel::{Funnel, FunnelShape, Transformed, transform};
-use crate::model::{InternalModel, z_ddot};
+use crate::model::{InternalModel, z_ddot_at};
 use crate::reaching::reach_with_layer;
 use crate::reference::{ShapedReference, Shaper};
 
@@ -212,8 +212,10 @@ pub struct Controller {
     /// Integral correction `zeta` [m] and its rate.
     zeta: f64,
     zeta_rate: f64,
-    /// Pitch angle of the level trim at `u_ref` (look-ahead feed-forward).
+    /// Pitch angle of the level trim at `u_ref` (look-ahead feed-forward)
+    /// and its sine.
     theta_trim: f64,
+    sin_theta_trim: f64,
     last_refs: References,
     depth_active: bool,
     breaches: u32,
@@ -249,6 +251,8 @@ struct Estimate {
     w: f64,
     q: f64,
     theta: f64,
+    /// `(sin theta, cos theta)`, once for every law that needs them.
+    trig: (f64, f64),
     z: f64,
     z_dot: f64,
     /// Lumped accelerations fed forward (0 without `compensate_drift`).
@@ -435,6 +439,7 @@ impl Controller {
             zeta: 0.0,
             zeta_rate: 0.0,
             theta_trim,
+            sin_theta_trim: theta_trim.sin(),
             last_refs: *r,
             depth_active: false,
             breaches: 0,
@@ -619,6 +624,7 @@ impl Controller {
         if u_jump {
             let (op, c, theta_trim, no_trim) = operating_point(&self.model, r.u, p.u_min);
             self.theta_trim = theta_trim;
+            self.sin_theta_trim = theta_trim.sin();
             if let Some(e) = no_trim {
                 self.record(e);
             }
@@ -658,6 +664,7 @@ impl Controller {
             w: x[1],
             q: x[2],
             theta: x[3],
+            trig: x[3].sin_cos(),
             z: x[4],
             z_dot: self.estimator.z_dot(),
             d_u,
@@ -676,7 +683,7 @@ impl Controller {
             u, w, q, theta, z, ..
         } = est;
         let reference = step.reference;
-        let (s_th, c_th) = theta.sin_cos();
+        let (s_th, c_th) = est.trig;
         let d = p.depth;
         let l = d.lookahead;
         let u_eff = u.max(p.u_min);
@@ -692,7 +699,7 @@ impl Controller {
             0.0
         };
         // Look-ahead output with trim feed-forward and integral correction.
-        let y = z - l * (s_th - self.theta_trim.sin()) - self.zeta;
+        let y = z - l * (s_th - self.sin_theta_trim) - self.zeta;
         let y_dot = est.z_dot - l * c_th * q - self.zeta_rate;
         // Its reference: the point l ahead on the reference path.
         let y_d = reference.z + l / u_eff * reference.z_dot;
@@ -739,12 +746,12 @@ impl Controller {
         let s2_dot = reach_with_layer(s2, c2, d.rho, h, p.kappa, self.layer_z / fz);
         // s2' = F Phi (y'' - y_d'') + Gamma + alpha sigma'  (eq. 62-63)
         let y_ddot_cmd = y_d_ddot + (s2_dot - tz.gamma - d.alpha * tz.sigma_dot) / tz.f_phi;
-        let hp = self.model.heave_pitch(u, w, q, theta);
+        let hp = self.model.heave_pitch_at(u, w, q, theta, est.trig);
         let f_q = hp.f_q + est.d_q;
-        let u_dot = self.model.f_u(u, w, q, theta, self.out.delta)
+        let u_dot = self.model.f_u_at(u, w, q, theta, self.out.delta, est.trig)
             + self.model.g_u() * self.out.f_p
             + est.d_u;
-        let z_ddot_free = z_ddot(u, u_dot, w, hp.f_w + est.d_w, q, theta);
+        let z_ddot_free = z_ddot_at(u, u_dot, w, hp.f_w + est.d_w, q, est.trig);
         // y'' = f_y + g_y delta (eq. 54-55 for the look-ahead output)
         let f_y = z_ddot_free - l * (c_th * f_q - s_th * q * q) - zeta_acc;
         let g_y = c_th * (hp.g_w - l * hp.g_q);
@@ -802,7 +809,10 @@ impl Controller {
         // S0' = F Phi sigma' - F' Phi sigma (eq. 36)  =>  sigma'_cmd
         let sigma_dot_cmd = fu.fd / fu.f * e_u + s0_dot / tu.f_phi;
         self.d_u_law = fin_filter(self.d_u_law, est.d_u, self.d_u_omega, h);
-        let f_u = self.model.f_u(est.u, est.w, est.q, est.theta, delta) + self.d_u_law;
+        let f_u = self
+            .model
+            .f_u_at(est.u, est.w, est.q, est.theta, delta, est.trig)
+            + self.d_u_law;
         // eq. (40) with + u_d' (printed with the wrong sign)
         let f_p = ((sigma_dot_cmd + r.u_dot - f_u) / self.model.g_u())
             .clamp(p.limits.f_p_min, p.limits.f_p_max);

@@ -673,6 +673,8 @@ struct Run<'a> {
     latest: Vec<f64>,
     /// ... and whether it has been read yet (initialisation).
     seen: Vec<bool>,
+    /// The units in instance-name order (Jacobi's reads).
+    by_name: Vec<usize>,
     scratch: Scratch,
 }
 
@@ -727,6 +729,15 @@ impl Run<'_> {
 
     /// Read the connected outputs of unit `u` into `latest`.
     fn refresh(&mut self, u: usize, t: f64) -> Result<(), MasterError> {
+        self.read_outputs(u, t)?;
+        for &s in &self.units[u].sources {
+            self.seen[s] = true;
+        }
+        Ok(())
+    }
+
+    /// [`Run::refresh`] once every output has been seen (stepping).
+    fn read_outputs(&mut self, u: usize, t: f64) -> Result<(), MasterError> {
         let unit = &self.units[u];
         unit.read(
             self.host,
@@ -734,19 +745,21 @@ impl Run<'_> {
             &unit.outputs,
             &mut self.latest,
             &mut self.scratch,
-        )?;
-        for &s in &unit.sources {
-            self.seen[s] = true;
-        }
-        Ok(())
+        )
     }
 
     /// Every unit's connected outputs, by instance in name order.
     fn refresh_all(&mut self, t: f64) -> Result<(), MasterError> {
-        let mut by_name: Vec<usize> = (0..self.units.len()).collect();
-        by_name.sort_by(|&a, &b| self.units[a].name.cmp(&self.units[b].name));
-        for u in by_name {
-            self.refresh(u, t)?;
+        for i in 0..self.by_name.len() {
+            self.refresh(self.by_name[i], t)?;
+        }
+        Ok(())
+    }
+
+    /// [`Run::refresh_all`] once every output has been seen (stepping).
+    fn read_all(&mut self, t: f64) -> Result<(), MasterError> {
+        for i in 0..self.by_name.len() {
+            self.read_outputs(self.by_name[i], t)?;
         }
         Ok(())
     }
@@ -768,14 +781,14 @@ impl Run<'_> {
             self.set_inputs(u, t)?;
             if coupling == Coupling::GaussSeidel {
                 self.do_step(u, t, h)?;
-                self.refresh(u, t + h)?;
+                self.read_outputs(u, t + h)?;
             }
         }
         if coupling == Coupling::Jacobi {
             for i in 0..self.order.len() {
                 self.do_step(self.order[i], t, h)?;
             }
-            self.refresh_all(t + h)?;
+            self.read_all(t + h)?;
         }
         Ok(())
     }
@@ -979,6 +992,8 @@ pub fn simulate(
         .iter()
         .map(|n| index_of(&names, n))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut by_name: Vec<usize> = (0..units.len()).collect();
+    by_name.sort_by(|&a, &b| units[a].name.cmp(&units[b].name));
     let mut run = Run {
         host: &host,
         units,
@@ -986,6 +1001,7 @@ pub fn simulate(
         links,
         latest: vec![0.0; n_sources],
         seen: vec![false; n_sources],
+        by_name,
         scratch: Scratch::default(),
     };
     let mut record = Vec::new();

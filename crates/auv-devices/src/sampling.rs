@@ -91,7 +91,7 @@ impl<T: Copy> SampleClock<T> {
     pub fn due(&self, t_end: f64, x_end: T) -> Result<Option<(u64, T)>, DeviceError> {
         self.check_step(t_end)?;
         let last = if self.rate > 0.0 {
-            let k = ((t_end - self.t0) * self.rate + 1e-9).floor();
+            let k = floor((t_end - self.t0) * self.rate + 1e-9);
             (k >= self.next as f64).then_some((self.t0 + k / self.rate, k as u64))
         } else {
             Some((t_end, self.next))
@@ -129,5 +129,52 @@ impl<T: Copy> SampleClock<T> {
             self.history.pop_front();
         }
         Ok(sample)
+    }
+}
+
+/// `x.floor()` without the library call `f64::floor` is on a baseline
+/// x86-64 (no SSE4.1), which a sample clock makes every step: by
+/// truncation and one comparison below 2^52 (above it every `f64` is an
+/// integer), the same value for every `x`, NaN and the sign of a zero
+/// included.
+#[inline]
+fn floor(x: f64) -> f64 {
+    const INTEGRAL: f64 = 4_503_599_627_370_496.0; // 2^52
+    if !(x.abs() < INTEGRAL) {
+        return x;
+    }
+    let t = x as i64 as f64;
+    let t = if t > x { t - 1.0 } else { t };
+    t.copysign(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    /// The same bits as `f64::floor` on integers, halves, values next to
+    /// integers, both zeros, the ends of the range, infinities and NaN.
+    #[test]
+    fn floor_is_the_library_floor() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN,
+        ];
+        for k in -2000..=2000 {
+            let x = f64::from(k) * 0.25;
+            xs.extend([x, x.next_up(), x.next_down(), x * 1e10, x * 1e-300]);
+        }
+        for e in 50..=54 {
+            let p = 2f64.powi(e);
+            xs.extend([p, p.next_down(), -p, (-p).next_up(), p + 0.5, -p - 0.5]);
+        }
+        for x in xs {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
+        }
+        assert!(floor(f64::NAN).is_nan());
     }
 }

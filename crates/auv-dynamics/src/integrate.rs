@@ -35,6 +35,17 @@ impl StateBounds {
     /// The first component that is not finite or out of bounds, with its
     /// name, value and bound.
     pub fn violation(&self, s: &State) -> Option<(&'static str, f64, f64)> {
+        // The common case first, in comparisons only (no table built).
+        let within = |v: f64, bound: f64| v.is_finite() && v.abs() <= bound;
+        if within(s.u, self.speed)
+            && within(s.w, self.speed)
+            && within(s.q, self.rate)
+            && within(s.theta, self.pitch)
+            && within(s.z, self.position)
+            && within(s.x, self.position)
+        {
+            return None;
+        }
         [
             ("u", s.u, self.speed),
             ("w", s.w, self.speed),

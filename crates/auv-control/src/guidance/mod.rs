@@ -375,6 +375,8 @@ pub struct Guidance {
     farthest: Option<(f64, f64)>,
     /// `tan(slope_unseen)`, the worst rise per metre beyond it.
     rise_unseen: f64,
+    /// `tan(slope_max)`, the largest rise per metre the estimate takes.
+    rise_max: f64,
     /// The reference's planner (item 4).
     planner: PreviewPlanner,
     /// The last plan: its block accelerations, active bounds, targets
@@ -409,6 +411,7 @@ impl Guidance {
             profile: SeabedProfile::default(),
             farthest: None,
             rise_unseen: p.slope_unseen.tan(),
+            rise_max: p.slope_max.tan(),
             planner: PreviewPlanner::new(p.bandwidth, p.preview_horizon),
             plan: [0.0; BLOCKS],
             active: [Bound::Free; BLOCKS],
@@ -534,7 +537,7 @@ impl Guidance {
             (None, Some(d)) => Some((d, 0.0)),
             (Some((d, g)), Some(dm)) => {
                 let e = dm - d;
-                let gmax = p.slope_max.tan();
+                let gmax = self.rise_max;
                 let used = seen.used();
                 let w = used.map_or(1.0, |pt| lever_weight(pt.lever, p.pitch_uncertainty));
                 let (g, k_d) = match (seen.down, seen.forward) {

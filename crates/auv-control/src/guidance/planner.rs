@@ -63,6 +63,9 @@ pub struct PreviewPlanner {
     dt: f64,
     /// The cost's Hessian in the block accelerations, row-major.
     hessian: Vec<f64>,
+    /// Its Cholesky factor (lower), the free block's when no bound is held
+    /// (the common plan), factorised once.
+    all_free: Factor,
     /// The gradient as the linear map it is ([`PreviewPlanner::gradient`]):
     /// its coefficients of `p`, `v` and, per sample,
     /// of `r[k]` (a row of [`BLOCKS`] each, so that [`PreviewPlanner::plan`]
@@ -125,10 +128,16 @@ impl PreviewPlanner {
         for b in 0..BLOCKS {
             hessian[b * BLOCKS + b] += block_span(b).1 as f64 * dt / w.powi(4);
         }
+        let mut all_free = [[0.0; BLOCKS]; BLOCKS];
+        for (i, row) in all_free.iter_mut().enumerate() {
+            row[..=i].copy_from_slice(&hessian[i * BLOCKS..=i * BLOCKS + i]);
+        }
+        cholesky_in_place(&mut all_free, BLOCKS);
         let mut pl = PreviewPlanner {
             w,
             dt,
             hessian,
+            all_free,
             gradient_map: Vec::new(),
         };
         pl.gradient_map = pl.linear_gradient();
@@ -251,7 +260,7 @@ impl PreviewPlanner {
         active: &mut [Bound; BLOCKS],
     ) -> Blocks {
         let g = self.gradient(p, v, r);
-        solve_box_qp(&self.hessian, &g, accel_max, active)
+        solve_box_qp(&self.hessian, &self.all_free, &g, accel_max, active)
     }
 }
 
@@ -264,10 +273,16 @@ impl PreviewPlanner {
 /// conditions hold: the exact optimum). `active` starts from the previous
 /// plan's and is left at this one's. After [`MAX_QP_ITERATIONS`] the last
 /// iterate, clamped, is returned (feasible; not met in the tests).
-pub fn solve_box_qp(h: &[f64], g: &Blocks, bound: f64, active: &mut [Bound; BLOCKS]) -> Blocks {
+pub fn solve_box_qp(
+    h: &[f64],
+    all_free: &Factor,
+    g: &Blocks,
+    bound: f64,
+    active: &mut [Bound; BLOCKS],
+) -> Blocks {
     let mut a = [0.0; BLOCKS];
     for _ in 0..MAX_QP_ITERATIONS {
-        solve_free(h, g, bound, active, &mut a);
+        solve_free(h, all_free, g, bound, active, &mut a);
         let mut beyond = false;
         for (ab, act) in a.iter().zip(active.iter_mut()) {
             if *act == Bound::Free && ab.abs() > bound {
@@ -306,8 +321,17 @@ pub fn solve_box_qp(h: &[f64], g: &Blocks, bound: f64, active: &mut [Bound; BLOC
 }
 
 /// The accelerations with the bounds of `active` held and the free ones
-/// solving `H_FF a_F = -(g_F + H_FB a_B)` (Cholesky of the free block).
-fn solve_free(h: &[f64], g: &Blocks, bound: f64, active: &[Bound; BLOCKS], a: &mut Blocks) {
+/// solving `H_FF a_F = -(g_F + H_FB a_B)` (Cholesky of the free block;
+/// `all_free`, the whole `H`'s, when no bound is held: the same factor the
+/// free block's would be).
+fn solve_free(
+    h: &[f64],
+    all_free: &Factor,
+    g: &Blocks,
+    bound: f64,
+    active: &[Bound; BLOCKS],
+    a: &mut Blocks,
+) {
     let mut free = [0usize; BLOCKS];
     let mut n = 0;
     for b in 0..BLOCKS {
@@ -330,20 +354,18 @@ fn solve_free(h: &[f64], g: &Blocks, bound: f64, active: &[Bound; BLOCKS], a: &m
                 .filter(|c| active[*c] != Bound::Free)
                 .map(|c| h[bi * BLOCKS + c] * a[c])
                 .sum::<f64>();
-        for j in 0..=i {
-            m[i][j] = h[bi * BLOCKS + free[j]];
+        if n < BLOCKS {
+            for j in 0..=i {
+                m[i][j] = h[bi * BLOCKS + free[j]];
+            }
         }
     }
-    for i in 0..n {
-        for j in 0..=i {
-            let s = m[i][j] - (0..j).map(|k| m[i][k] * m[j][k]).sum::<f64>();
-            m[i][j] = if i == j {
-                s.max(1e-300).sqrt()
-            } else {
-                s / m[j][j]
-            };
-        }
-    }
+    let m = if n < BLOCKS {
+        cholesky_in_place(&mut m, n);
+        &m
+    } else {
+        all_free
+    };
     // Forward, then back substitution.
     for i in 0..n {
         rhs[i] = (rhs[i] - (0..i).map(|k| m[i][k] * rhs[k]).sum::<f64>()) / m[i][i];
@@ -353,6 +375,25 @@ fn solve_free(h: &[f64], g: &Blocks, bound: f64, active: &[Bound; BLOCKS], a: &m
     }
     for i in 0..n {
         a[free[i]] = rhs[i];
+    }
+}
+
+/// A lower-triangular factor of [`BLOCKS`] rows (of which the first `n`
+/// are used).
+pub type Factor = [[f64; BLOCKS]; BLOCKS];
+
+/// The Cholesky factor (lower) of the symmetric matrix whose lower
+/// triangle is `m`'s first `n` rows, in place.
+fn cholesky_in_place(m: &mut Factor, n: usize) {
+    for i in 0..n {
+        for j in 0..=i {
+            let s = m[i][j] - (0..j).map(|k| m[i][k] * m[j][k]).sum::<f64>();
+            m[i][j] = if i == j {
+                s.max(1e-300).sqrt()
+            } else {
+                s / m[j][j]
+            };
+        }
     }
 }
 

@@ -110,10 +110,31 @@ pub struct Layout {
     boolean_input: Vec<bool>,
 }
 
-/// Whether no value reference is listed twice (pairwise: for the few values
-/// a master sets per call, measured cheaper than a bit mask).
+/// Whether no value reference is listed twice: pairwise for the few values
+/// a master sets per call (measured cheaper than a bit mask up to four),
+/// by a 64-bit mask beyond (value references below 64; any other batch
+/// pairwise).
 #[inline]
 fn each_once(vrs: &[u32]) -> bool {
+    if vrs.len() <= 4 {
+        return each_once_pairwise(vrs);
+    }
+    let mut seen = 0u64;
+    for &vr in vrs {
+        if vr >= 64 {
+            return each_once_pairwise(vrs);
+        }
+        let bit = 1u64 << vr;
+        if seen & bit != 0 {
+            return false;
+        }
+        seen |= bit;
+    }
+    true
+}
+
+/// [`each_once`] by comparing every pair.
+fn each_once_pairwise(vrs: &[u32]) -> bool {
     (1..vrs.len()).all(|k| vrs[..k].iter().all(|&other| other != vrs[k]))
 }
 
@@ -448,6 +469,29 @@ pub fn check_integer(var: &Variable, value: i32) -> Result<(), ValueError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The mask and the pairs agree on batches of every length up to 12,
+    /// with value references below and above 64, with and without repeats.
+    #[test]
+    fn each_once_by_mask_is_each_once_by_pairs() {
+        let mut seed = 0x853c_49e6_748f_ea9b_u64;
+        let mut next = |n: u64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n) as u32
+        };
+        let (mut repeated, mut unique) = (0, 0);
+        for case in 0..20_000 {
+            let len = next(13) as usize;
+            let range = [8, 64, 70, 1000][case % 4];
+            let vrs: Vec<u32> = (0..len).map(|_| next(range)).collect();
+            let want = each_once_pairwise(&vrs);
+            assert_eq!(each_once(&vrs), want, "{vrs:?}");
+            if want { unique += 1 } else { repeated += 1 }
+        }
+        assert!(repeated > 1000 && unique > 1000, "{repeated} / {unique}");
+    }
 
     static TABLE: &[Variable] = &[
         Variable::real_input("a", 0.0, "bounded input").range(-1.0, 2.0),

@@ -333,9 +333,20 @@ pub fn seabed_point_at_normal(
     theta: f64,
     normal: f64,
 ) -> SeabedPoint {
+    let seen = seen_direction(beam, theta, normal);
+    seabed_point_seen(r, z, seen.sin_cos())
+}
+
+/// The direction of [`seabed_point_at_normal`]'s return: inside the cone,
+/// closest to the seabed's normal [rad from straight down, positive ahead].
+pub fn seen_direction(beam: &BeamGeometry, theta: f64, normal: f64) -> f64 {
     let psi = beam.angle + theta;
-    let seen = normal.clamp(psi - beam.half_width, psi + beam.half_width);
-    let (sin, cos) = seen.sin_cos();
+    normal.clamp(psi - beam.half_width, psi + beam.half_width)
+}
+
+/// The seabed point at range `r` from depth `z` along the direction whose
+/// `(sin, cos)` is given.
+pub fn seabed_point_seen(r: f64, z: f64, (sin, cos): (f64, f64)) -> SeabedPoint {
     SeabedPoint {
         depth: z + r * cos,
         ahead: r * sin,
@@ -377,6 +388,9 @@ pub struct Guidance {
     rise_unseen: f64,
     /// `tan(slope_max)`, the largest rise per metre the estimate takes.
     rise_max: f64,
+    /// Each beam's last seen direction's sine and cosine (a beam held at
+    /// its cone's edge sees the same direction until its next ping).
+    beam_trig: [SinCos; 2],
     /// The reference's planner (item 4).
     planner: PreviewPlanner,
     /// The last plan: its block accelerations, active bounds, targets
@@ -412,6 +426,7 @@ impl Guidance {
             farthest: None,
             rise_unseen: p.slope_unseen.tan(),
             rise_max: p.slope_max.tan(),
+            beam_trig: [SinCos::default(); 2],
             planner: PreviewPlanner::new(p.bandwidth, p.preview_horizon),
             plan: [0.0; BLOCKS],
             active: [Bound::Free; BLOCKS],
@@ -459,17 +474,19 @@ impl Guidance {
     /// if it is an echo in the valid range: placed from the pose of the
     /// ping, its `ahead` measured from where the vehicle is now (a held
     /// range stays the same seabed point as the vehicle moves on).
-    fn point(&self, i: usize, normal: f64) -> Option<SeabedPoint> {
+    fn point(&mut self, i: usize, normal: f64) -> Option<SeabedPoint> {
         let p = &self.p;
         let ping = self.pings[i]?;
         let (r, valid) = ping.input;
         let usable = valid && r.is_finite() && r > p.range_valid_min && r < p.range_valid_max;
-        usable.then(|| {
-            let pt = seabed_point_at_normal(&p.beams[i], r, ping.z, ping.theta, normal);
-            SeabedPoint {
-                ahead: ping.track + pt.ahead - self.track,
-                ..pt
-            }
+        if !usable {
+            return None;
+        }
+        let seen = seen_direction(&p.beams[i], ping.theta, normal);
+        let pt = seabed_point_seen(r, ping.z, self.beam_trig[i].of(seen));
+        Some(SeabedPoint {
+            ahead: ping.track + pt.ahead - self.track,
+            ..pt
         })
     }
 
@@ -876,6 +893,27 @@ pub fn path_observer_gains(k_path: f64, x_dot: f64, ahead: f64) -> (f64, f64) {
     let x_dot = x_dot.max(0.5);
     let ws = k_path / (2.0 * x_dot);
     (x_dot * ws * (2.0 - ahead * ws), -x_dot * ws * ws)
+}
+
+/// `sin_cos` of the last angle asked for, kept while the angle stays the
+/// same (compared bit for bit: the same values as computing them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+struct SinCos {
+    last: Option<(f64, (f64, f64))>,
+}
+
+impl SinCos {
+    /// `angle.sin_cos()`.
+    fn of(&mut self, angle: f64) -> (f64, f64) {
+        match self.last {
+            Some((a, trig)) if a.to_bits() == angle.to_bits() => trig,
+            _ => {
+                let trig = angle.sin_cos();
+                self.last = Some((angle, trig));
+                trig
+            }
+        }
+    }
 }
 
 /// A beam's ping: its input and the vehicle's pose when it changed.

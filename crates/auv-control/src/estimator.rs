@@ -43,6 +43,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::covariance::{Sparse, Transition, predict_covariance_in_place};
 use crate::model::{InternalModel, z_dot};
+use crate::numeric;
 
 /// Number of estimator states.
 pub const N: usize = 13;
@@ -712,7 +713,7 @@ impl Estimator {
         if ch.rate <= 0.0 {
             return Some(t - ch.latency);
         }
-        let k = ((t - self.t0) * ch.rate + 1e-9).floor();
+        let k = numeric::floor((t - self.t0) * ch.rate + 1e-9);
         let last = &mut self.last_sample[sensor as usize];
         if k > *last {
             *last = k;
@@ -1003,7 +1004,7 @@ impl Estimator {
                 let due = if ch.rate <= 0.0 {
                     true
                 } else {
-                    let i = (t * ch.rate + 1e-9).floor();
+                    let i = numeric::floor(t * ch.rate + 1e-9);
                     let new = i > clocks[sensor as usize];
                     clocks[sensor as usize] = i;
                     new

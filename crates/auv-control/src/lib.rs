@@ -29,6 +29,7 @@ pub mod events;
 pub mod funnel;
 pub mod guidance;
 pub mod model;
+pub mod numeric;
 pub mod params;
 pub mod reaching;
 pub mod reference;

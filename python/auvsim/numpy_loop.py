@@ -794,24 +794,39 @@ def implicit_magnitude(b, a, rho):
         return _fmax(b, 0.0)
     if abs(rho - 1.0) < 1e-15:
         return b / (1.0 + a)
-    lo, hi = 0.0, b
     x = _fmin(b, _powf(b / a, 1.0 / rho))
+    return _newton(b, a, rho, (0.0, b), x, _powf(x, rho))
+
+
+def implicit_magnitude_above(b, a, rho, lo, lo_power):
+    """implicit_magnitude where the root lies above lo > 0 (lo^rho given):
+    Newton from lo, rising monotonically to the root."""
+    if abs(rho - 1.0) < 1e-15:
+        return b / (1.0 + a)
+    return _newton(b, a, rho, (lo, b), lo, lo_power)
+
+
+def _newton(b, a, rho, bracket, x, power):
+    """Safeguarded Newton on x + a x^rho - b inside bracket from x (x^rho =
+    power), one power per further iteration (reaching.rs ``newton``)."""
+    lo, hi = bracket
     tol = 1e-15 * _fmax(b, 2.2250738585072014e-308)
     for _ in range(200):
-        gx = x + a * _powf(x, rho) - b
+        gx = x + a * power - b
         if gx == 0.0:
             return x
         if gx > 0.0:
             hi = x
         else:
             lo = x
-        dg = 1.0 + a * rho * _powf(x, rho - 1.0)
+        dg = 1.0 + a * rho * (power / x)
         nxt = x - gx / dg
         if not (lo < nxt < hi and math.isfinite(nxt)):
             nxt = 0.5 * (lo + hi)
         if abs(nxt - x) <= tol:
             return nxt
         x = nxt
+        power = _powf(x, rho)
     return x
 
 
@@ -821,9 +836,14 @@ def reach(s, c, rho, h, kappa):
     b, a = abs(s), h * c
     floor = (1.0 - kappa) * b
     # x + a x^rho increases with x: the root is below the cap's floor exactly
-    # when the left side at the floor is >= b; then skip Newton (as reaching.rs).
-    if floor > 0.0 and a > 0.0 and floor + a * floor ** rho >= b:
-        magnitude = floor
+    # when the left side at the floor is >= b; then skip Newton, else start it
+    # at the floor (as reaching.rs).
+    if floor > 0.0 and a > 0.0:
+        power = _powf(floor, rho)
+        if floor + a * power >= b:
+            magnitude = floor
+        else:
+            magnitude = _fmax(implicit_magnitude_above(b, a, rho, floor, power), floor)
     else:
         magnitude = _fmax(implicit_magnitude(b, a, rho), floor)
     return (math.copysign(magnitude, s) - s) / h

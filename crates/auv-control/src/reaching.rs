@@ -69,13 +69,29 @@ pub fn implicit_magnitude(b: f64, a: f64, rho: f64) -> f64 {
     if (rho - 1.0).abs() < 1e-15 {
         return b / (1.0 + a);
     }
-    let (mut lo, mut hi) = (0.0_f64, b);
     // Start from the smaller of b and the root of the power term alone.
-    let mut x = b.min((b / a).powf(1.0 / rho));
+    let x = b.min((b / a).powf(1.0 / rho));
+    newton(b, a, rho, (0.0, b), x, x.powf(rho))
+}
+
+/// [`implicit_magnitude`] where the root is known to lie above `lo > 0`
+/// whose power `lo^rho` is given (`lo + a lo^rho < b`): Newton from `lo`.
+/// `x + a x^rho` is concave and increasing, so every tangent from the left
+/// of the root lands left of it again: the iterates rise monotonically to
+/// the root, with no power spent on a starting guess.
+fn implicit_magnitude_above(b: f64, a: f64, rho: f64, lo: f64, lo_power: f64) -> f64 {
+    if (rho - 1.0).abs() < 1e-15 {
+        return b / (1.0 + a);
+    }
+    newton(b, a, rho, (lo, b), lo, lo_power)
+}
+
+/// Safeguarded Newton on `x + a x^rho - b` inside `bracket`, from `x` whose
+/// power `x^rho` is `power`; one power per further iteration
+/// (`x^(rho - 1) = x^rho / x`, `x > 0` inside the bracket).
+fn newton(b: f64, a: f64, rho: f64, bracket: (f64, f64), mut x: f64, mut power: f64) -> f64 {
+    let (mut lo, mut hi) = bracket;
     for _ in 0..200 {
-        // One power per iteration: x^(rho - 1) = x^rho / x (x > 0 inside
-        // the bracket).
-        let power = x.powf(rho);
         let gx = x + a * power - b;
         if gx == 0.0 {
             return x;
@@ -95,6 +111,7 @@ pub fn implicit_magnitude(b: f64, a: f64, rho: f64) -> f64 {
             return next;
         }
         x = next;
+        power = x.powf(rho);
     }
     x
 }
@@ -109,9 +126,13 @@ pub fn reach(s: f64, c: f64, rho: f64, h: f64, kappa: f64) -> f64 {
     // cap's floor exactly when the left side at the floor is already >= b:
     // then the floor is the answer and the Newton iteration can be skipped
     // (the common case near the sliding surface, where |S|^rho dominates).
-    let capped = floor > 0.0 && a > 0.0 && floor + a * floor.powf(rho) >= b;
-    let magnitude = if capped {
-        floor
+    let magnitude = if floor > 0.0 && a > 0.0 {
+        let power = floor.powf(rho);
+        if floor + a * power >= b {
+            floor
+        } else {
+            implicit_magnitude_above(b, a, rho, floor, power).max(floor)
+        }
     } else {
         implicit_magnitude(b, a, rho).max(floor)
     };
@@ -144,14 +165,15 @@ pub fn reach_with_layer(s: f64, c: f64, rho: f64, h: f64, kappa: f64, phi: f64) 
 mod tests {
     use super::*;
 
-    /// `reach` as first written: the Newton root, then the cap.
+    /// `reach` as first written: the Newton root from above (the smaller of
+    /// `b` and the power term's root), then the cap.
     fn reach_by_newton(s: f64, c: f64, rho: f64, h: f64, kappa: f64) -> f64 {
         let magnitude = implicit_magnitude(s.abs(), h * c, rho).max((1.0 - kappa) * s.abs());
         (magnitude.copysign(s) - s) / h
     }
 
     #[test]
-    fn the_shortcut_past_newton_gives_the_same_rate() {
+    fn the_shortcut_and_newton_from_the_floor_give_the_root() {
         // A deterministic spread of S over 16 decades, gains, exponents,
         // steps and caps (including kappa = 0 and 1, rho = 1).
         let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
@@ -172,19 +194,35 @@ mod tests {
                 reach(s, c, rho, h, kappa),
                 reach_by_newton(s, c, rho, h, kappa),
             );
+            let floor = (1.0 - kappa) * s.abs();
+            let at_floor = (fast - (floor.copysign(s) - s) / h).abs() == 0.0;
+            capped += usize::from(at_floor);
             if fast.to_bits() == slow.to_bits() {
                 same_bits += 1;
             } else {
-                // Only where the root and the floor coincide to rounding.
+                // Where the root and the floor coincide to rounding, or
+                // Newton from the floor ends a rounding away from Newton
+                // from above.
                 assert!(
                     (fast - slow).abs() <= 1e-12 * s.abs() / h,
                     "s {s} c {c} rho {rho} h {h} kappa {kappa}: {fast} vs {slow}"
                 );
             }
-            let floor = (1.0 - kappa) * s.abs();
-            capped += usize::from((fast - (floor.copysign(s) - s) / h).abs() == 0.0);
+            let (b, a) = (s.abs(), h * c);
+            if !at_floor && floor > 0.0 && a > 0.0 {
+                // Newton from the floor solves the implicit equation to its
+                // stopping rule (1e-15 b in x) and rounding.
+                let m = implicit_magnitude_above(b, a, rho, floor, floor.powf(rho));
+                let slope = 1.0 + a * rho * m.powf(rho - 1.0);
+                let residual = m + a * m.powf(rho) - b;
+                let bound = 1e-14 * slope * b + 1e-15 * (m + a * m.powf(rho) + b);
+                assert!(
+                    residual.abs() <= bound,
+                    "s {s} c {c} rho {rho}: {residual:e}"
+                );
+            }
         }
-        assert!(same_bits >= 199_900, "{same_bits} of 200000 bit-identical");
+        assert!(same_bits >= 150_000, "{same_bits} of 200000 bit-identical");
         assert!(
             capped > 10_000 && capped < 190_000,
             "both branches exercised: {capped}"

@@ -120,7 +120,7 @@ def test_campaign_search_scores_the_defaults_first_then_draws_around_them(binary
     from auvsim import campaign_search as cs
     out = tmp_path / "search.jsonl"
     assert cs.main(["--evals", "2", "--draws", "10", "--dist", str(plant_fmu.parent),
-                    "--out", str(out)]) == 0
+                    "--test-draws", "10", "--test-seeds", "2", "--out", str(out)]) == 0
     lines = [json.loads(l) for l in out.read_text().splitlines()]
     assert len(lines) == 2 and lines[0]["p"] == {}
     direct = campaign.summary(campaign.run_chunk(campaign.draw(10, 1, 60.0, realistic=True),
@@ -133,3 +133,34 @@ def test_campaign_search_scores_the_defaults_first_then_draws_around_them(binary
         w = 1.0 if k in cs.WIDE else 0.4
         assert defaults[k] * math.exp(-w) <= p[k] <= defaults[k] * math.exp(w), k
     assert p == cs.setting(random.Random(7), defaults)
+    # The report judges the defaults on the test set as the campaign scores
+    # seed 2's draws.
+    md = out.with_suffix(".md").read_text()
+    test = campaign.summary(campaign.run_chunk(campaign.draw(10, 2, 60.0, realistic=True),
+                                               str(plant_fmu.parent), str(binary)), 60.0)
+    row = f"| defaults | test, seed 2 | {test['within_10cm_fraction']:.1%} |"
+    assert row in md and "Decision: " in md
+
+
+def test_campaign_search_picks_by_its_rule_and_adopts_only_what_the_test_set_confirms():
+    """`campaign_search.select`: no breach, no more fin than the defaults
+    (1 %), then the highest score; `adopt`: better on the test set in one
+    band and no worse in anything."""
+    from auvsim import campaign_search as cs
+
+    def m(w10, w5, breach_free=1.0, worst=0.2, fin=4.0):
+        return {"within_10cm_fraction": w10, "within_5cm_fraction": w5,
+                "no_breach_fraction": breach_free, "last_error_max": worst,
+                "fin_std_deg_median": fin}
+    lines = [{"p": {}, "m": m(0.90, 0.50)},
+             {"p": {"k": 1}, "m": m(0.99, 0.90, breach_free=0.99)},   # a breach
+             {"p": {"k": 2}, "m": m(0.98, 0.90, fin=4.1)},            # more fin
+             {"p": {"k": 3}, "m": m(0.93, 0.55, fin=4.03)},
+             {"p": {"k": 4}, "m": m(0.93, 0.55, worst=0.1)}]          # same score, smaller worst
+    assert cs.select(lines) is lines[4]
+    assert cs.select(lines[:3]) is lines[0]
+    d = {"mean": m(0.96, 0.56)}
+    assert cs.adopt(d, {"mean": m(0.97, 0.56)})
+    assert not cs.adopt(d, {"mean": m(0.97, 0.55)})
+    assert not cs.adopt(d, {"mean": m(0.97, 0.60, fin=4.1)})
+    assert not cs.adopt(d, {"mean": m(0.96, 0.56)})

@@ -582,12 +582,21 @@ impl Guidance {
         let measured = seen.down.is_some() && seen.used() == seen.down;
         let down = seen.down.filter(|_| fresh[0] && accepted && measured);
         let forward = seen.forward.filter(|_| fresh[1]);
-        for pt in [down, forward].into_iter().flatten() {
-            let at = self.track + pt.ahead;
-            self.profile.add(at, pt.depth, self.time);
-            if self.farthest.is_none_or(|(s, _)| at >= s) {
-                self.farthest = Some((at, pt.depth));
-            }
+        if let Some(pt) = down {
+            self.remember_point(pt);
+        }
+        if let Some(pt) = forward {
+            self.remember_point(pt);
+        }
+    }
+
+    /// One return into the profile and, if it is the farthest yet, as the
+    /// farthest (item 5).
+    fn remember_point(&mut self, pt: SeabedPoint) {
+        let at = self.track + pt.ahead;
+        self.profile.add(at, pt.depth, self.time);
+        if self.farthest.is_none_or(|(s, _)| at >= s) {
+            self.farthest = Some((at, pt.depth));
         }
     }
 

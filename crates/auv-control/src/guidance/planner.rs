@@ -61,11 +61,8 @@ pub struct PreviewPlanner {
     w: f64,
     /// Sample spacing `T / PREVIEW_SAMPLES` [s].
     dt: f64,
-    /// The cost's Hessian in the block accelerations, row-major.
-    hessian: Vec<f64>,
-    /// Its Cholesky factor (lower), the free block's when no bound is held
-    /// (the common plan), factorised once.
-    all_free: Factor,
+    /// The cost's Hessian in the block accelerations.
+    hessian: Hessian,
     /// The gradient as the linear map it is ([`PreviewPlanner::gradient`]):
     /// its coefficients of `p`, `v` and, per sample,
     /// of `r[k]` (a row of [`BLOCKS`] each, so that [`PreviewPlanner::plan`]
@@ -128,16 +125,10 @@ impl PreviewPlanner {
         for b in 0..BLOCKS {
             hessian[b * BLOCKS + b] += block_span(b).1 as f64 * dt / w.powi(4);
         }
-        let mut all_free = [[0.0; BLOCKS]; BLOCKS];
-        for (i, row) in all_free.iter_mut().enumerate() {
-            row[..=i].copy_from_slice(&hessian[i * BLOCKS..=i * BLOCKS + i]);
-        }
-        cholesky_in_place(&mut all_free, BLOCKS);
         let mut pl = PreviewPlanner {
             w,
             dt,
-            hessian,
-            all_free,
+            hessian: Hessian::new(hessian),
             gradient_map: Vec::new(),
         };
         pl.gradient_map = pl.linear_gradient();
@@ -260,7 +251,7 @@ impl PreviewPlanner {
         active: &mut [Bound; BLOCKS],
     ) -> Blocks {
         let g = self.gradient(p, v, r);
-        solve_box_qp(&self.hessian, &self.all_free, &g, accel_max, active)
+        solve_box_qp(&self.hessian, &g, accel_max, active)
     }
 }
 
@@ -273,16 +264,10 @@ impl PreviewPlanner {
 /// conditions hold: the exact optimum). `active` starts from the previous
 /// plan's and is left at this one's. After [`MAX_QP_ITERATIONS`] the last
 /// iterate, clamped, is returned (feasible; not met in the tests).
-pub fn solve_box_qp(
-    h: &[f64],
-    all_free: &Factor,
-    g: &Blocks,
-    bound: f64,
-    active: &mut [Bound; BLOCKS],
-) -> Blocks {
+pub fn solve_box_qp(h: &Hessian, g: &Blocks, bound: f64, active: &mut [Bound; BLOCKS]) -> Blocks {
     let mut a = [0.0; BLOCKS];
     for _ in 0..MAX_QP_ITERATIONS {
-        solve_free(h, all_free, g, bound, active, &mut a);
+        solve_free(h, g, bound, active, &mut a);
         let mut beyond = false;
         for (ab, act) in a.iter().zip(active.iter_mut()) {
             if *act == Bound::Free && ab.abs() > bound {
@@ -301,7 +286,7 @@ pub fn solve_box_qp(
         let mut worst = None;
         let mut worst_slope = 1e-12 * (1.0 + g.iter().map(|x| x.abs()).fold(0.0, f64::max));
         for b in 0..BLOCKS {
-            let slope: f64 = (0..BLOCKS).map(|c| h[b * BLOCKS + c] * a[c]).sum::<f64>() + g[b];
+            let slope: f64 = (0..BLOCKS).map(|c| h.at(b, c) * a[c]).sum::<f64>() + g[b];
             let inward = match active[b] {
                 Bound::Upper => slope,
                 Bound::Lower => -slope,
@@ -322,16 +307,10 @@ pub fn solve_box_qp(
 
 /// The accelerations with the bounds of `active` held and the free ones
 /// solving `H_FF a_F = -(g_F + H_FB a_B)` (Cholesky of the free block;
-/// `all_free`, the whole `H`'s, when no bound is held: the same factor the
-/// free block's would be).
-fn solve_free(
-    h: &[f64],
-    all_free: &Factor,
-    g: &Blocks,
-    bound: f64,
-    active: &[Bound; BLOCKS],
-    a: &mut Blocks,
-) {
+/// the whole `H`'s, kept by [`Hessian`], when no bound is held: the same
+/// factor the free block's would be).
+fn solve_free(h: &Hessian, g: &Blocks, bound: f64, active: &[Bound; BLOCKS], a: &mut Blocks) {
+    let (all_free, h) = (&h.all_free, &h.entries[..]);
     let mut free = [0usize; BLOCKS];
     let mut n = 0;
     for b in 0..BLOCKS {
@@ -381,6 +360,33 @@ fn solve_free(
 /// A lower-triangular factor of [`BLOCKS`] rows (of which the first `n`
 /// are used).
 pub type Factor = [[f64; BLOCKS]; BLOCKS];
+
+/// The QP's Hessian in the block accelerations (row-major) with the
+/// Cholesky factor of the whole matrix, the free block's when no bound is
+/// held (the common plan), factorised once with it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Hessian {
+    entries: Vec<f64>,
+    all_free: Factor,
+}
+
+impl Hessian {
+    /// `entries` (`BLOCKS x BLOCKS`, row-major, symmetric positive
+    /// definite) and their factor.
+    pub fn new(entries: Vec<f64>) -> Hessian {
+        let mut all_free = [[0.0; BLOCKS]; BLOCKS];
+        for (i, row) in all_free.iter_mut().enumerate() {
+            row[..=i].copy_from_slice(&entries[i * BLOCKS..=i * BLOCKS + i]);
+        }
+        cholesky_in_place(&mut all_free, BLOCKS);
+        Hessian { entries, all_free }
+    }
+
+    /// Entry `(b, c)`.
+    pub fn at(&self, b: usize, c: usize) -> f64 {
+        self.entries[b * BLOCKS + c]
+    }
+}
 
 /// The Cholesky factor (lower) of the symmetric matrix whose lower
 /// triangle is `m`'s first `n` rows, in place.
@@ -484,10 +490,8 @@ mod tests {
             let g = pl.gradient(p, v, &r);
             for b in 0..BLOCKS {
                 assert!(a[b].abs() <= bound * (1.0 + 1e-12), "case {case}");
-                let slope: f64 = (0..BLOCKS)
-                    .map(|c| pl.hessian[b * BLOCKS + c] * a[c])
-                    .sum::<f64>()
-                    + g[b];
+                let slope: f64 =
+                    (0..BLOCKS).map(|c| pl.hessian.at(b, c) * a[c]).sum::<f64>() + g[b];
                 let scale = 1e-9 * (1.0 + g.iter().map(|x| x.abs()).fold(0.0, f64::max));
                 match active[b] {
                     Bound::Free => assert!(slope.abs() <= scale, "case {case}: {slope}"),

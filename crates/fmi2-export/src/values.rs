@@ -110,10 +110,11 @@ pub struct Layout {
     boolean_input: Vec<bool>,
 }
 
-/// Whether no value reference is listed twice: pairwise for the few values
-/// a master sets per call (measured cheaper than a bit mask up to four),
-/// by a 64-bit mask beyond (value references below 64; any other batch
-/// pairwise).
+/// Whether no value reference is listed twice: pairwise for batches of up
+/// to four values (a mask for every batch was measured dearer before), by
+/// a 64-bit mask beyond (value references below 64; any other batch
+/// pairwise), which the six-FMU loop's batches of seven and eight measured
+/// cheaper (docs/performance.md, "The six-FMU loop").
 #[inline]
 fn each_once(vrs: &[u32]) -> bool {
     if vrs.len() <= 4 {

@@ -32,15 +32,81 @@ from fmpy.fmi2 import FMU2Slave
 from project_fmus import project_fmus
 
 #: Extra base points per model: where the defaults hide a declared
-#: dependency (the value is 0 or saturated whatever the known).
+#: dependency (the value is 0, saturated or quantised away whatever the
+#: known, or a branch is not taken).
+_SONAR_POSE = {"x": 10.0, "z": 5.0, "theta": 0.1}
+_CONTROLLER_AHRS = {"use_attitude_sensor": True, "theta_meas": 0.05, "q_meas": 0.01}
+#: u at u_ref: the depth law is engaged at the start.
+_CONTROLLER_DEPTH = {"u": 2.0, "z": 3.0, "z_ref": 5.0, "z_ref_dot": 0.1, "z_ref_ddot": 0.01,
+                     "u_ref": 2.0, "u_ref_dot": 0.05, "shape_reference": False}
+#: u below u_ref: the speed law is working, the depth law not yet.
+_CONTROLLER_SPEED = {"u": 1.5, "z": 3.0, "z_ref": 5.0, "z_ref_dot": 0.1, "z_ref_ddot": 0.01,
+                     "u_ref": 1.8, "u_ref_dot": 0.05}
 BASE_POINTS = {
     "AuvThruster": [{"rpm0": 1000.0, "u": 1.0}],
     "AuvPlant": [{"u0": 1.5, "w0": 0.1, "q0": 0.05, "theta0": 0.1, "z0": 3.0, "x0": 2.0}],
+    # Off zero, so that quantisation and noise show.
+    "AuvDepthSensor": [{"z_true": 3.337, "u_true": 1.234, "theta_true": 0.0123,
+                        "q_true": 0.0045}],
+    "AuvGuidance": [{"range_down": 5.0, "range_forward": 7.1, "z": 20.0, "theta": 0.05,
+                     "u": 2.0}],
+    "AuvSonar": [
+        # Over a ramp, a step and a seamount: the seabed's parameters and x.
+        {**_SONAR_POSE, "seabed_profile": 1, "seabed_x0": 5.0},
+        {**_SONAR_POSE, "seabed_profile": 1, "seabed_x0": 5.0, "ideal": True},
+        {**_SONAR_POSE, "seabed_profile": 3, "seabed_x0": 10.5},
+        {**_SONAR_POSE, "seabed_profile": 4, "seabed_x0": 5.0},
+        # At the range limits of the downward (20 m) and forward
+        # beams (the forward cone's near edge: 26.8 m), and in an outage: the
+        # limits, the no-echo value, the window.
+        {**_SONAR_POSE, "range_max": 19.0},
+        {**_SONAR_POSE, "range_max": 19.0, "ideal": True},
+        {**_SONAR_POSE, "range_min": 18.5},
+        {**_SONAR_POSE, "outage_duration": 1.0},
+        {"x": 10.0, "z": 5.0, "range_max": 26.5},
+        {"x": 10.0, "z": 5.0, "range_min": 26.0},
+        # Where seed 1's first draws fall: a dropout or spike probability
+        # the perturbation moves across that draw, per beam (found by a scan
+        # of 0.05-0.85).
+        {"x": 10.0, "z": 5.0, "spike_size": 2.0, "dropout": 0.5},
+        {"x": 10.0, "z": 5.0, "spike_size": 2.0, "dropout": 0.85},
+        {"x": 10.0, "z": 5.0, "spike_size": 2.0, "spike_probability": 0.15},
+        {"x": 10.0, "z": 5.0, "spike_size": 2.0, "spike_probability": 0.55},
+        # Both beams' first readings a spike: its size.
+        {"x": 10.0, "z": 5.0, "spike_size": 2.0, "spike_probability": 0.7},
+    ],
+    "AuvController": [
+        {**_CONTROLLER_AHRS, **_CONTROLLER_SPEED},
+        _CONTROLLER_DEPTH,
+        {**_CONTROLLER_DEPTH, "ideal_sensors": True},
+        {**_CONTROLLER_DEPTH, **_CONTROLLER_AHRS},
+        {**_CONTROLLER_SPEED, "ideal_sensors": True},
+        # The thrust at its bounds; a speed error inside the boundary layer;
+        # the depth law's engagement at u_min from either side.
+        {"u": 0.2, "u_ref": 2.0},
+        {"u": 3.0, "u_ref": 0.5},
+        {**_CONTROLLER_DEPTH, "u": 1.9995},
+        {**_CONTROLLER_DEPTH, "u": 0.52, "u_ref": 0.52},
+        {**_CONTROLLER_DEPTH, "u": 0.49, "u_ref": 0.5},
+    ],
 }
 
 #: Explicit declarations not observable through the initial values, with
-#: the reason (none today).
-CONSERVATIVE: dict[tuple[str, str, str], str] = {}
+#: the reason.
+_SEABED_FILE = ("a String parameter (this test perturbs numbers); the file's seabed is "
+                "read at instantiation and the first ping is taken over it "
+                "(tests/test_sonar.py runs the shipped files)")
+_AT_THE_LIMIT = ("moves the valid flag only where the first reading crosses range_min or "
+                 "range_max (the base points here show range_min and range_max themselves "
+                 "doing so); the range it moves is observed")
+CONSERVATIVE: dict[tuple[str, str, str], str] = {
+    **{("AuvSonar", out, "seabed_file"): _SEABED_FILE
+       for out in ("range_down", "valid_down", "range_forward", "valid_forward", "altitude_true")},
+    **{("AuvSonar", f"valid_{beam}", k): _AT_THE_LIMIT for beam in ("down", "forward")
+       for k in ("x", "z", "theta", f"angle_{beam}", f"half_width_{beam}", "resolution", "sigma",
+                 "sigma_rel", "spike_probability", "spike_size", "seabed_profile",
+                 "seabed_depth", "seabed_x0", "seabed_length", "seabed_height", "seabed_slope")},
+}
 
 
 FMUS = project_fmus()
@@ -226,3 +292,40 @@ def test_outputs_have_only_the_declared_direct_feedthrough(fmu):
     finally:
         s.terminate()
         s.freeInstance()
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "vehicle-realistic", "bottom-flat"])
+def test_the_shipped_systems_have_no_algebraic_loop_at_initialisation(scenario):
+    """The declared initial dependencies and the scenario's connections as
+    one graph (a connection from an output to an input, an InitialUnknown
+    from each known it lists to it; no attribute: from every input): no
+    cycle, so an importer that orders the initialisation by the
+    declarations (OMSimulator does) needs no loop solving."""
+    from auvsim.scenarios import SCENARIOS
+    system = SCENARIOS[scenario].build(FMUS[0].parent)
+    edges: dict[str, set[str]] = {}
+    for instance, path in system.fmus.items():
+        md = read_model_description(str(path))
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        for u in md.initialUnknowns:
+            deps = inputs if u.dependencies is None else [d.name for d in u.dependencies
+                                                          if d.causality == "input"]
+            for d in deps:
+                edges.setdefault(f"{instance}.{d}", set()).add(f"{instance}.{u.variable.name}")
+    for c in system.connections:
+        a, b = (x.strip() for x in c.split("->"))
+        edges.setdefault(a, set()).add(b)
+    state: dict[str, int] = {}
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for nxt in edges.get(node, ()):
+            if state.get(nxt) == 1:
+                raise AssertionError(f"{scenario}: loop {' -> '.join(path + [node, nxt])}")
+            if nxt not in state:
+                visit(nxt, path + [node])
+        state[node] = 2
+
+    for node in list(edges):
+        if node not in state:
+            visit(node, [])

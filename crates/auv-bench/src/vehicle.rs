@@ -3,8 +3,9 @@
 //! exactly as the fmpy runner steps the FMUs (Gauss-Seidel in that order,
 //! 10 ms): for tuning sweeps over many seeds and cases in milliseconds, and
 //! for the Rust tests of the controller with realistic devices. The
-//! packaged FMUs give the same numbers (`tests/test_baselines.py` runs the
-//! same cases through fmpy).
+//! packaged FMUs are held to the same targets through fmpy in
+//! `tests/test_vehicle_system.py` (the same cases, not compared number for
+//! number).
 
 use auv_control::{Controller, ControllerParams, Measurements, Output, References};
 use auv_devices::sensor::{Channel, ChannelParams};

@@ -8,6 +8,82 @@ use vehicle_params::VEHICLE_PARAMETERS;
 
 const D: ControllerParams = ControllerParams::DEFAULT;
 
+// The outputs' initial values are the controller's first command,
+// computed at the start time from the inputs and the parameters
+// (`fmu-controller`'s `initialize`: `Controller::new` and one `command`): the
+// estimates start from the first measurements (the AHRS channels only with
+// `use_attitude_sensor`), the laws from the estimates, the references and
+// the vehicle model. Each list names what changes that value;
+// `tests/test_dependencies.py` checks every list both ways (nothing else
+// changes it, and each name does) at its base points. u_valid and z_valid
+// are not dependencies: false at the start is refused.
+
+/// What `F_P` is initially computed from (the module's note).
+const INITIAL_F_P: &[&str] = &[
+    "u", "z", "u_ref", "u_ref_dot", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas",
+    "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww",
+    "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
+    "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq",
+    "k_u", "rho_u", "gamma0_u", "gamma_inf_u", "a0_u", "k_z", "rho_z", "alpha_z", "gamma0_z",
+    "gamma_inf_z", "a0_z", "lookahead", "ki_z", "reaching_law", "kappa", "arm_margin",
+    "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u",
+    "rate_u", "latency_u", "sigma_theta", "resolution_theta", "rate_theta", "sigma_q",
+    "resolution_q", "rate_q", "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w",
+    "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q",
+    "process_u", "process_w", "process_q", "lift_error_std", "lift_error_walk",
+    "observer_design_step", "funnel_sigma", "layer_sigma", "fin_bandwidth", "delta_max", "F_P_min",
+    "F_P_max", "u_min",
+];
+
+/// What `delta` is initially computed from (the module's note).
+const INITIAL_DELTA: &[&str] = &[
+    "u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas", "W", "B", "m",
+    "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta",
+    "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw",
+    "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "k_z",
+    "rho_z", "alpha_z", "gamma0_z", "gamma_inf_z", "a0_z", "lookahead", "ki_z", "reaching_law",
+    "kappa", "arm_margin", "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z",
+    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta", "sigma_q",
+    "resolution_q", "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w",
+    "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q",
+    "process_u", "process_w", "process_q", "lift_error_std", "lift_error_walk",
+    "observer_design_step", "funnel_sigma", "fin_bandwidth", "delta_max", "u_min",
+];
+
+/// What `funnel_u` is initially computed from (the module's note).
+const INITIAL_FUNNEL_U: &[&str] = &[
+    "u", "u_ref", "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq",
+    "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw",
+    "Z_uudelta", "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw",
+    "M_qabsq", "gamma0_u", "gamma_inf_u", "arm_margin", "sigma_z", "resolution_z", "rate_z",
+    "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta",
+    "resolution_theta", "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors",
+    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
+    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
+    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "u_min",
+];
+
+/// What `e_z` is initially computed from (the module's note).
+const INITIAL_E_Z: &[&str] = &[
+    "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
+    "zB", "X_udot", "Z_qdot", "Z_wdot", "Z_uw", "Z_uudelta", "Z_wabsw", "M_qdot", "M_wdot", "M_uw",
+    "M_uudelta", "M_wabsw", "lookahead", "shape_reference", "sigma_theta", "resolution_theta",
+    "ideal_sensors", "use_attitude_sensor", "u_min",
+];
+
+/// What `funnel_z` is initially computed from (the module's note).
+const INITIAL_FUNNEL_Z: &[&str] = &[
+    "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
+    "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu",
+    "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot",
+    "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "gamma0_z", "lookahead", "arm_margin",
+    "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u",
+    "rate_u", "latency_u", "sigma_theta", "resolution_theta", "ideal_sensors",
+    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
+    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
+    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "u_min",
+];
+
 /// Inputs and outputs.
 #[rustfmt::skip]
 const HEAD: &[Variable] = &[
@@ -24,22 +100,22 @@ const HEAD: &[Variable] = &[
     Variable::discrete_boolean_input("u_valid", true, "u holds a measurement; false (dropout): no speed update, the estimator predicts"),
     Variable::discrete_boolean_input("z_valid", true, "z holds a measurement; false (dropout): no depth update, the estimator predicts"),
     // --- outputs, held from one communication point to the next ------------
-    Variable::discrete_real_output("F_P", "Propulsion force command (eq. 40, corrected)").unit("N").initially_from_all(),
-    Variable::discrete_real_output("delta", "Fin angle command (eq. 67, corrected)").unit("rad").display("deg").initially_from_all(),
-    Variable::discrete_real_output("w_hat", "Estimated heave velocity").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("q_hat", "Estimated pitch rate").unit("rad/s").display("deg/s").initially_from_all(),
-    Variable::discrete_real_output("theta_hat", "Estimated pitch angle").unit("rad").display("deg").initially_from_all(),
-    Variable::discrete_real_output("z_dot_hat", "Estimated depth rate").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("u_hat", "Estimated forward speed").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("z_hat", "Estimated depth (latency-compensated)").unit("m").initially_from_all(),
-    Variable::discrete_real_output("z_d", "Depth reference the loop tracks (shaped z_ref, or z_ref)").unit("m").initially_from_all(),
-    Variable::discrete_real_output("e_u", "Speed error sigma = u - u_ref (eq. 25)").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("funnel_u", "Speed funnel width F (eq. 35)").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("e_z", "Look-ahead depth error e = y - y_d (eq. 57 with y = z - l sin(theta))").unit("m").initially_from_all(),
-    Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from_all(),
-    Variable::discrete_boolean_output("depth_active", "Depth control engaged (u >= u_min)").initially_from_all(),
-    Variable::discrete_integer_output("funnel_breaches", "Times an error reached its funnel boundary (each re-arms the funnel)").initially_from_all(),
-    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from_all(),
+    Variable::discrete_real_output("F_P", "Propulsion force command (eq. 40, corrected)").unit("N").initially_from(INITIAL_F_P),
+    Variable::discrete_real_output("delta", "Fin angle command (eq. 67, corrected)").unit("rad").display("deg").initially_from(INITIAL_DELTA),
+    Variable::discrete_real_output("w_hat", "Estimated heave velocity").unit("m/s").initially_from(&[]),
+    Variable::discrete_real_output("q_hat", "Estimated pitch rate").unit("rad/s").display("deg/s").initially_from(&["q_meas", "sigma_q", "resolution_q", "ideal_sensors", "use_attitude_sensor"]),
+    Variable::discrete_real_output("theta_hat", "Estimated pitch angle").unit("rad").display("deg").initially_from(&["theta_meas", "sigma_theta", "resolution_theta", "ideal_sensors", "use_attitude_sensor"]),
+    Variable::discrete_real_output("z_dot_hat", "Estimated depth rate").unit("m/s").initially_from(&["u", "theta_meas", "sigma_theta", "resolution_theta", "ideal_sensors", "use_attitude_sensor"]),
+    Variable::discrete_real_output("u_hat", "Estimated forward speed").unit("m/s").initially_from(&["u"]),
+    Variable::discrete_real_output("z_hat", "Estimated depth (latency-compensated)").unit("m").initially_from(&["z"]),
+    Variable::discrete_real_output("z_d", "Depth reference the loop tracks (shaped z_ref, or z_ref)").unit("m").initially_from(&["z", "z_ref", "shape_reference"]),
+    Variable::discrete_real_output("e_u", "Speed error sigma = u - u_ref (eq. 25)").unit("m/s").initially_from(&["u", "u_ref"]),
+    Variable::discrete_real_output("funnel_u", "Speed funnel width F (eq. 35)").unit("m/s").initially_from(INITIAL_FUNNEL_U),
+    Variable::discrete_real_output("e_z", "Look-ahead depth error e = y - y_d (eq. 57 with y = z - l sin(theta))").unit("m").initially_from(INITIAL_E_Z),
+    Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from(INITIAL_FUNNEL_Z),
+    Variable::discrete_boolean_output("depth_active", "Depth control engaged (u >= u_min)").initially_from(&["u", "u_min"]),
+    Variable::discrete_integer_output("funnel_breaches", "Times an error reached its funnel boundary (each re-arms the funnel)").initially_from(&[]),
+    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from(&["W", "B", "zG", "xB"]),
 ];
 
 // Gains, funnels, observer, limits: the rows of AuvController's one

@@ -17,14 +17,19 @@ const HEAD: &[Variable] = &[
     Variable::real_input("theta", 0.0, "Pitch, positive nose up (AuvController theta_hat or an AHRS)").unit("rad").display("deg"),
     Variable::real_input("u", 2.0, "Forward speed, for the seabed's rate under the vehicle (AuvController u_hat or a DVL)").unit("m/s"),
     // --- outputs for the controller (with shape_reference = false) --------------------
-    Variable::discrete_real_output("z_ref", "Depth reference (to AuvController z_ref)").unit("m").initially_from_all(),
-    Variable::discrete_real_output("z_ref_dot", "Its rate (to AuvController z_ref_dot)").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("z_ref_ddot", "Its acceleration (to AuvController z_ref_ddot)").unit("m/s2").initially_from_all(),
+    // Initially the guidance holds the measured depth and knows no seabed
+    // (`auv_control::guidance::Guidance::new`: the first ping is taken at
+    // the first step), so z_ref starts at z and the rest at constants: no
+    // initial dependency on the beams, the pitch or the speed, and so no
+    // algebraic loop with the controller at initialisation.
+    Variable::discrete_real_output("z_ref", "Depth reference (to AuvController z_ref)").unit("m").initially_from(&["z"]),
+    Variable::discrete_real_output("z_ref_dot", "Its rate (to AuvController z_ref_dot)").unit("m/s"),
+    Variable::discrete_real_output("z_ref_ddot", "Its acceleration (to AuvController z_ref_ddot)").unit("m/s2"),
     // --- estimates ------------------------------------------------------------------
-    Variable::discrete_real_output("seabed_depth_hat", "Estimated seabed depth under the vehicle (0 before the first echo)").unit("m").initially_from_all(),
-    Variable::discrete_real_output("seabed_slope_hat", "Estimated seabed slope, positive = rising ahead").unit("rad").display("deg").initially_from_all(),
-    Variable::discrete_real_output("altitude_hat", "Estimated altitude, seabed_depth_hat - z (0 before the first echo)").unit("m").initially_from_all(),
-    Variable::discrete_integer_output("mode", "0 following the seabed, 1 holding the depth (echo lost), 2 climbing to depth_safe (echo lost longer than dropout_timeout)").initially_from_all(),
+    Variable::discrete_real_output("seabed_depth_hat", "Estimated seabed depth under the vehicle (0 before the first echo)").unit("m"),
+    Variable::discrete_real_output("seabed_slope_hat", "Estimated seabed slope, positive = rising ahead").unit("rad").display("deg"),
+    Variable::discrete_real_output("altitude_hat", "Estimated altitude, seabed_depth_hat - z (0 before the first echo)").unit("m"),
+    Variable::discrete_integer_output("mode", "0 following the seabed, 1 holding the depth (echo lost), 2 climbing to depth_safe (echo lost longer than dropout_timeout)"),
 ];
 
 const D: GuidanceParams = GuidanceParams::DEFAULT;

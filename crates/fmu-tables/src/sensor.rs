@@ -14,10 +14,13 @@ const HEAD: &[Variable] = &[
     Variable::real_input("theta_true", 0.0, "True pitch angle (the plant's theta)").unit("rad").display("deg"),
     Variable::real_input("q_true", 0.0, "True pitch rate (the plant's q)").unit("rad/s").display("deg/s"),
     // --- outputs: sampled measurements, held between samples -------------------
-    Variable::discrete_real_output("z_meas", "Measured depth: pressure sensor with noise, bias, resolution, sample rate and latency").unit("m").initially_from_all(),
-    Variable::discrete_real_output("u_meas", "Measured forward speed: DVL with noise, bias, resolution, sample rate and latency").unit("m/s").initially_from_all(),
-    Variable::discrete_real_output("theta_meas", "Measured pitch angle: AHRS with noise, bias, resolution, sample rate and latency").unit("rad").display("deg").initially_from_all(),
-    Variable::discrete_real_output("q_meas", "Measured pitch rate: AHRS with noise, bias, resolution, sample rate and latency").unit("rad/s").display("deg/s").initially_from_all(),
+    // Initially each is its channel's first sample of its true value: its
+    // noise (sigma and the seed), bias and quantisation; not its rate or
+    // latency (the first sample is the start value itself, at the start).
+    Variable::discrete_real_output("z_meas", "Measured depth: pressure sensor with noise, bias, resolution, sample rate and latency").unit("m").initially_from(&["z_true", "sigma_z", "bias_z", "resolution_z", "seed", "ideal"]),
+    Variable::discrete_real_output("u_meas", "Measured forward speed: DVL with noise, bias, resolution, sample rate and latency").unit("m/s").initially_from(&["u_true", "sigma_u", "bias_u", "resolution_u", "seed", "ideal"]),
+    Variable::discrete_real_output("theta_meas", "Measured pitch angle: AHRS with noise, bias, resolution, sample rate and latency").unit("rad").display("deg").initially_from(&["theta_true", "sigma_theta", "bias_theta", "resolution_theta", "seed", "ideal"]),
+    Variable::discrete_real_output("q_meas", "Measured pitch rate: AHRS with noise, bias, resolution, sample rate and latency").unit("rad/s").display("deg/s").initially_from(&["q_true", "sigma_q", "bias_q", "resolution_q", "seed", "ideal"]),
 ];
 
 // The AuvDepthSensor's settings: four channels of `ChannelParams` (the

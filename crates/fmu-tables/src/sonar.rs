@@ -6,6 +6,21 @@ use auv_devices::seabed::ProfileParams;
 use auv_devices::sonar::SonarParams;
 use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len};
 
+// What a ping's reading is made of (`auv_devices::sonar::Sonar::new`
+// measures both beams at the start time): the pose, the beam's geometry, the
+// measurement model (blanking and maximum range, noise, resolution, the
+// seeded dropout and spike draws, the outage window) and the seabed; not the
+// ping rate or the latency (the first ping is the start pose's, at the
+// start). The valid flag is all of it but the no-echo convention.
+macro_rules! reading_from {
+    ($angle:literal, $half_width:literal $(, $no_echo:literal)?) => {
+        &["x", "z", "theta", $angle, $half_width, "range_min", "range_max", "resolution",
+          "sigma", "sigma_rel", $($no_echo,)? "dropout", "spike_probability", "spike_size",
+          "outage_start", "outage_duration", "seabed_profile", "seabed_depth", "seabed_x0",
+          "seabed_length", "seabed_height", "seabed_slope", "seed", "ideal", "seabed_file"]
+    };
+}
+
 /// Inputs and outputs.
 #[rustfmt::skip]
 const HEAD: &[Variable] = &[
@@ -14,11 +29,11 @@ const HEAD: &[Variable] = &[
     Variable::real_input("z", 0.0, "Depth of the vehicle, positive down (the plant's z)").unit("m"),
     Variable::real_input("theta", 0.0, "Pitch angle, positive nose up (the plant's theta)").unit("rad").display("deg"),
     // --- outputs: the pings, held between them --------------------------------------
-    Variable::discrete_real_output("range_down", "Slant range of the downward beam (first return inside its cone); the no-echo value when valid_down = false").unit("m").initially_from_all(),
-    Variable::discrete_boolean_output("valid_down", "The downward beam has an echo").initially_from_all(),
-    Variable::discrete_real_output("range_forward", "Slant range of the forward-down beam; the no-echo value when valid_forward = false").unit("m").initially_from_all(),
-    Variable::discrete_boolean_output("valid_forward", "The forward beam has an echo").initially_from_all(),
-    Variable::discrete_real_output("altitude_true", "TRUTH, not a measurement: seabed depth under the vehicle minus its depth, at the last communication point (for plots and metrics)").unit("m").initially_from_all(),
+    Variable::discrete_real_output("range_down", "Slant range of the downward beam (first return inside its cone); the no-echo value when valid_down = false").unit("m").initially_from(reading_from!("angle_down", "half_width_down", "no_echo")),
+    Variable::discrete_boolean_output("valid_down", "The downward beam has an echo").initially_from(reading_from!("angle_down", "half_width_down")),
+    Variable::discrete_real_output("range_forward", "Slant range of the forward-down beam; the no-echo value when valid_forward = false").unit("m").initially_from(reading_from!("angle_forward", "half_width_forward", "no_echo")),
+    Variable::discrete_boolean_output("valid_forward", "The forward beam has an echo").initially_from(reading_from!("angle_forward", "half_width_forward")),
+    Variable::discrete_real_output("altitude_true", "TRUTH, not a measurement: seabed depth under the vehicle minus its depth, at the last communication point (for plots and metrics)").unit("m").initially_from(&["x", "z", "seabed_profile", "seabed_depth", "seabed_x0", "seabed_length", "seabed_height", "seabed_slope", "seabed_file"]),
 ];
 
 // The AuvSonar's settings: the sonar's and the seabed's own tables

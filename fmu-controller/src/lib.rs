@@ -1,10 +1,11 @@
-//! AuvController: the funnel-based NTSM speed and depth laws with the
-//! extended super-twisting observer (`auv-control`) as an FMI 2.0
-//! Co-Simulation FMU.
+//! AuvController: the funnel-based NTSM speed and depth laws with their
+//! estimator, an extended Kalman filter with the lumped disturbances and a
+//! model error as states (`auv-control`, `docs/controller.md` §3), as an
+//! FMI 2.0 Co-Simulation FMU.
 //!
 //! Discrete-time at the communication step: `fmi2DoStep(t, h)` reads the
 //! inputs set for `t`, computes the commands, holds them over `[t, t + h]`
-//! and integrates the observer over that interval; the outputs then hold
+//! and predicts the estimator over that interval; the outputs then hold
 //! the commands until the next step. No output depends on an input at the
 //! same communication point (`dependencies=""`): connect the controller
 //! before the plant in a Gauss-Seidel master for a zero-delay sampled loop;

@@ -6,7 +6,8 @@
 #     apt-get when run as root or with sudo, otherwise the exact missing
 #     packages are named and it stops;
 #   * Rust: cargo must be on PATH (https://rustup.rs); it is not installed here;
-#   * Python: .venv with the pinned requirements.txt.
+#   * Python: .venv with the pinned requirements.txt and the auvsim package
+#     (python/pyproject.toml) installed editable, with its console script.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -47,4 +48,13 @@ if [ ! -x .venv/bin/python ] || ! cmp -s requirements.txt .venv/.requirements.tx
     python3 -m venv .venv
     .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
     cp requirements.txt .venv/.requirements.txt
+fi
+# The auvsim package itself, editable (python/pyproject.toml): its
+# dependencies are the locked set above, its build backend the venv's own
+# setuptools, so nothing more is fetched.
+if [ ! -x .venv/bin/auvsim ] || ! cmp -s python/pyproject.toml .venv/.pyproject.toml; then
+    echo "setup: installing the auvsim package (editable, python/)"
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check --no-deps \
+        --no-build-isolation -e python
+    cp python/pyproject.toml .venv/.pyproject.toml
 fi

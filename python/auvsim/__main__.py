@@ -110,8 +110,11 @@ def export(dist: Path, out: Path):
 
 
 def main(argv=None):
+    # `auvsim ...` (the console script of python/pyproject.toml) or
+    # `python -m auvsim ...`: the help names the way it was called.
+    called = Path(sys.argv[0]).name
     ap = argparse.ArgumentParser(
-        prog="python -m auvsim",
+        prog="auvsim" if called == "auvsim" else "python -m auvsim",
         description="Run the AUV co-simulation scenarios through fmpy using the packaged "
                     "FMUs in dist/ (build them with `cargo xtask package`).")
     sub = ap.add_subparsers(dest="cmd", required=True)

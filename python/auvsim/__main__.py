@@ -150,6 +150,12 @@ def main(argv=None):
     b.add_argument("--seeds", type=int, default=10, help="sensor seeds, nominal plant (default 10)")
     b.add_argument("--robust-seeds", type=int, default=5,
                    help="sensor seeds per model-error plant (default 5)")
+    b.add_argument("--campaign", type=int, metavar="N",
+                   help="instead: every controller over the first N draws of the realistic "
+                        "Monte-Carlo campaign (writes campaign.md and campaign.csv and the "
+                        "campaign table of --docs; about 8 s per draw on two cores)")
+    b.add_argument("--campaign-seed", type=int, default=1,
+                   help="the campaign seed of --campaign (default 1)")
     b.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     b.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     b.add_argument("--out", type=Path, default=ROOT / "out" / "baselines", help="output folder")
@@ -215,6 +221,16 @@ def main(argv=None):
         return 0 if s["failed"] == 0 else 1
     if args.cmd == "baselines":
         from . import baselines
+        if args.campaign is not None:
+            if args.campaign < 1:
+                print("baselines: --campaign N needs N >= 1", file=sys.stderr)
+                return 2
+            results = baselines.run_campaign_table(args.dist, args.campaign,
+                                                   args.campaign_seed, args.workers)
+            print(baselines.write_campaign(results, args.out, args.campaign,
+                                           args.campaign_seed, args.docs))
+            print(f"written to {args.out}")
+            return 0
         results = baselines.run_table(args.dist, args.seeds, args.robust_seeds, args.workers)
         print(baselines.write(results, args.out, args.seeds, args.robust_seeds, args.docs))
         print(f"written to {args.out}")

@@ -41,8 +41,13 @@ def test_controller_validates_and_declares_its_structure(controller_fmu):
     assert {"F_P", "delta", "w_hat", "q_hat", "theta_hat", "z_dot_hat", "e_u", "funnel_u", "e_z",
             "funnel_z"} <= set(outputs)
     assert all(d == [] for d in outputs.values()), "no direct feedthrough at a communication point"
-    # initial outputs are computed from every input and parameter
-    assert all(u.dependencies is None for u in md.initialUnknowns)
+    # Initial outputs declare what they are computed from (checked against
+    # the code in test_dependencies.py): the commands from the references,
+    # the estimates from their measurements only.
+    initial = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    assert {"u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot"} <= initial["F_P"]
+    assert initial["u_hat"] == {"u"} and initial["z_hat"] == {"z"}
+    assert "theta_meas" in initial["theta_hat"] and "z_ref" not in initial["theta_hat"]
     v = {x.name: x for x in md.modelVariables}
     assert [v[n].causality for n in ("u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot",
                                      "theta_meas", "q_meas")] == ["input"] * 8

@@ -53,8 +53,10 @@ def _exists(token: str, named_in: Path) -> bool:
 
 
 def test_every_named_repository_path_exists():
-    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
-             *_tracked("*.rs", "*.py", "*.sh", "*.toml", ".ci/*")]
+    # This file names made-up paths on purpose (the test of the check).
+    files = [f for f in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+                         *_tracked("*.rs", "*.py", "*.sh", "*.toml", ".ci/*")]
+             if f.resolve() != Path(__file__).resolve()]
     assert len(files) > 50, "the tracked files were not found"
     missing = []
     for f in files:

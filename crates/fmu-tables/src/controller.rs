@@ -19,6 +19,7 @@ const D: ControllerParams = ControllerParams::DEFAULT;
 // are not dependencies: false at the start is refused.
 
 /// What `F_P` is initially computed from (the module's note).
+#[rustfmt::skip]
 const INITIAL_F_P: &[&str] = &[
     "u", "z", "u_ref", "u_ref_dot", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas",
     "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww",
@@ -36,6 +37,7 @@ const INITIAL_F_P: &[&str] = &[
 ];
 
 /// What `delta` is initially computed from (the module's note).
+#[rustfmt::skip]
 const INITIAL_DELTA: &[&str] = &[
     "u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas", "W", "B", "m",
     "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta",
@@ -51,6 +53,7 @@ const INITIAL_DELTA: &[&str] = &[
 ];
 
 /// What `funnel_u` is initially computed from (the module's note).
+#[rustfmt::skip]
 const INITIAL_FUNNEL_U: &[&str] = &[
     "u", "u_ref", "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq",
     "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw",
@@ -64,6 +67,7 @@ const INITIAL_FUNNEL_U: &[&str] = &[
 ];
 
 /// What `e_z` is initially computed from (the module's note).
+#[rustfmt::skip]
 const INITIAL_E_Z: &[&str] = &[
     "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
     "zB", "X_udot", "Z_qdot", "Z_wdot", "Z_uw", "Z_uudelta", "Z_wabsw", "M_qdot", "M_wdot", "M_uw",
@@ -72,6 +76,7 @@ const INITIAL_E_Z: &[&str] = &[
 ];
 
 /// What `funnel_z` is initially computed from (the module's note).
+#[rustfmt::skip]
 const INITIAL_FUNNEL_Z: &[&str] = &[
     "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
     "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu",

@@ -121,7 +121,7 @@ def test_campaign_search_scores_the_defaults_first_then_draws_around_them(binary
     out = tmp_path / "search.jsonl"
     assert cs.main(["--evals", "2", "--draws", "10", "--dist", str(plant_fmu.parent),
                     "--test-draws", "10", "--test-seeds", "2", "--out", str(out)]) == 0
-    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    lines = [json.loads(line) for line in out.read_text().splitlines()]
     assert len(lines) == 2 and lines[0]["p"] == {}
     direct = campaign.summary(campaign.run_chunk(campaign.draw(10, 1, 60.0, realistic=True),
                                                  str(plant_fmu.parent), str(binary)), 60.0)

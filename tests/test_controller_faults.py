@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
 from auvsim.master import CoSimulation, Fmu
 from auvsim.scenarios import (CONTROLLER_OUTPUTS, LOOP, PAPER_SENSORS, PLANT_STATES,
@@ -82,7 +83,7 @@ def test_dropout_at_initialization_is_an_error(controller_fmu):
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.setBoolean([host.vr["z_valid"]], [False])
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
             fmu.exitInitializationMode()
         assert host.messages.has(3, "fmi2ExitInitializationMode", "z_valid = false")
         fmu.freeInstance()

@@ -123,8 +123,8 @@ def test_covariance_prediction_matches_scipys_van_loan():
     a = nl.jacobian(model, dm, op, *c)
     q = 1e-4 * (1.0 + np.arange(nl.N_STATES))
     n = nl.N_STATES
-    l = np.tril(0.1 / (1.0 + np.add.outer(np.arange(n), 2 * np.arange(n))))
-    p0 = l @ l.T + 1e-3 * np.eye(n)
+    low = np.tril(0.1 / (1.0 + np.add.outer(np.arange(n), 2 * np.arange(n))))
+    p0 = low @ low.T + 1e-3 * np.eye(n)
     for h in (0.01, 0.05, 0.5):
         big = np.zeros((2 * n, 2 * n))
         big[:n, :n], big[:n, n:], big[n:, n:] = -a * h, np.diag(q) * h, a.T * h

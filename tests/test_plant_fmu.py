@@ -177,7 +177,8 @@ def test_one_10ms_step_from_closed_loop_states_is_accurate_to_1e_8(plant_host):
         fmu.setReal([vr[n] for n in INPUTS], inputs)
         fmu.doStep(0.0, 0.01)
         got.append(fmu.getReal([vr[s] for s in STATES]))
-        sol = ref.solve_ivp(lambda _t, y: ref.derivatives(y, *inputs, p), (0.0, 0.01), x0,
+        sol = ref.solve_ivp(lambda _t, y, inputs=inputs: ref.derivatives(y, *inputs, p),
+                            (0.0, 0.01), x0,
                             method="DOP853", rtol=1e-12, atol=1e-14)
         want.append(sol.y[:, -1])
     fmu.terminate()

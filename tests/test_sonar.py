@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
 
 from conftest import _fmu
 from fmi_host import Host
@@ -114,7 +115,7 @@ def test_a_malformed_seabed_file_is_an_error_naming_file_and_line(sonar_fmu, tmp
         fmu.setInteger([host.vr["seabed_profile"]], [5])
         fmu.setString([host.vr["seabed_file"]], [str(bad)])
         fmu.enterInitializationMode()
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match=r"status 3 \(error\)"):
             fmu.exitInitializationMode()
         assert host.messages.has(3, "fmi2ExitInitializationMode",
                                  f"seabed file '{bad}', line 5", "a third time"), host.messages

@@ -26,7 +26,8 @@ def _real_setting(text: str) -> tuple[str, float]:
             raise ValueError
         return name.strip(), float(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected NAME=VALUE with a number, got {text!r}") from None
 
 
 def _known(arg: str | None) -> bool | list[str]:

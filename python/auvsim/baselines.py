@@ -154,7 +154,7 @@ def campaign_markdown(results: list[dict], n: int, seed: int) -> str:
         last = np.array([r["last_10s"] for r in rs]) * 100
         over = np.array([r["overshoot"] for r in rs]) * 100
 
-        def med(k, scale=1.0):
+        def med(k, scale=1.0, rs=rs):
             return float(np.median([r[k] for r in rs])) * scale
         b = [r["breaches"] for r in rs]
         breaches = "-" if any(x is None for x in b) else str(sum(x > 0 for x in b))

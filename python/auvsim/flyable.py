@@ -450,8 +450,8 @@ def largest(results: list[Result], direction: str, accels: Sequence[float],
     def flyable(a: float, v: float) -> bool:
         return (a, v) in g and point_flyable(g[(a, v)])
 
-    by_rate = {v: longest(accels, lambda a: flyable(a, v)) for v in sorted(rates)}
-    by_accel = {a: longest(rates, lambda v: flyable(a, v)) for a in sorted(accels)}
+    by_rate = {v: longest(accels, lambda a, v=v: flyable(a, v)) for v in sorted(rates)}
+    by_accel = {a: longest(rates, lambda v, a=a: flyable(a, v)) for a in sorted(accels)}
     return by_rate, by_accel
 
 
@@ -662,7 +662,7 @@ def summary(results: list[Result], opts: argparse.Namespace, wall: float | None)
                 out += [f"### {d}, {cruise:g} s at the peak rate: max |z - z_ref| [cm] and "
                         "verdict (worst seed)", ""]
                 out += grid_table(rs, d, accels, rates, cruise)
-                out += ["", f"Largest flyable acceleration per rate (every smaller one "
+                out += ["", "Largest flyable acceleration per rate (every smaller one "
                         "flyable): " + ", ".join(f"v {v:g}: {_fmt(a)}"
                                                  for v, a in by_rate.items()),
                         "",

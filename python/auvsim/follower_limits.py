@@ -604,7 +604,7 @@ def _bounds_arg(text: str) -> tuple[float, float]:
     try:
         vm, am = (float(s) for s in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected RATE_MAX,ACCEL_MAX, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected RATE_MAX,ACCEL_MAX, got {text!r}") from None
     if vm <= 0 or am <= 0:
         raise argparse.ArgumentTypeError("bounds must be positive")
     return vm, am

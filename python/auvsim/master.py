@@ -119,7 +119,7 @@ class Fmu:
         def read():
             out = [0.0] * len(names)
             for kind, (idx, vrs) in groups.items():
-                for i, x in zip(idx, self._call(lambda: getters[kind](vrs))):
+                for i, x in zip(idx, self._call(lambda kind=kind, vrs=vrs: getters[kind](vrs))):
                     out[i] = float(x)
             return out
         return read
@@ -271,7 +271,8 @@ class CoSimulation:
         for name, fmu in self.fmus.items():
             if start_values.get(name):
                 fmu.set(start_values[name])
-            fmu._call(lambda: fmu.slave.setupExperiment(startTime=start_time, stopTime=stop_time))
+            fmu._call(lambda fmu=fmu: fmu.slave.setupExperiment(startTime=start_time,
+                                                                stopTime=stop_time))
             fmu._call(fmu.slave.enterInitializationMode)
         # Initialisation Mode: outputs depend on parameters and inputs, so
         # propagate connected values until every FMU has seen its sources
@@ -310,13 +311,13 @@ class CoSimulation:
                     self.fmus[name].set({**self._inputs_for(name, latest), **drive(name, t)})
                 for name in self.order:
                     fmu = self.fmus[name]
-                    fmu._call(lambda: fmu.slave.doStep(t, step))
+                    fmu._call(lambda fmu=fmu, t=t: fmu.slave.doStep(t, step))
                 self._refresh(latest, sources)
             else:
                 for name in self.order:
                     fmu = self.fmus[name]
                     fmu.set({**self._inputs_for(name, latest), **drive(name, t)})
-                    fmu._call(lambda: fmu.slave.doStep(t, step))
+                    fmu._call(lambda fmu=fmu, t=t: fmu.slave.doStep(t, step))
                     self._refresh(latest, [s for s in sources if s[0] == name])
             sample(k + 1, start_time + (k + 1) * step)
         for fmu in self.fmus.values():

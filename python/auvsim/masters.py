@@ -43,7 +43,6 @@ def run_libcosim(system, stop_time: float, step: float):
     """Run with OSP libcosim's fixed-step (Jacobi) algorithm. Start values
     become libcosim initial values; signals are applied before every step
     through an override manipulator."""
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimManipulator import CosimManipulator

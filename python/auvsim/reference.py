@@ -73,7 +73,7 @@ def simulate_zoh(x0, times, inputs, p, rtol=1e-10, atol=1e-12):
     out[0] = x = np.asarray(x0, dtype=float)
     for k in range(len(times) - 1):
         args = tuple(inputs[k]) + (p,)
-        sol = solve_ivp(lambda t, y: derivatives(y, *args), (times[k], times[k + 1]), x,
+        sol = solve_ivp(lambda t, y, args=args: derivatives(y, *args), (times[k], times[k + 1]), x,
                         method="DOP853", rtol=rtol, atol=atol)
         if not sol.success:
             raise RuntimeError(sol.message)

@@ -72,9 +72,9 @@ class AuvBaseline(Fmi2Slave):
                                         variability=Fmi2Variability.fixed))
         self._ctl = None
 
-    def to_xml(self, model_options=dict()):
+    def to_xml(self, model_options=None):
         # pythonfmu writes no InitialUnknowns; the outputs are calculated.
-        root = super().to_xml(model_options)
+        root = super().to_xml(model_options or {})
         structure = root.find("ModelStructure")
         for unknown in structure.find("Outputs"):
             unknown.set("dependencies", "")

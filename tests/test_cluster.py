@@ -1,0 +1,137 @@
+"""Campaigns on a real Dask cluster: a `dask scheduler` and two `dask
+worker` processes on 127.0.0.1, each worker in its own working directory,
+none with PYTHONPATH (they import the installed package, python/pyproject.toml),
+driven by the `auvsim` console script with `--scheduler`. The depth,
+realistic and seabed campaigns give the local run's runs.csv byte for byte;
+a worker killed mid-campaign loses no draw and repeats none (the results
+depend only on (seed, index), so the file is again the local run's). Every
+process started here is stopped here.
+
+Not covered (docs/performance.md says so): workers that do not see the
+client's files (the tasks carry the client's paths of the FMUs and the
+native hosts, and the seabed campaign's files), retries of a failing draw,
+and a client that must give up on workers that cannot import the package."""
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+DIST = ROOT / "dist"
+
+
+def _env() -> dict:
+    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """A scheduler and ``n`` single-threaded workers without nannies (so
+    that killing one kills it), logs in ``where``."""
+
+    def __init__(self, where: Path, n: int = 2):
+        self.address = f"tcp://127.0.0.1:{_free_port()}"
+        self.where = where
+        self.procs: list[subprocess.Popen] = []
+        port = self.address.rsplit(":", 1)[1]
+        self.scheduler = self._start("scheduler", [str(BIN / "dask"), "scheduler", "--host",
+                                                   "127.0.0.1", "--port", port, "--no-dashboard"])
+        self.workers = [self._start(f"worker{i}", [str(BIN / "dask"), "worker", self.address,
+                                                   "--nthreads", "1", "--no-nanny",
+                                                   "--no-dashboard", "--name", f"w{i}"])
+                        for i in range(n)]
+        from dask.distributed import Client
+        with Client(self.address, timeout=60) as client:
+            client.wait_for_workers(n, timeout=60)
+
+    def _start(self, name: str, cmd: list[str]) -> subprocess.Popen:
+        cwd = self.where / name
+        cwd.mkdir(parents=True, exist_ok=True)
+        log = open(self.where / f"{name}.log", "w")  # the process writes it until stopped
+        p = subprocess.Popen(cmd, cwd=cwd, env=_env(), stdout=log, stderr=subprocess.STDOUT)
+        self.procs.append(p)
+        return p
+
+    def stop(self) -> None:
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in self.procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def _auvsim(args: list[str], out: Path, cwd: Path, **kw) -> subprocess.Popen:
+    return subprocess.Popen([str(BIN / "auvsim"), *args, "--no-progress", "--dist", str(DIST),
+                             "--out", str(out)], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def _finish(p: subprocess.Popen, what: str) -> None:
+    out, _ = p.communicate(timeout=600)
+    assert p.returncode == 0, f"{what}: exit {p.returncode}\n{out[-3000:]}"
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    for tool in ("dask", "auvsim"):
+        assert (BIN / tool).exists(), f"{BIN / tool} missing: run scripts/setup.sh"
+    c = Cluster(tmp_path_factory.mktemp("cluster"))
+    yield c
+    c.stop()
+    assert all(p.poll() is not None for p in c.procs)
+
+
+CAMPAIGNS = {
+    "depth": ["campaign", "--runs", "12", "--seed", "3", "--duration", "40", "--chunk", "3"],
+    "realistic": ["campaign", "--runs", "12", "--seed", "3", "--realistic", "--chunk", "3"],
+    "seabed": ["seabed-campaign", "--runs", "2", "--seed", "2"],
+}
+
+
+@pytest.mark.parametrize("mode", list(CAMPAIGNS))
+def test_a_campaign_on_real_workers_is_the_local_run(mode, cluster, tmp_path):
+    args = CAMPAIGNS[mode]
+    remote, local = tmp_path / "remote", tmp_path / "local"
+    _finish(_auvsim(args + ["--scheduler", cluster.address], remote, tmp_path), f"{mode} on the cluster")
+    _finish(_auvsim(args + ["--workers", "2"], local, tmp_path), f"{mode} locally")
+    assert (remote / "runs.csv").read_bytes() == (local / "runs.csv").read_bytes()
+
+
+def test_a_worker_killed_mid_campaign_loses_no_draw(tmp_path):
+    # 40 draws: about 6 s on two idle workers, so the kill after 1.5 s
+    # lands mid-campaign (checked).
+    args = ["seabed-campaign", "--runs", "40", "--seed", "5"]
+    c = Cluster(tmp_path / "cluster")
+    try:
+        run = _auvsim(args + ["--scheduler", c.address], tmp_path / "remote", tmp_path)
+        time.sleep(1.5)
+        assert run.poll() is None, "the campaign ended before a worker could be killed"
+        c.workers[0].kill()
+        c.workers[0].wait()
+        _finish(run, "the campaign with a killed worker")
+    finally:
+        c.stop()
+    assert c.workers[1].returncode is not None
+    _finish(_auvsim(args + ["--workers", "2"], tmp_path / "local", tmp_path), "locally")
+    rows = (tmp_path / "remote" / "runs.csv").read_text().splitlines()[1:]
+    assert sorted(int(r.split(",")[0]) for r in rows) == list(range(40)), "each draw once"
+    assert (tmp_path / "remote" / "runs.csv").read_bytes() == \
+        (tmp_path / "local" / "runs.csv").read_bytes()
+    shutil.rmtree(tmp_path / "remote" / "seabeds", ignore_errors=True)

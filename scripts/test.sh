@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Every test: formatting, clippy (warnings are errors), the Rust tests, the
 # generated docs being current, packaging, the instruction budgets of every
-# benchmark workload (scripts/profile.sh --check), ruff on the Python code,
-# the Python (fmpy) tests against the packaged FMUs, and the valgrind memory
-# check of the FMU binaries.
+# benchmark workload (scripts/profile.sh --check), ruff and mypy on the Python
+# code, the Python (fmpy) tests against the packaged FMUs, and the valgrind
+# memory check of the FMU binaries.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
@@ -15,5 +15,6 @@ echo "== cargo build auv-campaign auv-master"; cargo build --release --quiet -p 
 echo "== cargo test"; cargo test --workspace --quiet
 echo "== instruction budgets (callgrind, crates/auv-bench/budgets.csv)"; scripts/profile.sh --check
 echo "== ruff"; .venv/bin/ruff check --config python/pyproject.toml python tests scripts
+echo "== mypy"; (cd python && ../.venv/bin/mypy --config-file pyproject.toml)
 echo "== pytest"; PYTHONPATH=python .venv/bin/python -m pytest -q "$@"
 echo "== memcheck (10,000 cycles per FMU under valgrind, AuvController 1000)"; scripts/memcheck.sh

@@ -35,6 +35,7 @@ import os
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
     unknown = [k for k in known if k not in ref.TABLE1]
     if unknown:
         raise ValueError(f"known_model: no AuvPlant parameter {', '.join(unknown)}")
-    runs = []
+    runs: list[dict[str, Any]] = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
         rng = np.random.default_rng(child)
         factors = rng.uniform(0.8, 1.2, len(names))

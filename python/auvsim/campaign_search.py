@@ -18,6 +18,7 @@ import json
 import math
 import random
 from pathlib import Path
+from typing import Any
 
 from . import campaign
 from .numpy_loop import controller_defaults
@@ -161,7 +162,8 @@ def main(argv=None) -> int:
         lines = search(args, rng, defaults)
     if args.test_draws > 0:
         pick = select(lines)
-        tested = {"defaults": judge({}, args.test_seeds, args.test_draws, args.dist)}
+        tested: dict[str, Any] = {"defaults": judge({}, args.test_seeds, args.test_draws,
+                                                    args.dist)}
         tested["pick"] = (tested["defaults"] if pick is lines[0] else
                           judge(pick["p"], args.test_seeds, args.test_draws, args.dist))
         tested["adopt"] = pick is not lines[0] and adopt(tested["defaults"], tested["pick"])

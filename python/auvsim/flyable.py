@@ -90,7 +90,7 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 from fmpy import read_model_description
@@ -228,6 +228,11 @@ def trim_start(dist: Path, u: float = U_REF) -> tuple[dict, float]:
     return {"u0": u, "w0": w, "q0": 0.0, "theta0": theta}, 60.0 * n
 
 
+def _component(f: Callable[[float], Any], i: int) -> Callable[[float], float]:
+    """``t -> f(t)[i]``."""
+    return lambda t: f(t)[i]
+
+
 def build(case: Case, dist: Path) -> System:
     """The four-FMU vehicle of ``scenarios._vehicle`` with the bottom
     scenarios' controller setting (``shape_reference = false``) and the
@@ -242,7 +247,7 @@ def build(case: Case, dist: Path) -> System:
     stop = case.stop_time
     system.signals["controller"] = {
         "u_ref": Constant(U_REF),
-        **{name: Sampled.of(lambda t, i=i: m.reference(t)[i], 0.0, stop, STEP)
+        **{name: Sampled.of(_component(m.reference, i), 0.0, stop, STEP)
            for i, name in enumerate(("z_ref", "z_ref_dot", "z_ref_ddot"))}}
     system.record = {"plant": PLANT_STATES, "controller": CONTROLLER_RECORD}
     return system
@@ -450,8 +455,14 @@ def largest(results: list[Result], direction: str, accels: Sequence[float],
     def flyable(a: float, v: float) -> bool:
         return (a, v) in g and point_flyable(g[(a, v)])
 
-    by_rate = {v: longest(accels, lambda a, v=v: flyable(a, v)) for v in sorted(rates)}
-    by_accel = {a: longest(rates, lambda v, a=a: flyable(a, v)) for a in sorted(accels)}
+    def at_rate(v: float) -> Callable[[float], bool]:
+        return lambda a: flyable(a, v)
+
+    def at_accel(a: float) -> Callable[[float], bool]:
+        return lambda v: flyable(a, v)
+
+    by_rate = {v: longest(accels, at_rate(v)) for v in sorted(rates)}
+    by_accel = {a: longest(rates, at_accel(a)) for a in sorted(accels)}
     return by_rate, by_accel
 
 
@@ -588,7 +599,7 @@ def read_runs(path: Path) -> list[Result]:
     out = []
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
-            vals = {}
+            vals: dict[str, Any] = {}
             for k, x in row.items():
                 kind = kinds[k]
                 if kind in ("int", int):
@@ -746,7 +757,8 @@ def main(argv: list[str] | None = None) -> int:
     opts = parser().parse_args(argv)
     opts.sensor_list = ["realistic", "ideal"] if opts.sensor == "both" else [opts.sensor]
     if opts.rescore:
-        results = rescored(read_runs(opts.out / "runs.csv"), opts.max_error, opts.max_saturation)
+        results: list[Result] = rescored(read_runs(opts.out / "runs.csv"), opts.max_error,
+                                         opts.max_saturation)
         traps = [r for r in results if r.shape == "trapezoid"]
         opts.accels = sorted({r.accel for r in traps})
         opts.rates = sorted({r.rate for r in traps})
@@ -766,7 +778,7 @@ def main(argv: list[str] | None = None) -> int:
         (opts.out / "fmus.json").write_text(json.dumps(opts.digests, indent=1) + "\n")
         args = [(c, str(dist), opts.max_error, opts.max_saturation, opts.master) for c in todo]
         w0 = time.perf_counter()
-        results: list[Result] = []
+        results = []
         # every run's row as soon as it is done: a sweep cut short keeps its runs
         with open(opts.out / "runs.csv", "w", newline="") as f:
             wr = csv.DictWriter(f, fieldnames=[fl.name for fl in fields(Result)])

@@ -430,6 +430,8 @@ def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUD
         row = {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
                "causal": causal_row}
         for length in previews:
+            if x is None:
+                raise ValueError("limits: previews need the path x")
             row[f"preview {length:g}"] = preview_limit(track, x, length, t0, altitude_ref,
                                                        altitude_min, vm, am)
         out[(vm, am)] = row
@@ -649,8 +651,8 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.perf_counter()
     if args.cmd == "scenarios":
         after = SCENARIO_AFTER if args.after is None else args.after
-        rows = run_scenarios(scenario_names(args.names), args.dist, bounds, after, args.dt)
-        md = scenarios_table(rows, bounds, after, args.dt)
+        by_scenario = run_scenarios(scenario_names(args.names), args.dist, bounds, after, args.dt)
+        md = scenarios_table(by_scenario, bounds, after, args.dt)
     else:
         after = CAMPAIGN_AFTER if args.after is None else args.after
         rows = run_campaign(args.runs, args.seed, args.dist, bounds, after, args.dt,

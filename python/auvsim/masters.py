@@ -82,7 +82,7 @@ def run_libcosim(system, stop_time: float, step: float):
     data = np.empty(n, dtype=dtype)
     readers = []
     for name, names in system.record.items():
-        groups = {}
+        groups: dict[str, list[tuple[str, int]]] = {}
         for var in names:
             vr, kind = types[name][var]
             groups.setdefault(kind, []).append((var, vr))

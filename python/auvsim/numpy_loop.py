@@ -74,7 +74,7 @@ def controller_defaults(fmu=CONTROLLER_FMU) -> dict:
     key = str(fmu)
     if key not in _DEFAULTS:
         from fmpy import read_model_description
-        out = {}
+        out: dict[str, bool | int | float] = {}
         for v in read_model_description(key).modelVariables:
             if v.causality != "parameter":
                 continue

@@ -195,7 +195,7 @@ def profile(t):
 def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth_profile=False):
     def build(dist: Path) -> System:
         fmus = {"controller": dist / "AuvController.fmu", "plant": dist / "AuvPlant.fmu"}
-        signals = {"controller": {"u_ref": Constant(2.0)}}
+        signals: dict[str, dict[str, Signal]] = {"controller": {"u_ref": Constant(2.0)}}
         if depth_profile:
             signals["controller"].update({
                 "z_ref": lambda t: profile(t)[0],
@@ -224,7 +224,8 @@ def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=T
     def build(dist: Path) -> System:
         fmus = {"controller": dist / controller, "thruster": dist / "AuvThruster.fmu",
                 "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
-        signals = {"controller": {"u_ref": Constant(2.0), "z_ref": Constant(20.0)}}
+        signals: dict[str, dict[str, Signal]] = {
+            "controller": {"u_ref": Constant(2.0), "z_ref": Constant(20.0)}}
         if disturbed:
             signals["plant"] = paper_disturbances()
         start = {"controller": dict(controller_start or {}), "plant": dict(plant_start or {}),

@@ -205,7 +205,7 @@ def summary(results: list[dict]) -> dict:
     ok = [r for r in results if r.get("failed") is None]
     n = len(results)
     arr = {m: np.array([r[m] for r in ok], dtype=float) for m in METRICS}
-    s = {"runs": n, "failed": n - len(ok)}
+    s: dict[str, float] = {"runs": n, "failed": n - len(ok)}
     if ok:
         s.update({
             "never_closer_than_1m_fraction": float(np.mean(arr["closest_m"] >= 1.0)),

@@ -27,6 +27,7 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -371,7 +372,7 @@ def write_container(system, path: Path, expose_inputs: dict[str, str],
     return path
 
 
-def _pythonfmu(script: Path, out: Path, extra: list[Path] = ()) -> Path:
+def _pythonfmu(script: Path, out: Path, extra: Sequence[Path] = ()) -> Path:
     """``pythonfmu build`` of ``script`` (with ``extra`` project files) into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     pythonfmu = Path(sys.executable).with_name("pythonfmu")

@@ -4,13 +4,16 @@ none with PYTHONPATH (they import the installed package, python/pyproject.toml),
 driven by the `auvsim` console script with `--scheduler`. The depth,
 realistic and seabed campaigns give the local run's runs.csv byte for byte;
 a worker killed mid-campaign loses no draw and repeats none (the results
-depend only on (seed, index), so the file is again the local run's). Every
-process started here is stopped here.
+depend only on (seed, index), so the file is again the local run's); a
+scheduler without workers, or none at the address, is an error after
+--timeout that names the cause. Every process started here is stopped here.
 
 Not covered (docs/performance.md says so): workers that do not see the
 client's files (the tasks carry the client's paths of the FMUs and the
 native hosts, and the seabed campaign's files), retries of a failing draw,
-and a client that must give up on workers that cannot import the package."""
+and workers that cannot import the package (the connection check runs
+``campaign.worker_identity`` on every worker and refuses the cluster, but
+no worker here lacks the package)."""
 
 import os
 import shutil
@@ -54,8 +57,13 @@ class Cluster:
                                                    "--no-dashboard", "--name", f"w{i}"])
                         for i in range(n)]
         from dask.distributed import Client
-        with Client(self.address, timeout=60) as client:
-            client.wait_for_workers(n, timeout=60)
+        try:
+            with Client(self.address, timeout=60) as client:
+                if n:
+                    client.wait_for_workers(n, timeout=60)
+        except BaseException:
+            self.stop()
+            raise
 
     def _start(self, name: str, cmd: list[str]) -> subprocess.Popen:
         cwd = self.where / name
@@ -115,13 +123,18 @@ def test_a_campaign_on_real_workers_is_the_local_run(mode, cluster, tmp_path):
 
 
 def test_a_worker_killed_mid_campaign_loses_no_draw(tmp_path):
-    # 40 draws: about 6 s on two idle workers, so the kill after 1.5 s
-    # lands mid-campaign (checked).
+    # 40 draws, about 6 s on two idle workers: the kill comes once the
+    # scheduler has tasks on a worker, and before the campaign ends (checked).
+    from dask.distributed import Client
     args = ["seabed-campaign", "--runs", "40", "--seed", "5"]
     c = Cluster(tmp_path / "cluster")
     try:
         run = _auvsim(args + ["--scheduler", c.address], tmp_path / "remote", tmp_path)
-        time.sleep(1.5)
+        with Client(c.address, timeout=60) as watcher:
+            t0 = time.perf_counter()
+            while not any(watcher.processing().values()):
+                assert run.poll() is None and time.perf_counter() - t0 < 120, "no task started"
+                time.sleep(0.05)
         assert run.poll() is None, "the campaign ended before a worker could be killed"
         c.workers[0].kill()
         c.workers[0].wait()
@@ -135,3 +148,24 @@ def test_a_worker_killed_mid_campaign_loses_no_draw(tmp_path):
     assert (tmp_path / "remote" / "runs.csv").read_bytes() == \
         (tmp_path / "local" / "runs.csv").read_bytes()
     shutil.rmtree(tmp_path / "remote" / "seabeds", ignore_errors=True)
+
+
+def test_a_cluster_without_workers_is_an_error_not_a_hang(tmp_path):
+    """A scheduler with no worker, and an address nobody answers at: the
+    campaign stops after --timeout with an error that names the cause."""
+    c = Cluster(tmp_path / "cluster", n=0)
+    try:
+        t0 = time.perf_counter()
+        run = _auvsim(["campaign", "--runs", "4", "--scheduler", c.address, "--timeout", "3"],
+                      tmp_path / "none", tmp_path)
+        out, _ = run.communicate(timeout=120)
+        assert run.returncode == 1, out
+        assert f"Dask scheduler {c.address}: no worker within 3 s" in out, out
+        assert time.perf_counter() - t0 < 60
+    finally:
+        c.stop()
+    nobody = f"tcp://127.0.0.1:{_free_port()}"
+    run = _auvsim(["seabed-campaign", "--runs", "2", "--scheduler", nobody, "--timeout", "3"],
+                  tmp_path / "nobody", tmp_path)
+    out, _ = run.communicate(timeout=120)
+    assert run.returncode == 1 and f"Dask scheduler {nobody}: no answer within 3 s" in out, out

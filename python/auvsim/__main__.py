@@ -170,6 +170,9 @@ def main(argv=None):
     c.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
     c.add_argument("--scheduler", help="address of an existing Dask scheduler "
                                        "(default: a local cluster)")
+    c.add_argument("--timeout", type=float, default=60.0,
+                   help="with --scheduler: seconds to wait for it and for a worker that runs "
+                        "this package (default 60); then an error naming the cause")
     c.add_argument("--workers", type=int, help="local workers (default: one per core)")
     c.add_argument("--chunk", type=int, default=25, help="draws per Dask task (default 25)")
     c.add_argument("--replay", type=int, metavar="INDEX",
@@ -199,6 +202,9 @@ def main(argv=None):
     sb.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
     sb.add_argument("--scheduler", help="address of an existing Dask scheduler (the workers "
                                         "must see --out, where the seabed files are written)")
+    sb.add_argument("--timeout", type=float, default=60.0,
+                    help="with --scheduler: seconds to wait for it and for a worker that runs "
+                         "this package (default 60); then an error naming the cause")
     sb.add_argument("--workers", type=int, help="local workers (default: one per core)")
     sb.add_argument("--no-progress", action="store_true", help="no progress bar")
     sb.add_argument("--master", choices=("native", "fmpy"), default="native",
@@ -211,10 +217,14 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.cmd == "seabed-campaign":
         from . import seabed_campaign as sc
-        runs, results, timing = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
-                                              args.workers, args.scheduler,
-                                              progress=not args.no_progress,
-                                              master=args.master)
+        try:
+            runs, results, timing = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
+                                                  args.workers, args.scheduler,
+                                                  progress=not args.no_progress,
+                                                  master=args.master, timeout=args.timeout)
+        except RuntimeError as e:
+            print(f"seabed-campaign: {e}", file=sys.stderr)
+            return 1
         s = sc.write_report(runs, results, args.out, timing["wall_s"],
                             args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())
@@ -244,11 +254,15 @@ def main(argv=None):
                                              dict(args.set), _known(args.known_model)),
                              indent=1))
             return 0
-        draws, results, timing = campaign.run_campaign(
-            args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
-            args.chunk, progress=not args.no_progress, realistic=args.realistic,
-            ahrs=args.ahrs, controller=dict(args.set),
-            known_model=_known(args.known_model))
+        try:
+            draws, results, timing = campaign.run_campaign(
+                args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
+                args.chunk, progress=not args.no_progress, realistic=args.realistic,
+                ahrs=args.ahrs, controller=dict(args.set),
+                known_model=_known(args.known_model), timeout=args.timeout)
+        except RuntimeError as e:
+            print(f"campaign: {e}", file=sys.stderr)
+            return 1
         s = campaign.write_report(draws, results, args.out, args.duration, timing,
                                   args.scheduler or args.workers or os.cpu_count())
         print((args.out / "summary.md").read_text())

@@ -107,18 +107,69 @@ def check_binary(binary: Path = BINARY) -> Path:
     return binary
 
 
+#: How long a campaign waits for a scheduler to answer and for its first
+#: worker that runs this package [s] (``--timeout``).
+WORKER_TIMEOUT = 60.0
+
+
+def worker_identity() -> str:
+    """What a Dask worker runs this package as: ``auvsim <version>``."""
+    from importlib.metadata import version
+    return f"auvsim {version('auvsim')}"
+
+
+def connect(scheduler: str, timeout: float = WORKER_TIMEOUT):
+    """A client of the Dask scheduler at ``scheduler`` with at least one
+    worker, every worker running this version of the package (checked by
+    running :func:`worker_identity` on each); ``RuntimeError`` naming the
+    cause otherwise, within about ``timeout`` seconds, never a hang."""
+    from dask.distributed import Client
+    try:
+        client = Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError) as e:
+        raise RuntimeError(f"Dask scheduler {scheduler}: no answer within {timeout:g} s "
+                           f"({type(e).__name__}: {e})") from None
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        client.close()
+        raise RuntimeError(f"Dask scheduler {scheduler}: no worker within {timeout:g} s") from None
+    # Each worker's answer or its error; a worker that went away meanwhile
+    # (its connection closed) is not a verdict on the package.
+    from distributed.comm.core import CommClosedError
+    seen = client.run(worker_identity, on_error="return")
+    gone = (CommClosedError, OSError)
+    failed = {w: v for w, v in seen.items()
+              if isinstance(v, BaseException) and not isinstance(v, gone)}
+    mine = worker_identity()
+    other = {w: v for w, v in seen.items() if isinstance(v, str) and v != mine}
+    if failed or other or not any(isinstance(v, str) for v in seen.values()):
+        client.close()
+        if failed:
+            errors = "; ".join(f"{w}: {type(e).__name__}: {e}" for w, e in failed.items())
+            raise RuntimeError(f"Dask workers of {scheduler} cannot run auvsim ({errors}); "
+                               "install the package on them (pip install -e python over "
+                               "requirements.txt)")
+        if other:
+            raise RuntimeError(f"Dask workers of {scheduler} run another package than this "
+                               f"client ({mine}): {other}")
+        raise RuntimeError(f"Dask scheduler {scheduler}: every worker went away")
+    return client
+
+
 def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, progress: bool,
-                **kwargs) -> tuple[list, dict]:
+                timeout: float = WORKER_TIMEOUT, **kwargs) -> tuple[list, dict]:
     """``[fn(item, **kwargs) for item in items]`` as Dask tasks, on the
-    scheduler at ``scheduler`` or a local cluster of ``workers`` processes
-    (default one per core); returns the results in order and the timing:
-    ``wall_s`` (everything, cluster start and close included), ``startup_s``
-    (until the client is connected) and ``compute_s`` (from submitting the
-    tasks to having every result: the part that parallelises)."""
+    scheduler at ``scheduler`` (through :func:`connect`, ``timeout``) or a
+    local cluster of ``workers`` processes (default one per core); returns
+    the results in order and the timing: ``wall_s`` (everything, cluster
+    start and close included), ``startup_s`` (until the client is connected)
+    and ``compute_s`` (from submitting the tasks to having every result: the
+    part that parallelises)."""
     from dask.distributed import Client, LocalCluster
     t0 = time.perf_counter()
     if scheduler:
-        client, cluster = Client(scheduler), None
+        client, cluster = connect(scheduler, timeout), None
     else:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                processes=True, dashboard_address=None)
@@ -144,14 +195,14 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
                  chunk: int = 25, progress: bool = True, realistic: bool = False,
                  ahrs: bool = False, controller: dict | None = None,
-                 known_model: bool | list[str] = False
+                 known_model: bool | list[str] = False, timeout: float = WORKER_TIMEOUT
                  ) -> tuple[list[dict], list[dict], dict]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
     timing) with the timing of :func:`map_on_dask`."""
     binary = str(check_binary())
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
-    parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress,
+    parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress, timeout,
                                 dist=str(dist), binary=binary)
     results = [r for part in parts for r in part]
     results.sort(key=lambda r: r["index"])

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import draw, map_on_dask, write_histograms
+from .campaign import WORKER_TIMEOUT, draw, map_on_dask, write_histograms
 from .master import Cosine, Sine
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
@@ -186,7 +186,8 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
 
 
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
-                 scheduler: str | None = None, progress: bool = True, master: str = "native"):
+                 scheduler: str | None = None, progress: bool = True, master: str = "native",
+                 timeout: float = WORKER_TIMEOUT):
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given: the seabed files are written to ``out``,
     which the workers must see); returns the draws, the results sorted by
@@ -194,7 +195,7 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     runs = draws(n, seed)
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
-    results, timing = map_on_dask(run_one, runs, scheduler, workers, progress,
+    results, timing = map_on_dask(run_one, runs, scheduler, workers, progress, timeout,
                                   dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
                                   master=master)
     results.sort(key=lambda r: r["index"])

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from auvsim import baselines, campaign
+from auvsim.structure import build_baseline
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +37,21 @@ def test_the_controllers_campaign_runs_are_the_campaign_hosts(binary, plant_fmu)
         assert mine["fin_std_deg"] == pytest.approx(h["fin_std_deg"], abs=0.01)
 
 
+@pytest.fixture(scope="module")
+def with_baseline(plant_fmu, tmp_path_factory):
+    """A dist folder: the packaged FMUs (linked) and the PythonFMU baseline
+    built from python/baseline, as `python -m auvsim export` builds it."""
+    d = tmp_path_factory.mktemp("dist")
+    for f in plant_fmu.parent.glob("*.fmu"):
+        (d / f.name).symlink_to(f)
+    build_baseline(d / "baseline")
+    return d
+
+
 @pytest.mark.parametrize("label", [c for c in baselines.CONTROLLERS if "AuvController" not in c])
-def test_every_baseline_design_runs_a_campaign_draw(label, plant_fmu):
+def test_every_baseline_design_runs_a_campaign_draw(label, with_baseline):
     run = campaign.draw(1, 1, 60.0, realistic=True)[0]
-    m = baselines.campaign_one((label, run, str(plant_fmu.parent)))
+    m = baselines.campaign_one((label, run, str(with_baseline)))
     assert m["breaches"] is None, "the baselines have no funnel"
     for k in ("last_10s", "rms_40_60", "fin_std_deg", "fin_increments_deg", "fin_ma_dev_deg"):
         assert math.isfinite(m[k]) and m[k] >= 0.0, (label, k, m)

@@ -88,18 +88,34 @@ BASE_POINTS = {
         {**_CONTROLLER_DEPTH, "u": 1.9995},
         {**_CONTROLLER_DEPTH, "u": 0.52, "u_ref": 0.52},
         {**_CONTROLLER_DEPTH, "u": 0.49, "u_ref": 0.5},
+        # A vehicle at the edge of trimmability (a recovery counted at the
+        # start); the depth error inside the integral's band; no shaper.
+        {"W": 330.0, "u_ref": 0.5},
+        {"W": 328.95, "u_ref": 0.0},
+        {**_CONTROLLER_DEPTH, "z_ref": 3.55, "z_ref_dot": 0.0, "z_ref_ddot": 0.0},
+        {"u": 2.0, "z": 3.0, "z_ref": 5.0, "shaper_bandwidth": 0.0},
     ],
 }
 
 #: Explicit declarations not observable through the initial values, with
 #: the reason.
 _SEABED_FILE = ("a String parameter (this test perturbs numbers); the file's seabed is "
-                "read at instantiation and the first ping is taken over it "
-                "(tests/test_sonar.py runs the shipped files)")
+                "read when the model is built in Initialization Mode and the first ping is "
+                "taken over it (tests/test_sonar.py runs the shipped files)")
+_TRIM = ("recoveries counts a trim that fails at the start, and every vehicle-model "
+         "parameter enters the trim's residual (auv_dynamics::trim::level_trim); only a "
+         "vehicle at the edge of trimmability shows one, which the base points here are for "
+         "W, B, zG, xB, zB, u_min and u_ref")
 _AT_THE_LIMIT = ("moves the valid flag only where the first reading crosses range_min or "
                  "range_max (the base points here show range_min and range_max themselves "
                  "doing so); the range it moves is observed")
 CONSERVATIVE: dict[tuple[str, str, str], str] = {
+    **{("AuvController", "recoveries", k): _TRIM
+       for k in (
+                 "m", "Iyy", "xG", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta",
+                 "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
+                 "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw",
+                 "M_qabsq")},
     **{("AuvSonar", out, "seabed_file"): _SEABED_FILE
        for out in ("range_down", "valid_down", "range_forward", "valid_forward", "altitude_true")},
     **{("AuvSonar", f"valid_{beam}", k): _AT_THE_LIMIT for beam in ("down", "forward")

@@ -26,14 +26,14 @@ const INITIAL_F_P: &[&str] = &[
     "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
     "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq",
     "k_u", "rho_u", "gamma0_u", "gamma_inf_u", "a0_u", "k_z", "rho_z", "alpha_z", "gamma0_z",
-    "gamma_inf_z", "a0_z", "lookahead", "ki_z", "reaching_law", "kappa", "arm_margin",
-    "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u",
-    "rate_u", "latency_u", "sigma_theta", "resolution_theta", "rate_theta", "sigma_q",
-    "resolution_q", "rate_q", "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w",
-    "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q",
-    "process_u", "process_w", "process_q", "lift_error_std", "lift_error_walk",
-    "observer_design_step", "funnel_sigma", "layer_sigma", "fin_bandwidth", "delta_max", "F_P_min",
-    "F_P_max", "u_min",
+    "gamma_inf_z", "a0_z", "lookahead", "ki_z", "zeta_band", "reaching_law", "kappa", "arm_margin",
+    "shape_reference", "shaper_bandwidth", "sigma_z", "resolution_z", "rate_z", "latency_z",
+    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta",
+    "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors", "use_attitude_sensor",
+    "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta",
+    "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q", "lift_error_std",
+    "lift_error_walk", "observer_design_step", "funnel_sigma", "layer_sigma", "fin_bandwidth",
+    "delta_max", "F_P_min", "F_P_max", "u_min",
 ];
 
 /// What `delta` is initially computed from (the module's note).
@@ -43,13 +43,14 @@ const INITIAL_DELTA: &[&str] = &[
     "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta",
     "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw",
     "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "k_z",
-    "rho_z", "alpha_z", "gamma0_z", "gamma_inf_z", "a0_z", "lookahead", "ki_z", "reaching_law",
-    "kappa", "arm_margin", "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z",
-    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta", "sigma_q",
-    "resolution_q", "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w",
-    "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q",
-    "process_u", "process_w", "process_q", "lift_error_std", "lift_error_walk",
-    "observer_design_step", "funnel_sigma", "fin_bandwidth", "delta_max", "u_min",
+    "rho_z", "alpha_z", "gamma0_z", "gamma_inf_z", "a0_z", "lookahead", "ki_z", "zeta_band",
+    "reaching_law", "kappa", "arm_margin", "shape_reference", "shaper_bandwidth", "sigma_z",
+    "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u",
+    "sigma_theta", "resolution_theta", "sigma_q", "resolution_q", "ideal_sensors",
+    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
+    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
+    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "fin_bandwidth",
+    "delta_max", "u_min",
 ];
 
 /// What `funnel_u` is initially computed from (the module's note).
@@ -71,8 +72,8 @@ const INITIAL_FUNNEL_U: &[&str] = &[
 const INITIAL_E_Z: &[&str] = &[
     "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
     "zB", "X_udot", "Z_qdot", "Z_wdot", "Z_uw", "Z_uudelta", "Z_wabsw", "M_qdot", "M_wdot", "M_uw",
-    "M_uudelta", "M_wabsw", "lookahead", "shape_reference", "sigma_theta", "resolution_theta",
-    "ideal_sensors", "use_attitude_sensor", "u_min",
+    "M_uudelta", "M_wabsw", "lookahead", "shape_reference", "shaper_bandwidth", "sigma_theta",
+    "resolution_theta", "ideal_sensors", "use_attitude_sensor", "u_min",
 ];
 
 /// What `funnel_z` is initially computed from (the module's note).
@@ -82,11 +83,23 @@ const INITIAL_FUNNEL_Z: &[&str] = &[
     "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu",
     "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot",
     "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "gamma0_z", "lookahead", "arm_margin",
-    "shape_reference", "sigma_z", "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u",
-    "rate_u", "latency_u", "sigma_theta", "resolution_theta", "ideal_sensors",
-    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
-    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
-    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "u_min",
+    "shape_reference", "shaper_bandwidth", "sigma_z", "resolution_z", "rate_z", "latency_z",
+    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta",
+    "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q",
+    "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u",
+    "process_w", "process_q", "lift_error_std", "lift_error_walk", "observer_design_step",
+    "funnel_sigma", "u_min",
+];
+
+/// What `recoveries` is initially computed from: a trim that fails at the
+/// start is counted (`operating_point` at `max(u_ref, u_min)`), and every
+/// parameter of the vehicle model enters the trim.
+#[rustfmt::skip]
+const INITIAL_RECOVERIES: &[&str] = &[
+    "u_ref", "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta",
+    "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
+    "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq",
+    "u_min",
 ];
 
 /// Inputs and outputs.
@@ -113,14 +126,14 @@ const HEAD: &[Variable] = &[
     Variable::discrete_real_output("z_dot_hat", "Estimated depth rate").unit("m/s").initially_from(&["u", "theta_meas", "sigma_theta", "resolution_theta", "ideal_sensors", "use_attitude_sensor"]),
     Variable::discrete_real_output("u_hat", "Estimated forward speed").unit("m/s").initially_from(&["u"]),
     Variable::discrete_real_output("z_hat", "Estimated depth (latency-compensated)").unit("m").initially_from(&["z"]),
-    Variable::discrete_real_output("z_d", "Depth reference the loop tracks (shaped z_ref, or z_ref)").unit("m").initially_from(&["z", "z_ref", "shape_reference"]),
+    Variable::discrete_real_output("z_d", "Depth reference the loop tracks (shaped z_ref, or z_ref)").unit("m").initially_from(&["z", "z_ref", "shape_reference", "shaper_bandwidth"]),
     Variable::discrete_real_output("e_u", "Speed error sigma = u - u_ref (eq. 25)").unit("m/s").initially_from(&["u", "u_ref"]),
     Variable::discrete_real_output("funnel_u", "Speed funnel width F (eq. 35)").unit("m/s").initially_from(INITIAL_FUNNEL_U),
     Variable::discrete_real_output("e_z", "Look-ahead depth error e = y - y_d (eq. 57 with y = z - l sin(theta))").unit("m").initially_from(INITIAL_E_Z),
     Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from(INITIAL_FUNNEL_Z),
     Variable::discrete_boolean_output("depth_active", "Depth control engaged (u >= u_min)").initially_from(&["u", "u_min"]),
     Variable::discrete_integer_output("funnel_breaches", "Times an error reached its funnel boundary (each re-arms the funnel)").initially_from(&[]),
-    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from(&["W", "B", "zG", "xB"]),
+    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from(INITIAL_RECOVERIES),
 ];
 
 // Gains, funnels, observer, limits: the rows of AuvController's one

@@ -26,9 +26,11 @@ def binary():
 def test_the_controllers_campaign_runs_are_the_campaign_hosts(binary, plant_fmu):
     dist = plant_fmu.parent
     runs = campaign.draw(3, 1, 60.0, realistic=True)[1:3]
-    host = campaign.run_chunk(runs, str(dist), str(binary))
-    for run, h in zip(runs, host):
-        mine = baselines.campaign_one(("AuvController (defaults)", run, str(dist)))
+    ahrs = campaign.draw(3, 1, 60.0, realistic=True, ahrs=True)[2:3]
+    host = campaign.run_chunk(runs + ahrs, str(dist), str(binary))
+    labels = ["AuvController (defaults)"] * len(runs) + ["AuvController + AHRS"] * len(ahrs)
+    for run, h, label in zip(runs + ahrs, host, labels):
+        mine = baselines.campaign_one((label, run, str(dist)))
         assert mine["last_10s"] == h["last_error"], (run["index"], mine, h)
         assert mine["overshoot"] == pytest.approx(max(0.0, h["overshoot"]), abs=1e-12)
         assert mine["breaches"] == h["breaches"] == 0

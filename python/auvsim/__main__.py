@@ -154,14 +154,16 @@ def main(argv=None):
     b.add_argument("--campaign", type=int, metavar="N",
                    help="instead: every controller over the first N draws of the realistic "
                         "Monte-Carlo campaign (writes campaign.md and campaign.csv and the "
-                        "campaign table of --docs; about 8 s per draw on two cores)")
+                        "campaign table of --docs if given; about 8 s per draw on two cores)")
     b.add_argument("--campaign-seed", type=int, default=1,
                    help="the campaign seed of --campaign (default 1)")
     b.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     b.add_argument("--dist", type=Path, default=ROOT / "dist", help="folder with the .fmu files")
     b.add_argument("--out", type=Path, default=ROOT / "out" / "baselines", help="output folder")
-    b.add_argument("--docs", type=Path, default=ROOT / "docs" / "controller.md",
-                   help="markdown file whose marked table is replaced (default docs/controller.md)")
+    b.add_argument("--docs", type=Path,
+                   help="markdown file whose marked table is replaced (default "
+                        "docs/controller.md for the nominal table; the campaign table only "
+                        "when given)")
     c = sub.add_parser("campaign", help="Monte-Carlo robustness campaign on Dask: N seeded "
                                         "draws of plant parameters (+/-20 %%) and disturbances, "
                                         "CSV, summary, histograms, scatter plot, worst cases")
@@ -238,12 +240,14 @@ def main(argv=None):
                 return 2
             results = baselines.run_campaign_table(args.dist, args.campaign,
                                                    args.campaign_seed, args.workers)
+            # A trial with a few draws must not overwrite the documented table.
             print(baselines.write_campaign(results, args.out, args.campaign,
                                            args.campaign_seed, args.docs))
             print(f"written to {args.out}")
             return 0
         results = baselines.run_table(args.dist, args.seeds, args.robust_seeds, args.workers)
-        print(baselines.write(results, args.out, args.seeds, args.robust_seeds, args.docs))
+        docs = args.docs or ROOT / "docs" / "controller.md"
+        print(baselines.write(results, args.out, args.seeds, args.robust_seeds, docs))
         print(f"written to {args.out}")
         return 0
     if args.cmd == "campaign":

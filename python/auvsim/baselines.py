@@ -15,8 +15,8 @@ table between the markers in ``docs/controller.md``.
 the table over the first ``N`` draws of the realistic Monte-Carlo campaign
 (``auvsim.campaign.draw``: every plant parameter +/-20 %, disturbances up
 to twice the paper's, a sensor seed per draw, 60 s) through the same fmpy
-runner, and writes ``out/baselines/campaign.md`` and ``campaign.csv`` and
-the campaign table of ``docs/controller.md``. AuvController's runs there
+runner, and writes ``out/baselines/campaign.md`` and ``campaign.csv`` and,
+with ``--docs docs/controller.md``, the campaign table there. AuvController's runs there
 are the campaign's own (``auv-campaign``) draw for draw: the same last-10-s
 error to the bit (``tests/test_baselines.py``).
 """

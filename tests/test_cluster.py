@@ -46,13 +46,22 @@ class Cluster:
     that killing one kills it), logs in ``where``."""
 
     def __init__(self, where: Path, n: int = 2):
-        self.address = f"tcp://127.0.0.1:{_free_port()}"
         self.where = where
         self.procs: list[subprocess.Popen] = []
-        port = self.address.rsplit(":", 1)[1]
+        self.logs: list = []
+        # The scheduler picks its own port and writes its address to a file
+        # the workers read: no port race.
+        address_file = where / "scheduler.json"
         self.scheduler = self._start("scheduler", [str(BIN / "dask"), "scheduler", "--host",
-                                                   "127.0.0.1", "--port", port, "--no-dashboard"])
-        self.workers = [self._start(f"worker{i}", [str(BIN / "dask"), "worker", self.address,
+                                                   "127.0.0.1", "--port", "0", "--no-dashboard",
+                                                   "--scheduler-file", str(address_file)])
+        try:
+            self.address = self._scheduler_address(address_file)
+        except BaseException:
+            self.stop()
+            raise
+        self.workers = [self._start(f"worker{i}", [str(BIN / "dask"), "worker",
+                                                   "--scheduler-file", str(address_file),
                                                    "--nthreads", "1", "--no-nanny",
                                                    "--no-dashboard", "--name", f"w{i}"])
                         for i in range(n)]
@@ -65,10 +74,23 @@ class Cluster:
             self.stop()
             raise
 
+    def _scheduler_address(self, address_file: Path) -> str:
+        """The address the scheduler wrote, once the file is whole."""
+        import json
+        t0 = time.perf_counter()
+        while True:
+            assert self.scheduler.poll() is None, "the scheduler exited"
+            assert time.perf_counter() - t0 < 60, "no scheduler address after 60 s"
+            try:
+                return json.loads(address_file.read_text())["address"]
+            except (FileNotFoundError, ValueError, KeyError):
+                time.sleep(0.05)
+
     def _start(self, name: str, cmd: list[str]) -> subprocess.Popen:
         cwd = self.where / name
         cwd.mkdir(parents=True, exist_ok=True)
         log = open(self.where / f"{name}.log", "w")  # the process writes it until stopped
+        self.logs.append(log)
         p = subprocess.Popen(cmd, cwd=cwd, env=_env(), stdout=log, stderr=subprocess.STDOUT)
         self.procs.append(p)
         return p
@@ -83,6 +105,8 @@ class Cluster:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+        for log in self.logs:
+            log.close()
 
 
 def _auvsim(args: list[str], out: Path, cwd: Path, **kw) -> subprocess.Popen:
@@ -92,7 +116,12 @@ def _auvsim(args: list[str], out: Path, cwd: Path, **kw) -> subprocess.Popen:
 
 
 def _finish(p: subprocess.Popen, what: str) -> None:
-    out, _ = p.communicate(timeout=600)
+    try:
+        out, _ = p.communicate(timeout=600)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise
     assert p.returncode == 0, f"{what}: exit {p.returncode}\n{out[-3000:]}"
 
 

@@ -424,14 +424,15 @@ def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUD
     """Both limits for each ``(rate_max, accel_max)`` of ``bounds``, and the
     receding-horizon follower for each preview length of ``previews`` [m]
     (keys ``"preview L"``; needs the path ``x`` on the track's grid)."""
+    if previews and x is None:
+        raise ValueError("limits: previews need the path x")
     out = {}
     causal = causal_limits(track, t0, altitude_ref, bounds)
     for (vm, am), causal_row in zip(bounds, causal):
         row = {"full": full_preview_limit(track, t0, altitude_ref, altitude_min, vm, am),
                "causal": causal_row}
         for length in previews:
-            if x is None:
-                raise ValueError("limits: previews need the path x")
+            assert x is not None  # checked above
             row[f"preview {length:g}"] = preview_limit(track, x, length, t0, altitude_ref,
                                                        altitude_min, vm, am)
         out[(vm, am)] = row

@@ -164,3 +164,37 @@ def test_campaign_search_picks_by_its_rule_and_adopts_only_what_the_test_set_con
     assert not cs.adopt(d, {"mean": m(0.97, 0.55)})
     assert not cs.adopt(d, {"mean": m(0.97, 0.60, fin=4.1)})
     assert not cs.adopt(d, {"mean": m(0.96, 0.56)})
+
+
+def test_a_failing_task_is_retried_then_its_draws_are_reported_failed(binary, plant_fmu,
+                                                                       tmp_path):
+    """Fault injection with real processes on a local Dask cluster: a task
+    whose auv-campaign fails once (a wrapper that exits 1 on its first call)
+    gives, retried, the draws a direct run gives; a chunk whose input
+    auv-campaign cannot read (a NaN in its JSON) fails every time and its
+    draws come back failed with the error, the other chunk's draws as
+    computed."""
+    dist = str(plant_fmu.parent)
+    runs = campaign.draw(6, 2, 20.0)
+    direct = campaign.run_chunk(runs, dist, str(binary))
+    marker = tmp_path / "failed-once"
+    flaky = tmp_path / "flaky-auv-campaign"
+    flaky.write_text(f"#!/bin/sh\nif [ ! -e {marker} ]; then touch {marker}; exit 1; fi\n"
+                     f"exec {binary} \"$@\"\n")
+    flaky.chmod(0o755)
+    parts, _ = campaign.map_on_dask(campaign.run_chunk, [runs], None, 1, False,
+                                    failed=campaign.failed_chunk, dist=dist, binary=str(flaky))
+    assert marker.exists() and parts[0] == direct
+    bad = [dict(r) for r in runs]
+    bad[4]["plant"] = {**bad[4]["plant"], "B": math.nan}
+    parts, _ = campaign.map_on_dask(campaign.run_chunk, [bad[:3], bad[3:]], None, 2, False,
+                                    failed=campaign.failed_chunk, dist=dist, binary=str(binary))
+    got = [r for part in parts for r in part]
+    assert got[:3] == direct[:3]
+    assert [r["index"] for r in got[3:]] == [3, 4, 5]
+    for r in got[3:]:
+        assert r["failed"].startswith(f"failed {campaign.TASK_RETRIES + 1} times: RuntimeError: "
+                                      "auv-campaign failed (1)"), r
+    with pytest.raises(RuntimeError, match="auv-campaign failed"):
+        campaign.map_on_dask(campaign.run_chunk, [bad[3:]], None, 1, False, dist=dist,
+                             binary=str(binary))

@@ -10,10 +10,11 @@ scheduler without workers, or none at the address, is an error after
 
 Not covered (docs/performance.md says so): workers that do not see the
 client's files (the tasks carry the client's paths of the FMUs and the
-native hosts, and the seabed campaign's files), retries of a failing draw,
-and workers that cannot import the package (the connection check runs
-``campaign.worker_identity`` on every worker and refuses the cluster, but
-no worker here lacks the package)."""
+native hosts, and the seabed campaign's files), and workers that cannot
+import the package (the connection check runs ``campaign.worker_identity``
+on every worker and refuses the cluster, but no worker here lacks the
+package). Retries of a failing task are tested on a local cluster in
+tests/test_campaign.py."""
 
 import os
 import shutil

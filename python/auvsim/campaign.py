@@ -157,15 +157,27 @@ def connect(scheduler: str, timeout: float = WORKER_TIMEOUT):
     return client
 
 
+#: Times a Dask task that raised is run again before it counts as failed.
+TASK_RETRIES = 2
+
+
+def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
+    """The results of a chunk of draws whose task failed: each draw failed,
+    with the error (``map_on_dask``'s ``failed``)."""
+    return [{"index": r["index"], "failed": error} for r in chunk]
+
+
 def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, progress: bool,
-                timeout: float = WORKER_TIMEOUT, **kwargs) -> tuple[list, dict]:
+                timeout: float = WORKER_TIMEOUT, failed=None, **kwargs) -> tuple[list, dict]:
     """``[fn(item, **kwargs) for item in items]`` as Dask tasks, on the
     scheduler at ``scheduler`` (through :func:`connect`, ``timeout``) or a
-    local cluster of ``workers`` processes (default one per core); returns
-    the results in order and the timing: ``wall_s`` (everything, cluster
-    start and close included), ``startup_s`` (until the client is connected)
-    and ``compute_s`` (from submitting the tasks to having every result: the
-    part that parallelises)."""
+    local cluster of ``workers`` processes (default one per core); a task
+    that raises is run again up to ``TASK_RETRIES`` times, then its result
+    is ``failed(item, error text)`` (or, without ``failed``, its exception
+    is raised). Returns the results in order and the timing: ``wall_s``
+    (everything, cluster start and close included), ``startup_s`` (until the
+    client is connected) and ``compute_s`` (from submitting the tasks to
+    having every result: the part that parallelises)."""
     from dask.distributed import Client, LocalCluster
     t0 = time.perf_counter()
     if scheduler:
@@ -176,12 +188,20 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
         client = Client(cluster)
     t_ready = time.perf_counter()
     try:
-        futures = client.map(fn, items, pure=False, **kwargs)
+        futures = client.map(fn, items, pure=False, retries=TASK_RETRIES, **kwargs)
         if progress:
             from dask.distributed import progress as bar
             bar(futures)
             print()
-        results = client.gather(futures)
+        results = []
+        for item, future in zip(items, futures):
+            try:
+                results.append(future.result())
+            except Exception as e:
+                if failed is None:
+                    raise
+                text = " | ".join(f"{type(e).__name__}: {e}".splitlines())
+                results.append(failed(item, f"failed {TASK_RETRIES + 1} times: {text}"))
         t_done = time.perf_counter()
     finally:
         client.close()
@@ -203,7 +223,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
     parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress, timeout,
-                                dist=str(dist), binary=binary)
+                                failed_chunk, dist=str(dist), binary=binary)
     results = [r for part in parts for r in part]
     results.sort(key=lambda r: r["index"])
     return runs, results, timing

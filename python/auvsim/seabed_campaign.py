@@ -185,6 +185,11 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
     return out
 
 
+def failed_draw(run: dict, error: str) -> dict:
+    """The result of a draw whose task failed (``map_on_dask``'s ``failed``)."""
+    return {"index": run["index"], "failed": error}
+
+
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True, master: str = "native",
                  timeout: float = WORKER_TIMEOUT):
@@ -196,7 +201,7 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
     results, timing = map_on_dask(run_one, runs, scheduler, workers, progress, timeout,
-                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
+                                  failed_draw, dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
                                   master=master)
     results.sort(key=lambda r: r["index"])
     return runs, results, timing

@@ -198,3 +198,45 @@ def test_a_failing_task_is_retried_then_its_draws_are_reported_failed(binary, pl
     with pytest.raises(RuntimeError, match="auv-campaign failed"):
         campaign.map_on_dask(campaign.run_chunk, [bad[3:]], None, 1, False, dist=dist,
                              binary=str(binary))
+
+
+def test_an_interrupted_campaign_resumes_without_rerunning_its_draws(binary, plant_fmu, tmp_path):
+    """The journal (out/results.jsonl) is written as the tasks end: a
+    campaign killed mid-run (SIGKILL to the client and its local cluster)
+    and continued with --resume gives the runs.csv of an uninterrupted run,
+    having run again only the draws the journal did not hold; a journal cut
+    in the middle of a line loses that line only; a journal of another
+    campaign is refused."""
+    import os
+    import signal
+    import time
+    args = ["campaign", "--runs", "120", "--seed", "4", "--realistic", "--chunk", "4",
+            "--workers", "2", "--no-progress", "--dist", str(plant_fmu.parent)]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    cli = [str(Path(sys.executable).with_name("auvsim"))]
+    full, part = tmp_path / "full", tmp_path / "part"
+    subprocess.run(cli + args + ["--out", str(full)], env=env, check=True, capture_output=True,
+                   timeout=600)
+    run = subprocess.Popen(cli + args + ["--out", str(part)], env=env, start_new_session=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    journal = part / "results.jsonl"
+    t0 = time.perf_counter()
+    while not (journal.exists() and len(journal.read_text().splitlines()) > 9):
+        assert run.poll() is None and time.perf_counter() - t0 < 300, "no journal"
+        time.sleep(0.02)
+    os.killpg(run.pid, signal.SIGKILL)
+    run.wait()
+    kept = len(journal.read_text().splitlines()) - 1
+    assert 8 <= kept < 120, kept
+    with journal.open("a") as f:
+        f.write('{"index": 119, "z_se')  # a line cut short
+    p = subprocess.run(cli + args + ["--out", str(part), "--resume"], env=env, timeout=600,
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert (part / "runs.csv").read_bytes() == (full / "runs.csv").read_bytes()
+    resumed = [line for line in (part / "summary.md").read_text().splitlines()
+               if line.startswith("| resumed |")]
+    assert resumed == [f"| resumed | {kept} |"], resumed
+    with pytest.raises(RuntimeError, match="holds another campaign"):
+        campaign.run_campaign(120, 5, plant_fmu.parent, realistic=True, workers=1,
+                              progress=False, out=part, resume=True)

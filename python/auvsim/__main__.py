@@ -172,6 +172,9 @@ def main(argv=None):
     c.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
     c.add_argument("--scheduler", help="address of an existing Dask scheduler "
                                        "(default: a local cluster)")
+    c.add_argument("--resume", action="store_true",
+                 help="continue an interrupted campaign: the draws OUT/results.jsonl holds "
+                      "(written as they arrive) are not run again")
     c.add_argument("--timeout", type=float, default=60.0,
                    help="with --scheduler: seconds to wait for it and for a worker that runs "
                         "this package (default 60); then an error naming the cause")
@@ -204,6 +207,9 @@ def main(argv=None):
     sb.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
     sb.add_argument("--scheduler", help="address of an existing Dask scheduler (the workers "
                                         "must see --out, where the seabed files are written)")
+    sb.add_argument("--resume", action="store_true",
+                  help="continue an interrupted campaign: the draws OUT/results.jsonl holds "
+                       "(written as they arrive) are not run again")
     sb.add_argument("--timeout", type=float, default=60.0,
                     help="with --scheduler: seconds to wait for it and for a worker that runs "
                          "this package (default 60); then an error naming the cause")
@@ -223,7 +229,8 @@ def main(argv=None):
             runs, results, timing = sc.run_campaign(args.runs, args.seed, args.dist, args.out,
                                                   args.workers, args.scheduler,
                                                   progress=not args.no_progress,
-                                                  master=args.master, timeout=args.timeout)
+                                                  master=args.master, timeout=args.timeout,
+                                                  resume=args.resume)
         except RuntimeError as e:
             print(f"seabed-campaign: {e}", file=sys.stderr)
             return 1
@@ -263,7 +270,8 @@ def main(argv=None):
                 args.runs, args.seed, args.dist, args.duration, args.scheduler, args.workers,
                 args.chunk, progress=not args.no_progress, realistic=args.realistic,
                 ahrs=args.ahrs, controller=dict(args.set),
-                known_model=_known(args.known_model), timeout=args.timeout)
+                known_model=_known(args.known_model), timeout=args.timeout,
+                out=args.out, resume=args.resume)
         except RuntimeError as e:
             print(f"campaign: {e}", file=sys.stderr)
             return 1

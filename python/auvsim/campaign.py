@@ -167,19 +167,64 @@ def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
     return [{"index": r["index"], "failed": error} for r in chunk]
 
 
+class Journal:
+    """A campaign's results as they arrive: ``results.jsonl`` in its output
+    folder, a first line naming the campaign (``identity``), then one JSON
+    line per draw, flushed as each task ends. With ``resume`` an existing
+    journal of the same campaign is read back (a last line cut short by the
+    interruption is dropped) and its draws that did not fail are ``done``;
+    a journal of another campaign is an error. Without it the journal
+    starts anew."""
+
+    NAME = "results.jsonl"
+
+    def __init__(self, out: Path, identity: dict, resume: bool = False):
+        out.mkdir(parents=True, exist_ok=True)
+        self.path = out / self.NAME
+        head = {"campaign": identity}
+        kept: list[dict] = []
+        if resume and self.path.exists():
+            lines = self.path.read_text().splitlines()
+            found = json.loads(lines[0]) if lines else None
+            if found != json.loads(json.dumps(head)):
+                raise RuntimeError(f"--resume: {self.path} holds another campaign ({found}), "
+                                   f"not {head}")
+            for line in lines[1:]:
+                try:
+                    kept.append(json.loads(line))
+                except json.JSONDecodeError:
+                    break
+        self.done = {r["index"]: r for r in kept if r.get("failed") is None}
+        self._file = open(self.path, "w")
+        self._file.write(json.dumps(head) + "\n")
+        self.add(list(self.done.values()))
+
+    def add(self, results: list[dict]) -> None:
+        for r in results:
+            self._file.write(json.dumps(r) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+
 def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, progress: bool,
-                timeout: float = WORKER_TIMEOUT, failed=None, **kwargs) -> tuple[list, dict]:
+                timeout: float = WORKER_TIMEOUT, failed=None, on_result=None,
+                **kwargs) -> tuple[list, dict]:
     """``[fn(item, **kwargs) for item in items]`` as Dask tasks, on the
     scheduler at ``scheduler`` (through :func:`connect`, ``timeout``) or a
     local cluster of ``workers`` processes (default one per core); a task
     that raises is run again up to ``TASK_RETRIES`` times, then its result
     is ``failed(item, error text)`` (or, without ``failed``, its exception
-    is raised). Returns the results in order and the timing: ``wall_s``
+    is raised); ``on_result(result)`` is called as each task ends (a
+    :class:`Journal`'s ``add``). Returns the results in order and the timing: ``wall_s``
     (everything, cluster start and close included), ``startup_s`` (until the
     client is connected) and ``compute_s`` (from submitting the tasks to
     having every result: the part that parallelises)."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster, as_completed
     t0 = time.perf_counter()
+    if not items:
+        return [], {"wall_s": 0.0, "startup_s": 0.0, "compute_s": 0.0}
     if scheduler:
         client, cluster = connect(scheduler, timeout), None
     else:
@@ -189,19 +234,24 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
     t_ready = time.perf_counter()
     try:
         futures = client.map(fn, items, pure=False, retries=TASK_RETRIES, **kwargs)
-        if progress:
-            from dask.distributed import progress as bar
-            bar(futures)
-            print()
-        results = []
-        for item, future in zip(items, futures):
+        position = {f.key: i for i, f in enumerate(futures)}
+        results: list = [None] * len(items)
+        for done, future in enumerate(as_completed(futures), 1):
+            i = position[future.key]
             try:
-                results.append(future.result())
+                result = future.result()
             except Exception as e:
                 if failed is None:
                     raise
                 text = " | ".join(f"{type(e).__name__}: {e}".splitlines())
-                results.append(failed(item, f"failed {TASK_RETRIES + 1} times: {text}"))
+                result = failed(items[i], f"failed {TASK_RETRIES + 1} times: {text}")
+            results[i] = result
+            if on_result is not None:
+                on_result(result)
+            if progress:
+                print(f"\r{done}/{len(items)} tasks", end="", flush=True)
+        if progress:
+            print()
         t_done = time.perf_counter()
     finally:
         client.close()
@@ -215,17 +265,33 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
                  chunk: int = 25, progress: bool = True, realistic: bool = False,
                  ahrs: bool = False, controller: dict | None = None,
-                 known_model: bool | list[str] = False, timeout: float = WORKER_TIMEOUT
+                 known_model: bool | list[str] = False, timeout: float = WORKER_TIMEOUT,
+                 out: Path | None = None, resume: bool = False
                  ) -> tuple[list[dict], list[dict], dict]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
-    timing) with the timing of :func:`map_on_dask`."""
+    timing) with the timing of :func:`map_on_dask`. With ``out`` the
+    results are journalled there as they arrive (:class:`Journal`); with
+    ``resume`` the draws a journal of the same campaign holds are not run
+    again."""
     binary = str(check_binary())
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
-    chunks = [runs[k:k + chunk] for k in range(0, n, chunk)]
-    parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress, timeout,
-                                failed_chunk, dist=str(dist), binary=binary)
-    results = [r for part in parts for r in part]
+    identity = {"kind": "campaign", "n": n, "seed": seed, "duration": duration,
+                "realistic": realistic, "ahrs": ahrs, "controller": controller or {},
+                "known_model": known_model}
+    journal = Journal(out, identity, resume) if out is not None else None
+    done = journal.done if journal is not None else {}
+    todo = [r for r in runs if r["index"] not in done]
+    chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
+    try:
+        parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress, timeout,
+                                    failed_chunk, journal.add if journal else None,
+                                    dist=str(dist), binary=binary)
+    finally:
+        if journal is not None:
+            journal.close()
+    results = list(done.values()) + [r for part in parts for r in part]
     results.sort(key=lambda r: r["index"])
+    timing["resumed"] = len(done)
     return runs, results, timing
 
 

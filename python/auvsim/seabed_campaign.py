@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import WORKER_TIMEOUT, draw, map_on_dask, write_histograms
+from .campaign import WORKER_TIMEOUT, Journal, draw, map_on_dask, write_histograms
 from .master import Cosine, Sine
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
@@ -192,18 +192,30 @@ def failed_draw(run: dict, error: str) -> dict:
 
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True, master: str = "native",
-                 timeout: float = WORKER_TIMEOUT):
+                 timeout: float = WORKER_TIMEOUT, resume: bool = False):
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given: the seabed files are written to ``out``,
     which the workers must see); returns the draws, the results sorted by
-    index and the timing of ``campaign.map_on_dask``."""
+    index and the timing of ``campaign.map_on_dask``. The results are
+    journalled in ``out`` as they arrive (``campaign.Journal``); with
+    ``resume`` the draws a journal of the same campaign holds are not run
+    again."""
     runs = draws(n, seed)
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
-    results, timing = map_on_dask(run_one, runs, scheduler, workers, progress, timeout,
-                                  failed_draw, dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
+    journal = Journal(out, {"kind": "seabed-campaign", "n": n, "seed": seed, "master": master},
+                      resume)
+    todo = [r for r in runs if r["index"] not in journal.done]
+    try:
+        new, timing = map_on_dask(run_one, todo, scheduler, workers, progress, timeout,
+                                  failed_draw, lambda r: journal.add([r]),
+                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
                                   master=master)
+    finally:
+        journal.close()
+    results = list(journal.done.values()) + new
     results.sort(key=lambda r: r["index"])
+    timing["resumed"] = len(journal.done)
     return runs, results, timing
 
 

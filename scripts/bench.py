@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed through the masters (issue #7), measured in one run and printed as
+"""Speed through the masters (docs/performance.md), measured in one run and printed as
 a table of ratios:
 
 * the closed loop of 100 s at 100 Hz (AuvController + AuvPlant, nominal)

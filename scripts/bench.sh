@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every benchmark of issue #7 in one command, each printing its ratio table
+# Every benchmark of docs/performance.md in one command, each printing its ratio table
 # (docs/performance.md explains them):
 #   1. criterion, native against the C ABI of the packaged FMUs
 #      (cargo bench -p auv-bench);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The dedicated call-sequence fuzzing campaign (issue 5): N random FMI call
+# The dedicated call-sequence fuzzing campaign (docs/robustness.md): N random FMI call
 # sequences per FMU (default 100000), checked against the state table by
 # crates/fmi2-testkit/src/fuzz.rs, in release mode.
 #

@@ -1,4 +1,4 @@
-"""A literal SSP 1.0 reader for the tests (issue #12), independent of every
+"""A literal SSP 1.0 reader for the tests (docs/interoperability.md), independent of every
 master and of the project's writer: it resolves the parameter values a
 SystemStructure description gives each component, by the standard's rules
 read literally:

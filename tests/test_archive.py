@@ -147,7 +147,7 @@ def test_nothing_is_printed_by_the_fmu(fmu):
 
 def test_default_experiment_carries_the_designed_step(exported):
     """Every FMU the project ships, the PythonFMUs included, declares the
-    10 ms communication step it is designed for (issue #12)."""
+    10 ms communication step it is designed for (docs/interoperability.md)."""
     from fmpy import read_model_description
     paths = FMUS + [exported / "baseline" / "AuvBaseline.fmu",
                     exported / "thirdparty" / "RemusVehicle.fmu",

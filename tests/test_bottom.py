@@ -1,4 +1,4 @@
-"""The six-FMU bottom follower of issue #14 through the project's fmpy
+"""The six-FMU bottom follower of docs/guidance.md through the project's fmpy
 master: AuvSonar -> AuvGuidance -> AuvController -> AuvThruster -> AuvPlant
 -> (AuvDepthSensor, AuvSonar), the paper's disturbances, the realistic
 sensor and thruster, the default sonar, u_ref = 2 m/s, altitude_ref = 5 m.

@@ -1,4 +1,4 @@
-"""The six-FMU bottom follower (issue #14) in every master: the project's
+"""The six-FMU bottom follower (docs/guidance.md) in every master: the project's
 fmpy runner, OSP libcosim and Ecos through their APIs (Jacobi: every output
 bit for bit), and the SSP archive and OSP-IS configuration written by
 `python -m auvsim export` (AuvBottomFollower.ssp, osp-bottom/) in
@@ -161,7 +161,7 @@ def test_the_echo_sounder_ssp_runs_in_fmpy_ssp(exported, tmp_path):
 
 
 def test_the_files_sets_keep_their_funnels_in_both_couplings(dist):
-    """Issue #22 item 4 for the six-FMU files: each parameter set of
+    """Every shipped six-FMU file under both couplings (docs/controller.md §13): each parameter set of
     dist/AuvBottomFollower.ssp (the system the runner builds from it, as the
     tests above compare with libcosim and Ecos), Gauss-Seidel and Jacobi,
     90 s in the native master: no funnel breach, and the altitude within

@@ -1,4 +1,4 @@
-"""The instruction budget checker of scripts/profile.sh (issue #21 item 4)
+"""The instruction budget checker of scripts/profile.sh (docs/performance.md, Budgets)
 fails on a deliberately dearer build, naming the row: the profile example
 built with auv-bench's `dearer` feature (extra work in its sonar workload)
 against the checked-in budget of `native-sonar`. The check of the real

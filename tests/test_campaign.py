@@ -1,4 +1,4 @@
-"""The Monte-Carlo campaign end to end (issue #7): 20 seeded draws through
+"""The Monte-Carlo campaign end to end (docs/performance.md): 20 seeded draws through
 Dask on a local cluster with one and with two workers give identical
 results; the report files are written; replaying a draw reproduces it. The
 runs execute the packaged FMUs through target/release/auv-campaign."""

@@ -1,6 +1,6 @@
 """The closed loop AuvController -> AuvPlant through fmpy (the project's
 runner, 10 ms communication step, default parameters, observer on):
-every metric of issue #3, asserted from the FMUs' outputs, and the paper's
+every metric of docs/controller.md §12, asserted from the FMUs' outputs, and the paper's
 printed forms failing as docs/controller.md says."""
 
 import math

@@ -209,7 +209,7 @@ WARNING, OK = 1, 0
 def test_a_model_without_trim_is_a_warning_and_counted(controller_fmu):
     """An internal model with no level-flight trim (W = 3000 N against
     B = 306 N): the estimator is designed at rest instead, which the user is
-    told (issue #13: this fallback used to be silent)."""
+    told (docs/robustness.md: this fallback used to be silent)."""
     messages, recoveries, commands = _recovery_run(
         controller_fmu, "no-trim", {"W": 3000.0}, lambda f, vr, k: None)
     assert messages.has(WARNING, "fmi2DoStep", "no level-flight trim", "u = 2 m/s")
@@ -228,7 +228,7 @@ def test_an_absurd_sample_is_recovered_from_with_warnings(controller_fmu, signal
     """One absurd (finite) sample at step 100: the estimate and the command
     it spoils are replaced, each with an fmi2Warning naming what happened,
     counted in `recoveries`; within 0.2 s the controller commands finite
-    values again and warns no more (before issue #13 the fin stayed at a
+    values again and warns no more (before the bad-input work of docs/robustness.md the fin stayed at a
     silent 0 for the rest of the run)."""
     normal = {"z": 0.0, "u": 1.0}[signal]
     messages, recoveries, commands = _recovery_run(

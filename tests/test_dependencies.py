@@ -1,4 +1,4 @@
-"""Declared dependencies against the code (issue #12), for every FMU the
+"""Declared dependencies against the code (docs/interoperability.md), for every FMU the
 workspace builds (each `fmu-*` crate; a new one is picked up without
 touching this file).
 

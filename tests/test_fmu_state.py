@@ -1,5 +1,5 @@
 """FMU state through fmpy: get/set rollback, serialisation across
-processes, and refusal of foreign or damaged blobs (issue #4 item 4)."""
+processes, and refusal of foreign or damaged blobs (docs/fmi-export.md, FMU state)."""
 
 import pickle
 import subprocess

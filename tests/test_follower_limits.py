@@ -1,4 +1,4 @@
-"""The limits of any reference follower (issue #20, item 4;
+"""The limits of any reference follower (docs/guidance.md, The limit;
 python/auvsim/follower_limits.py) against independent results: seabeds
 whose exact following the bounds allow give zero, a seabed that asks for
 more acceleration than allowed gives at most the error of the analytic

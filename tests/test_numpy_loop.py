@@ -24,7 +24,7 @@ from auvsim import numpy_loop as nl
 from auvsim.metrics import closed_loop_metrics
 from auvsim.scenarios import CONTROLLER_OUTPUTS, PLANT_STATES, SCENARIOS
 
-#: Largest difference accepted on z [m] and u [m/s] (the brief of issue #7).
+#: Largest difference accepted on z [m] and u [m/s] (docs/performance.md's brief).
 TOL = 1e-6
 #: Largest difference accepted on every recorded signal (m, m/s, rad, rad/s,
 #: N). Measured: <= 1e-11 (delta and F_P, disturbed). Tighter than TOL on

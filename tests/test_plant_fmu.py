@@ -100,7 +100,7 @@ def test_open_loop_matches_independent_reference(plant_fmu, case):
 def test_independent_trim_and_trim_hold_for_two_seconds(plant_host):
     p = ref.params()
     w, th, d, fp = ref.level_trim(2.0, p)
-    # the independent numbers quoted in issue #2
+    # the independent numbers quoted in docs/plant-model.md
     assert w == pytest.approx(-0.063426, abs=5e-7)
     assert math.degrees(th) == pytest.approx(-1.81641, abs=5e-6)
     assert math.degrees(d) == pytest.approx(-6.61822, abs=5e-6)
@@ -154,7 +154,7 @@ def test_variable_steps_give_the_fixed_step_result(plant_host):
 
 
 def test_one_10ms_step_from_closed_loop_states_is_accurate_to_1e_8(plant_host):
-    """Issue #7's accuracy bound for the timed doStep: one 10 ms step from
+    """The accuracy bound of docs/performance.md for the timed doStep: one 10 ms step from
     60 states and commands of the disturbed closed loop (the NumPy loop,
     sampled every 1.5 s), each from its own initialisation, against DOP853
     at rtol 1e-12 with the same held inputs. Error per state as in

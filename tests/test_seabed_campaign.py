@@ -1,4 +1,4 @@
-"""The bottom-following campaign over random seabeds (issue #14) end to
+"""The bottom-following campaign over random seabeds (docs/guidance.md) end to
 end: the seabeds are slope-limited and reproducible from (seed, index),
 and a small campaign on a local Dask cluster runs the six packaged FMUs
 with no failure and writes its report (the full 200-run campaign is

@@ -1,4 +1,4 @@
-"""AuvSonar through fmpy (issue #14): the measured ranges against the
+"""AuvSonar through fmpy (docs/guidance.md): the measured ranges against the
 closed-form geometry over a flat seabed, the noise and dropouts of the
 default sonar, the no-echo conventions, a seabed from a CSV file in the
 FMU's resources/ against the equivalent built-in profile, and a malformed

@@ -1,6 +1,6 @@
 """Every SSP archive the project writes, read by a literal SSP 1.0 reader
 (tests/ssp10.py: every binding applied in order, later ones win),
-independent of any master (issue #12): the default system resolves to the
+independent of any master (docs/interoperability.md): the default system resolves to the
 nominal values, each variant to its own set; the step size travels in the
 annotations each tool reads; every .ssd and .ssv is schema-valid."""
 
@@ -73,7 +73,7 @@ def test_vehicle_default_is_the_default_sensor_and_its_variant_the_sensor_off(ex
 
 
 def test_the_reader_lets_a_later_binding_win(exported, tmp_path):
-    """The reader on the layout issue #12 found (two sets on one component):
+    """The reader on the layout docs/interoperability.md describes (two sets on one component):
     the later one wins, so the old archives ran their alternative sets."""
     path = exported / "AuvClosedLoop.ssp"
     with zipfile.ZipFile(path) as z:

@@ -1,4 +1,4 @@
-"""The throughput script (issue #21 item 5) end to end on a few draws: both
+"""The throughput script (docs/performance.md) end to end on a few draws: both
 campaigns run on a real local Dask cluster, the table is written between the
 markers of a copy of docs/performance.md, with every draw done."""
 

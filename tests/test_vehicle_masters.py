@@ -1,4 +1,4 @@
-"""The four-FMU vehicle (issue #6) in every master: the project's fmpy
+"""The four-FMU vehicle (docs/devices.md) in every master: the project's fmpy
 runner, OSP libcosim and Ecos through their APIs, and the SSP archive and
 OSP-IS configuration written by `python -m auvsim export` (AuvVehicle.ssp,
 osp-vehicle/) in libcosim, Ecos and fmpy.ssp.
@@ -162,7 +162,7 @@ def _ssp_set(dist, name):
 
 
 def test_every_vehicle_system_keeps_its_funnels_in_both_couplings(dist):
-    """Issue #22 item 4: every four-FMU scenario and both parameter sets of
+    """Both couplings (docs/controller.md §13): every four-FMU scenario and both parameter sets of
     the SSP archive, Gauss-Seidel and Jacobi (what libcosim, Ecos and
     OMSimulator use), 90 s in the native master: no funnel breach, and with
     exact measurements no hunting of the thrust command after 40 s (a Jacobi

@@ -1,10 +1,10 @@
-"""The four-FMU vehicle (issues #6, #11): AuvController -> AuvThruster
+"""The four-FMU vehicle (docs/devices.md, docs/controller.md §13): AuvController -> AuvThruster
 -> AuvPlant -> AuvDepthSensor -> AuvController through the project's fmpy
 master (python/auvsim/scenarios.py, VEHICLE_LOOP). With ideal devices it
 must equal the two-FMU loop bit for bit; with the thruster's lag the loop
 still settles; the sensor's measurements have the configured statistics and
 are reproducible; with the controller's defaults the realistic chain meets
-issue #11's targets depth-only and with the AHRS, for the nominal plant over
+the targets of docs/controller.md §13 depth-only and with the AHRS, for the nominal plant over
 sensor seeds 1-10 and under plant-model error over seeds 1-5
 (docs/controller.md, docs/devices.md)."""
 
@@ -105,7 +105,7 @@ def test_noisy_runs_are_reproducible_and_stay_within_the_limits(runs):
 
 
 def _seeds(seeds, controller_start=None, plant_start=None):
-    """Issue #11's metrics of the realistic vehicle over sensor seeds."""
+    """The metrics of docs/controller.md §13 of the realistic vehicle over sensor seeds."""
     from auvsim.scenarios import _vehicle
     rows = []
     for seed in seeds:

@@ -128,7 +128,7 @@ fn an_altimeter_without_flags_is_understood_by_its_no_echo_value() {
     }
 }
 
-/// Every parameter lands in its own field of the model (issue #13).
+/// Every parameter lands in its own field of the model (docs/robustness.md).
 #[test]
 fn every_parameter_reaches_its_own_field() {
     let findings = fmi2_testkit::mapping::parameter_mapping::<auv_guidance::GuidanceFmu>(&[], &[]);

@@ -281,7 +281,7 @@ fn the_seabed_choice_is_explicit() {
     assert!(host.has(ERROR, &["seabed_profile = 5", "seabed_file is empty"]));
 }
 
-/// Every parameter lands in its own field of the model (issue #13); the
+/// Every parameter lands in its own field of the model (docs/robustness.md); the
 /// String `seabed_file` is checked by the file tests above.
 #[test]
 fn every_parameter_reaches_its_own_field() {

@@ -1,4 +1,4 @@
-"""Monte-Carlo robustness campaign on Dask (issue #7).
+"""Monte-Carlo robustness campaign on Dask (docs/performance.md).
 
 Draws N plant parameter sets and disturbances from one seed, runs the closed
 loop of the packaged AuvPlant and AuvController for each, and reports

@@ -40,7 +40,7 @@ FIN_SLACK = 0.01
 
 def score(m: dict) -> float:
     """What the search maximises: the fraction within 10 cm over the last
-    10 s, and half the fraction within 5 cm (issue #22's two bars)."""
+    10 s, and half the fraction within 5 cm (the two campaign targets of docs/controller.md §13)."""
     return m["within_10cm_fraction"] + 0.5 * m["within_5cm_fraction"]
 
 

@@ -1,4 +1,4 @@
-"""What depth reference the vehicle can fly (issue #20): the rate and
+"""What depth reference the vehicle can fly (docs/guidance.md): the rate and
 acceleration bounds of AuvGuidance's reference, measured on the closed loop.
 
 AuvGuidance hands the controller ``z_ref``, ``z_ref_dot``, ``z_ref_ddot``
@@ -620,7 +620,7 @@ def summary(results: list[Result], opts: argparse.Namespace, wall: float | None)
     digests = ", ".join(f"{k} {v}" for k, v in (opts.digests or {}).items()) or "-"
     cruises = ", ".join(f"{c:g}" for c in opts.cruise)
     out = [
-        "# Flyable depth reference: rate and acceleration (issue #20)",
+        "# Flyable depth reference: rate and acceleration (docs/guidance.md)",
         "",
         "Written by `PYTHONPATH=python .venv/bin/python -m auvsim.flyable` "
         "(method in the module's docstring). The realistic four-FMU vehicle "

@@ -1,5 +1,5 @@
 """The best altitude error any reference follower could achieve over a
-seabed (issue #20, item 4 "Measured against the limit"), to show beside
+seabed (docs/guidance.md, The limit), to show beside
 what AuvGuidance achieves.
 
 Both limits take the seabed along the vehicle's path, ``seabed(x(t))`` on a

@@ -56,7 +56,7 @@ def rms_between(t, x, target, t0=60.0, t1=90.0):
 
 
 def closed_loop_metrics(data, u_ref=2.0, z_ref=20.0, observer_after=5.0, last=10.0):
-    """The metrics of issues #3 and #11 for a run against constant
+    """The metrics of docs/controller.md §12-13 for a run against constant
     references (``z_ref=None`` for a trajectory: the step-response metrics
     are NaN). Columns a controller does not output (the baseline has no
     funnels) give NaN."""
@@ -149,7 +149,7 @@ def markdown_table(rows: dict[str, dict]) -> str:
 
 
 def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10.0, tol=0.10):
-    """The metrics of issue #14 for a bottom-following run: when the true
+    """The metrics of docs/guidance.md for a bottom-following run: when the true
     altitude settles within ``tol`` of ``altitude_ref`` (for good), its
     largest error over the last ``last`` seconds, over a horizontal window
     ``(x0, x1)`` (a slope) or time window ``(t0, t1)`` (an echo outage)
@@ -190,7 +190,7 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     if w is not None:
         m["win_max"] = float(np.max(np.abs(err[w])))
         m["win_rms"] = float(np.sqrt(np.mean(err[w] ** 2)))
-    # Issue #20: the altitude error after 40 s and its two parts, the
+    # docs/guidance.md: the altitude error after 40 s and its two parts, the
     # guidance's reference against the true seabed and the controller's
     # tracking of that reference (alt - ref = guidance part - controller
     # part, exactly). The true seabed is plant.z + sonar.altitude_true of the

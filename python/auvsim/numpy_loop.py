@@ -1,7 +1,7 @@
 """The whole closed loop (AuvController + AuvPlant) in plain Python/NumPy, no FMI.
 
 A line-by-line port of the Rust controller crate ``crates/auv-control`` for
-benchmarking (issue #7: "the same closed loop in plain numpy/scipy") and as
+benchmarking (docs/performance.md: "the same closed loop in plain numpy/scipy") and as
 an independent cross-check of the packaged FMUs. It mirrors:
 
 * ``crates/auv-control/src/model.rs``      -> :class:`InternalModel`, :func:`z_dot`, :func:`z_ddot`

@@ -143,7 +143,7 @@ def funnels(data, title, path):
 
 
 def devices(data, title, path):
-    """Four-FMU runs (issue #6): shaft speed, thrust demanded vs delivered,
+    """Four-FMU runs (docs/devices.md): shaft speed, thrust demanded vs delivered,
     measured vs true depth and speed."""
     t = data["time"]
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
@@ -187,7 +187,7 @@ def _beam_hits(data, angle, half_width, r_col, valid_col):
 
 
 def profile(data, title, path):
-    """Bottom following (issue #14): the x-z profile with the seabed (truth:
+    """Bottom following (docs/guidance.md): the x-z profile with the seabed (truth:
     vehicle depth + true altitude), the guidance's seabed estimate, the
     vehicle's path, the reference and the two beams' returns."""
     x, z = data["plant.x"], data["plant.z"]

@@ -1,7 +1,7 @@
 """Named scenarios. Each builds a :class:`~auvsim.master.CoSimulation` from
 the packaged FMUs and says what to record and plot.
 
-Closed loop (issue #3): AuvController -> AuvPlant -> AuvController, coupled
+Closed loop (docs/controller.md §12): AuvController -> AuvPlant -> AuvController, coupled
 Gauss-Seidel with the controller first, 10 ms communication step:
 
 * ``nominal``: the paper's Figures 2-5 (u_d = 2 m/s, z_d = 20 m, from
@@ -22,14 +22,14 @@ Gauss-Seidel with the controller first, 10 ms communication step:
   AuvDepthSensor -> controller) with ideal devices (equal to ``disturbed``),
   the thruster's lag and limits, the sensor's noise, resolution, sampling and
   latency, both, and both with the controller using the sensor's AHRS
-  channels (issues #6, #11), all with the controller's default parameters
+  channels (docs/devices.md, docs/controller.md §13), all with the controller's default parameters
   (which describe the default AuvDepthSensor; ``ideal_sensors`` where the
   sensor is ideal);
 * ``baseline-lqg``, ``baseline-lqg-wave``, ``baseline-pid``,
   ``baseline-lqg-wave-ahrs``: the same realistic vehicle with the textbook
   AuvBaseline controller (python/baseline) in place of AuvController.
 
-Plant alone (issue #2): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
+Plant alone (docs/plant-model.md): ``plant-trim``, ``plant-fin-step``, ``plant-disturbed``.
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ LOOP = [
 ]
 
 
-#: The four-FMU vehicle (issue #6): the controller's force demand through
+#: The four-FMU vehicle (docs/devices.md): the controller's force demand through
 #: the thruster, the plant's depth and speed through the sensor; the fin is
 #: connected directly (the plant's own optional limits apply), see
 #: docs/devices.md. Stepped in this order (Gauss-Seidel): each FMU sees the
@@ -147,7 +147,7 @@ class Scenario:
     #: Column renames applied to the result (a third-party plant's names to
     #: the ``plant.*`` names the metrics and plots use).
     aliases: dict[str, str] = field(default_factory=dict)
-    #: A bottom-following run (issue #14): its altitude metrics, with the
+    #: A bottom-following run (docs/guidance.md): its altitude metrics, with the
     #: horizontal window ``(x0, x1)`` of the slope metrics if any.
     bottom: bool = False
     window_x: tuple[float, float] | None = None
@@ -239,7 +239,7 @@ def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=T
     return build
 
 
-#: The six-FMU bottom follower (issue #14): AuvSonar -> AuvGuidance ->
+#: The six-FMU bottom follower (docs/guidance.md): AuvSonar -> AuvGuidance ->
 #: AuvController -> AuvThruster -> AuvPlant -> (AuvDepthSensor, AuvSonar).
 #: The guidance takes the measured depth from the sensor and the pitch and
 #: speed estimates from the controller; the controller tracks the

@@ -1,5 +1,5 @@
 """Monte-Carlo campaign of the six-FMU bottom follower over random seabeds
-(issue #14), on Dask.
+(docs/guidance.md), on Dask.
 
 * Draws: run ``i`` takes the plant parameters, the disturbances and the
   sensor seed of run ``i`` of the robustness campaign (``campaign.draw`` in
@@ -95,7 +95,7 @@ def write_seabed(run: dict, directory: Path) -> Path:
     rng = np.random.default_rng(np.random.SeedSequence(run["seabed_seed"]))
     pts = fractal_seabed(rng)
     path = directory / f"seabed-{run['index']:04d}.csv"
-    lines = ["# random seabed of the issue #14 campaign: "
+    lines = ["# random seabed of the random-seabed campaign: "
              f"SeedSequence({run['seabed_seed']}), module auvsim.seabed_campaign", "x, depth"]
     lines += [f"{float(x)!r}, {float(d)!r}" for x, d in pts]
     path.write_text("\n".join(lines) + "\n")

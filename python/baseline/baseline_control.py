@@ -267,7 +267,7 @@ class Shaper:
 @dataclass
 class Settings:
     """Everything the baselines need; defaults: the default AuvDepthSensor,
-    the AHRS of issue #11, the REMUS thrust limits."""
+    the AHRS of docs/controller.md §13, the REMUS thrust limits."""
     h: float = 0.01
     u_ref: float = 2.0
     params: dict = field(default_factory=ref.params)

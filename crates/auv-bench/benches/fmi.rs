@@ -1,4 +1,4 @@
-//! Native against C ABI, measured in the same run (issue #7): one plant
+//! Native against C ABI, measured in the same run (docs/performance.md): one plant
 //! right-hand side, one 10 ms plant step, one controller step, and the
 //! closed loop of 100 s at 100 Hz; natively on the libraries and through
 //! the packaged FMUs loaded with dlopen (as a compiled master does, every

@@ -186,7 +186,7 @@ pub fn simulate(case: &VehicleCase) -> Trace {
     tr
 }
 
-/// The metrics of issue #11 for a run to a constant depth `z_ref`.
+/// The metrics of docs/controller.md §13 for a run to a constant depth `z_ref`.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct Metrics {
     /// Largest `|z - z_ref|` over the last 10 s [m].

@@ -1,6 +1,6 @@
 //! The controller's defaults on the native four-FMU vehicle
 //! (`auv_bench::vehicle`: the libraries stepped exactly as the fmpy runner
-//! steps the FMUs): the targets of issue #11, checked in milliseconds here
+//! steps the FMUs): the targets of docs/controller.md §13, checked in milliseconds here
 //! and through the packaged FMUs in `tests/test_vehicle_system.py`.
 
 use auv_bench::vehicle::{Metrics, metrics, named_case, simulate};

@@ -1,5 +1,5 @@
 //! The controller in closed loop with the plant library (no FMI): the
-//! metrics of issue #3 at the default settings, and the paper's printed forms
+//! metrics of docs/controller.md §12 at the default settings, and the paper's printed forms
 //! failing as `docs/controller.md` says. The same scenarios run through the
 //! packaged FMUs in `tests/test_closed_loop.py`.
 

@@ -1,5 +1,5 @@
 //! Finite-difference and Lyapunov checks of every analytic formula the
-//! control laws use (issue #3 item 1).
+//! control laws use (docs/controller.md §1).
 
 use auv_control::{
     Funnel, FunnelShape, InternalModel, ReachingLaw, Shaper, ShaperParams, implicit_magnitude,

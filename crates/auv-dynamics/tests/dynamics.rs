@@ -10,7 +10,7 @@ fn remus() -> Vehicle {
     Vehicle::new(VehicleParams::REMUS).expect("Table 1 is a valid parameter set")
 }
 
-/// The level-flight trim at u = 2 m/s, computed independently (issue #2):
+/// The level-flight trim at u = 2 m/s, computed independently (docs/plant-model.md):
 /// w = -0.063426 m/s, theta = -1.81641 deg, delta = -6.61822 deg, F_P = 0.032719 N.
 #[test]
 fn trim_at_two_metres_per_second_matches_independent_values() {

@@ -955,7 +955,7 @@ pub fn every_input_and_parameter(s: &Subject, value: f64) {
                     last = outputs_sane(&f, s, &context);
                     t += 0.01;
                 }
-                // A recovery the user is told of (issue #13): the step is
+                // A recovery the user is told of (docs/robustness.md): the step is
                 // complete, its outputs sane, the warning logged.
                 WARNING => {
                     assert!(

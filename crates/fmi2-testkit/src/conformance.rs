@@ -655,7 +655,7 @@ pub fn fmu_state_rollback(s: Subject) {
     assert_eq!(f.free_state(&mut saved), OK);
     assert_eq!(f.set_state(std::ptr::null_mut()), ERROR);
     assert!(host.has(ERROR, &["fmi2SetFMUstate", "FMUstate is NULL"]));
-    // a non-NULL, misaligned pointer is reported as what it is (issue #13);
+    // a non-NULL, misaligned pointer is reported as what it is (docs/robustness.md);
     // it is never dereferenced.
     let odd = std::ptr::without_provenance_mut::<std::ffi::c_void>(0x1001);
     assert_eq!(f.set_state(odd), ERROR);

@@ -1,4 +1,4 @@
-//! Does every parameter reach its own place in the model? (issue #13: "a
+//! Does every parameter reach its own place in the model? (docs/robustness.md: "a
 //! wrong mapping must fail to compile or fail a test that enumerates every
 //! variable".) For an [`FmuModel`], each non-constant parameter of its
 //! table is set in turn to a distinctive value in a fresh value store,

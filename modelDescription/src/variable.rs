@@ -597,8 +597,8 @@ pub const fn count_of(table: &[Variable], ty: BaseType) -> usize {
     n
 }
 
-/// The number of variables in `parts` (the length of [`join`]'s result).
-pub const fn total_len(parts: &[&[Variable]]) -> usize {
+/// The number of entries in `parts` (the length of [`join`]'s result).
+pub const fn total_len<T>(parts: &[&[T]]) -> usize {
     let mut n = 0;
     let mut i = 0;
     while i < parts.len() {
@@ -608,9 +608,10 @@ pub const fn total_len(parts: &[&[Variable]]) -> usize {
     n
 }
 
-/// Join table parts at compile time, with no length written by hand:
-/// `const ALL: [Variable; total_len(PARTS)] = join(PARTS);`.
-pub const fn join<const N: usize>(parts: &[&[Variable]]) -> [Variable; N] {
+/// Join table parts (of variables, or of names) at compile time, with no
+/// length written by hand: `const ALL: [Variable; total_len(PARTS)] =
+/// join(PARTS);`.
+pub const fn join<T: Copy, const N: usize>(parts: &[&[T]]) -> [T; N] {
     assert!(total_len(parts) == N, "join: N must be total_len(parts)");
     assert!(
         N > 0 && !parts[0].is_empty(),

@@ -18,88 +18,138 @@ const D: ControllerParams = ControllerParams::DEFAULT;
 // changes it, and each name does) at its base points. u_valid and z_valid
 // are not dependencies: false at the start is refused.
 
-/// What `F_P` is initially computed from (the module's note).
+/// The vehicle model's parameters (eq. 1-4, Table 1) the controller's
+/// internal model is built from: every one but the lateral offsets `yG`,
+/// `yB`, which do nothing in the vertical plane.
 #[rustfmt::skip]
-const INITIAL_F_P: &[&str] = &[
-    "u", "z", "u_ref", "u_ref_dot", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas",
+const VEHICLE_MODEL: &[&str] = &[
     "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww",
     "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
     "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq",
-    "k_u", "rho_u", "gamma0_u", "gamma_inf_u", "a0_u", "k_z", "rho_z", "alpha_z", "gamma0_z",
-    "gamma_inf_z", "a0_z", "lookahead", "ki_z", "zeta_band", "reaching_law", "kappa", "arm_margin",
-    "shape_reference", "shaper_bandwidth", "sigma_z", "resolution_z", "rate_z", "latency_z",
-    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta",
-    "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors", "use_attitude_sensor",
+];
+
+/// The estimator's disturbance, wave and model-error settings, its design
+/// step, and `funnel_sigma` (the funnels' floor from what it resolves, §3).
+#[rustfmt::skip]
+const ESTIMATOR_MODEL: &[&str] = &[
     "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w", "wave_omega_q", "wave_zeta",
     "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q", "lift_error_std",
-    "lift_error_walk", "observer_design_step", "funnel_sigma", "layer_sigma", "fin_bandwidth",
-    "delta_max", "F_P_min", "F_P_max", "u_min",
+    "lift_error_walk", "observer_design_step", "funnel_sigma",
+];
+
+/// What `F_P` is initially computed from (the module's note).
+#[rustfmt::skip]
+const INITIAL_F_P: [&str; total_len(INITIAL_F_P_PARTS)] = join(INITIAL_F_P_PARTS);
+#[rustfmt::skip]
+const INITIAL_F_P_PARTS: &[&[&str]] = &[
+    &[
+        "u", "z", "u_ref", "u_ref_dot", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas",
+    ],
+    VEHICLE_MODEL,
+    &[
+        "k_u", "rho_u", "gamma0_u", "gamma_inf_u", "a0_u", "k_z", "rho_z", "alpha_z", "gamma0_z",
+        "gamma_inf_z", "a0_z", "lookahead", "ki_z", "zeta_band", "reaching_law", "kappa",
+        "arm_margin", "shape_reference", "shaper_bandwidth", "sigma_z", "resolution_z", "rate_z",
+        "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta",
+        "resolution_theta", "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors",
+        "use_attitude_sensor",
+    ],
+    ESTIMATOR_MODEL,
+    &[
+        "layer_sigma", "fin_bandwidth", "delta_max", "F_P_min", "F_P_max", "u_min",
+    ],
 ];
 
 /// What `delta` is initially computed from (the module's note).
 #[rustfmt::skip]
-const INITIAL_DELTA: &[&str] = &[
-    "u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas", "W", "B", "m",
-    "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta",
-    "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw",
-    "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "k_z",
-    "rho_z", "alpha_z", "gamma0_z", "gamma_inf_z", "a0_z", "lookahead", "ki_z", "zeta_band",
-    "reaching_law", "kappa", "arm_margin", "shape_reference", "shaper_bandwidth", "sigma_z",
-    "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u",
-    "sigma_theta", "resolution_theta", "sigma_q", "resolution_q", "ideal_sensors",
-    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
-    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
-    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "fin_bandwidth",
-    "delta_max", "u_min",
+const INITIAL_DELTA: [&str; total_len(INITIAL_DELTA_PARTS)] = join(INITIAL_DELTA_PARTS);
+#[rustfmt::skip]
+const INITIAL_DELTA_PARTS: &[&[&str]] = &[
+    &[
+        "u", "z", "u_ref", "z_ref", "z_ref_dot", "z_ref_ddot", "theta_meas", "q_meas",
+    ],
+    VEHICLE_MODEL,
+    &[
+        "k_z", "rho_z", "alpha_z", "gamma0_z", "gamma_inf_z", "a0_z", "lookahead", "ki_z",
+        "zeta_band", "reaching_law", "kappa", "arm_margin", "shape_reference", "shaper_bandwidth",
+        "sigma_z", "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u", "rate_u",
+        "latency_u", "sigma_theta", "resolution_theta", "sigma_q", "resolution_q", "ideal_sensors",
+        "use_attitude_sensor",
+    ],
+    ESTIMATOR_MODEL,
+    &[
+        "fin_bandwidth", "delta_max", "u_min",
+    ],
 ];
 
 /// What `funnel_u` is initially computed from (the module's note).
 #[rustfmt::skip]
-const INITIAL_FUNNEL_U: &[&str] = &[
-    "u", "u_ref", "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq",
-    "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw",
-    "Z_uudelta", "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw",
-    "M_qabsq", "gamma0_u", "gamma_inf_u", "arm_margin", "sigma_z", "resolution_z", "rate_z",
-    "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta",
-    "resolution_theta", "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors",
-    "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q", "wave_omega_w",
-    "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u", "process_w", "process_q",
-    "lift_error_std", "lift_error_walk", "observer_design_step", "funnel_sigma", "u_min",
+const INITIAL_FUNNEL_U: [&str; total_len(INITIAL_FUNNEL_U_PARTS)] = join(INITIAL_FUNNEL_U_PARTS);
+#[rustfmt::skip]
+const INITIAL_FUNNEL_U_PARTS: &[&[&str]] = &[
+    &[
+        "u", "u_ref",
+    ],
+    VEHICLE_MODEL,
+    &[
+        "gamma0_u", "gamma_inf_u", "arm_margin", "sigma_z", "resolution_z", "rate_z", "latency_z",
+        "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta",
+        "rate_theta", "sigma_q", "resolution_q", "rate_q", "ideal_sensors", "use_attitude_sensor",
+    ],
+    ESTIMATOR_MODEL,
+    &[
+        "u_min",
+    ],
 ];
 
 /// What `e_z` is initially computed from (the module's note).
 #[rustfmt::skip]
-const INITIAL_E_Z: &[&str] = &[
-    "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
-    "zB", "X_udot", "Z_qdot", "Z_wdot", "Z_uw", "Z_uudelta", "Z_wabsw", "M_qdot", "M_wdot", "M_uw",
-    "M_uudelta", "M_wabsw", "lookahead", "shape_reference", "shaper_bandwidth", "sigma_theta",
-    "resolution_theta", "ideal_sensors", "use_attitude_sensor", "u_min",
+const INITIAL_E_Z: [&str; total_len(INITIAL_E_Z_PARTS)] = join(INITIAL_E_Z_PARTS);
+#[rustfmt::skip]
+const INITIAL_E_Z_PARTS: &[&[&str]] = &[
+    &[
+        "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG",
+        "xB", "zB", "X_udot", "Z_qdot", "Z_wdot", "Z_uw", "Z_uudelta", "Z_wabsw", "M_qdot",
+        "M_wdot", "M_uw", "M_uudelta", "M_wabsw", "lookahead", "shape_reference",
+        "shaper_bandwidth", "sigma_theta", "resolution_theta", "ideal_sensors",
+        "use_attitude_sensor", "u_min",
+    ],
 ];
 
 /// What `funnel_z` is initially computed from (the module's note).
 #[rustfmt::skip]
-const INITIAL_FUNNEL_Z: &[&str] = &[
-    "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas", "W", "B", "m", "Iyy", "xG", "zG", "xB",
-    "zB", "X_qq", "X_udot", "X_wq", "X_qdelta", "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu",
-    "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta", "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot",
-    "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq", "gamma0_z", "lookahead", "arm_margin",
-    "shape_reference", "shaper_bandwidth", "sigma_z", "resolution_z", "rate_z", "latency_z",
-    "sigma_u", "resolution_u", "rate_u", "latency_u", "sigma_theta", "resolution_theta",
-    "ideal_sensors", "use_attitude_sensor", "dist_bias_u", "dist_bias_w", "dist_bias_q",
-    "wave_omega_w", "wave_omega_q", "wave_zeta", "wave_amp_w", "wave_amp_q", "process_u",
-    "process_w", "process_q", "lift_error_std", "lift_error_walk", "observer_design_step",
-    "funnel_sigma", "u_min",
+const INITIAL_FUNNEL_Z: [&str; total_len(INITIAL_FUNNEL_Z_PARTS)] = join(INITIAL_FUNNEL_Z_PARTS);
+#[rustfmt::skip]
+const INITIAL_FUNNEL_Z_PARTS: &[&[&str]] = &[
+    &[
+        "u", "z", "u_ref", "z_ref", "z_ref_dot", "theta_meas",
+    ],
+    VEHICLE_MODEL,
+    &[
+        "gamma0_z", "lookahead", "arm_margin", "shape_reference", "shaper_bandwidth", "sigma_z",
+        "resolution_z", "rate_z", "latency_z", "sigma_u", "resolution_u", "rate_u", "latency_u",
+        "sigma_theta", "resolution_theta", "ideal_sensors", "use_attitude_sensor",
+    ],
+    ESTIMATOR_MODEL,
+    &[
+        "u_min",
+    ],
 ];
 
 /// What `recoveries` is initially computed from: a trim that fails at the
 /// start is counted (`operating_point` at `max(u_ref, u_min)`), and every
 /// parameter of the vehicle model enters the trim.
 #[rustfmt::skip]
-const INITIAL_RECOVERIES: &[&str] = &[
-    "u_ref", "W", "B", "m", "Iyy", "xG", "zG", "xB", "zB", "X_qq", "X_udot", "X_wq", "X_qdelta",
-    "X_ww", "X_wdelta", "X_deltadelta", "X_uabsu", "Z_qdot", "Z_wdot", "Z_uq", "Z_uw", "Z_uudelta",
-    "Z_wabsw", "Z_qabsq", "M_qdot", "M_wdot", "M_uq", "M_uw", "M_uudelta", "M_wabsw", "M_qabsq",
-    "u_min",
+const INITIAL_RECOVERIES: [&str; total_len(INITIAL_RECOVERIES_PARTS)] = join(INITIAL_RECOVERIES_PARTS);
+#[rustfmt::skip]
+const INITIAL_RECOVERIES_PARTS: &[&[&str]] = &[
+    &[
+        "u_ref",
+    ],
+    VEHICLE_MODEL,
+    &[
+        "u_min",
+    ],
 ];
 
 /// Inputs and outputs.
@@ -118,8 +168,8 @@ const HEAD: &[Variable] = &[
     Variable::discrete_boolean_input("u_valid", true, "u holds a measurement; false (dropout): no speed update, the estimator predicts"),
     Variable::discrete_boolean_input("z_valid", true, "z holds a measurement; false (dropout): no depth update, the estimator predicts"),
     // --- outputs, held from one communication point to the next ------------
-    Variable::discrete_real_output("F_P", "Propulsion force command (eq. 40, corrected)").unit("N").initially_from(INITIAL_F_P),
-    Variable::discrete_real_output("delta", "Fin angle command (eq. 67, corrected)").unit("rad").display("deg").initially_from(INITIAL_DELTA),
+    Variable::discrete_real_output("F_P", "Propulsion force command (eq. 40, corrected)").unit("N").initially_from(&INITIAL_F_P),
+    Variable::discrete_real_output("delta", "Fin angle command (eq. 67, corrected)").unit("rad").display("deg").initially_from(&INITIAL_DELTA),
     Variable::discrete_real_output("w_hat", "Estimated heave velocity").unit("m/s").initially_from(&[]),
     Variable::discrete_real_output("q_hat", "Estimated pitch rate").unit("rad/s").display("deg/s").initially_from(&["q_meas", "sigma_q", "resolution_q", "ideal_sensors", "use_attitude_sensor"]),
     Variable::discrete_real_output("theta_hat", "Estimated pitch angle").unit("rad").display("deg").initially_from(&["theta_meas", "sigma_theta", "resolution_theta", "ideal_sensors", "use_attitude_sensor"]),
@@ -128,12 +178,12 @@ const HEAD: &[Variable] = &[
     Variable::discrete_real_output("z_hat", "Estimated depth (latency-compensated)").unit("m").initially_from(&["z"]),
     Variable::discrete_real_output("z_d", "Depth reference the loop tracks (shaped z_ref, or z_ref)").unit("m").initially_from(&["z", "z_ref", "shape_reference", "shaper_bandwidth"]),
     Variable::discrete_real_output("e_u", "Speed error sigma = u - u_ref (eq. 25)").unit("m/s").initially_from(&["u", "u_ref"]),
-    Variable::discrete_real_output("funnel_u", "Speed funnel width F (eq. 35)").unit("m/s").initially_from(INITIAL_FUNNEL_U),
-    Variable::discrete_real_output("e_z", "Look-ahead depth error e = y - y_d (eq. 57 with y = z - l sin(theta))").unit("m").initially_from(INITIAL_E_Z),
-    Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from(INITIAL_FUNNEL_Z),
+    Variable::discrete_real_output("funnel_u", "Speed funnel width F (eq. 35)").unit("m/s").initially_from(&INITIAL_FUNNEL_U),
+    Variable::discrete_real_output("e_z", "Look-ahead depth error e = y - y_d (eq. 57 with y = z - l sin(theta))").unit("m").initially_from(&INITIAL_E_Z),
+    Variable::discrete_real_output("funnel_z", "Depth funnel width F_z (eq. 35)").unit("m").initially_from(&INITIAL_FUNNEL_Z),
     Variable::discrete_boolean_output("depth_active", "Depth control engaged (u >= u_min)").initially_from(&["u", "u_min"]),
     Variable::discrete_integer_output("funnel_breaches", "Times an error reached its funnel boundary (each re-arms the funnel)").initially_from(&[]),
-    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from(INITIAL_RECOVERIES),
+    Variable::discrete_integer_output("recoveries", "Times the controller recovered from a fault (no trim, a non-finite command or estimate), each also an fmi2Warning with its message").initially_from(&INITIAL_RECOVERIES),
 ];
 
 // Gains, funnels, observer, limits: the rows of AuvController's one

@@ -12,14 +12,34 @@ use model_description::{FmuInfo, Icon, Variable, join, parameter_tree, total_len
 // seeded dropout and spike draws, the outage window) and the seabed; not the
 // ping rate or the latency (the first ping is the start pose's, at the
 // start). The valid flag is all of it but the no-echo convention.
-macro_rules! reading_from {
-    ($angle:literal, $half_width:literal $(, $no_echo:literal)?) => {
-        &["x", "z", "theta", $angle, $half_width, "range_min", "range_max", "resolution",
-          "sigma", "sigma_rel", $($no_echo,)? "dropout", "spike_probability", "spike_size",
-          "outage_start", "outage_duration", "seabed_profile", "seabed_depth", "seabed_x0",
-          "seabed_length", "seabed_height", "seabed_slope", "seed", "ideal", "seabed_file"]
-    };
-}
+
+/// The seabed the beams see (and the truth is taken over).
+#[rustfmt::skip]
+const SEABED: &[&str] = &[
+    "seabed_profile", "seabed_depth", "seabed_x0", "seabed_length", "seabed_height",
+    "seabed_slope", "seabed_file",
+];
+
+/// The pose and the measurement model, for either beam.
+#[rustfmt::skip]
+const READING: &[&str] = &[
+    "x", "z", "theta", "range_min", "range_max", "resolution", "sigma", "sigma_rel", "dropout",
+    "spike_probability", "spike_size", "outage_start", "outage_duration", "seed", "ideal",
+];
+
+const DOWN: &[&str] = &["angle_down", "half_width_down"];
+const FORWARD: &[&str] = &["angle_forward", "half_width_forward"];
+const NO_ECHO: &[&str] = &["no_echo"];
+const RANGE_DOWN_PARTS: &[&[&str]] = &[READING, DOWN, SEABED, NO_ECHO];
+const VALID_DOWN_PARTS: &[&[&str]] = &[READING, DOWN, SEABED];
+const RANGE_FORWARD_PARTS: &[&[&str]] = &[READING, FORWARD, SEABED, NO_ECHO];
+const VALID_FORWARD_PARTS: &[&[&str]] = &[READING, FORWARD, SEABED];
+const ALTITUDE_PARTS: &[&[&str]] = &[&["x", "z"], SEABED];
+const RANGE_DOWN: [&str; total_len(RANGE_DOWN_PARTS)] = join(RANGE_DOWN_PARTS);
+const VALID_DOWN: [&str; total_len(VALID_DOWN_PARTS)] = join(VALID_DOWN_PARTS);
+const RANGE_FORWARD: [&str; total_len(RANGE_FORWARD_PARTS)] = join(RANGE_FORWARD_PARTS);
+const VALID_FORWARD: [&str; total_len(VALID_FORWARD_PARTS)] = join(VALID_FORWARD_PARTS);
+const ALTITUDE: [&str; total_len(ALTITUDE_PARTS)] = join(ALTITUDE_PARTS);
 
 /// Inputs and outputs.
 #[rustfmt::skip]
@@ -29,11 +49,11 @@ const HEAD: &[Variable] = &[
     Variable::real_input("z", 0.0, "Depth of the vehicle, positive down (the plant's z)").unit("m"),
     Variable::real_input("theta", 0.0, "Pitch angle, positive nose up (the plant's theta)").unit("rad").display("deg"),
     // --- outputs: the pings, held between them --------------------------------------
-    Variable::discrete_real_output("range_down", "Slant range of the downward beam (first return inside its cone); the no-echo value when valid_down = false").unit("m").initially_from(reading_from!("angle_down", "half_width_down", "no_echo")),
-    Variable::discrete_boolean_output("valid_down", "The downward beam has an echo").initially_from(reading_from!("angle_down", "half_width_down")),
-    Variable::discrete_real_output("range_forward", "Slant range of the forward-down beam; the no-echo value when valid_forward = false").unit("m").initially_from(reading_from!("angle_forward", "half_width_forward", "no_echo")),
-    Variable::discrete_boolean_output("valid_forward", "The forward beam has an echo").initially_from(reading_from!("angle_forward", "half_width_forward")),
-    Variable::discrete_real_output("altitude_true", "TRUTH, not a measurement: seabed depth under the vehicle minus its depth, at the last communication point (for plots and metrics)").unit("m").initially_from(&["x", "z", "seabed_profile", "seabed_depth", "seabed_x0", "seabed_length", "seabed_height", "seabed_slope", "seabed_file"]),
+    Variable::discrete_real_output("range_down", "Slant range of the downward beam (first return inside its cone); the no-echo value when valid_down = false").unit("m").initially_from(&RANGE_DOWN),
+    Variable::discrete_boolean_output("valid_down", "The downward beam has an echo").initially_from(&VALID_DOWN),
+    Variable::discrete_real_output("range_forward", "Slant range of the forward-down beam; the no-echo value when valid_forward = false").unit("m").initially_from(&RANGE_FORWARD),
+    Variable::discrete_boolean_output("valid_forward", "The forward beam has an echo").initially_from(&VALID_FORWARD),
+    Variable::discrete_real_output("altitude_true", "TRUTH, not a measurement: seabed depth under the vehicle minus its depth, at the last communication point (for plots and metrics)").unit("m").initially_from(&ALTITUDE),
 ];
 
 // The AuvSonar's settings: the sonar's and the seabed's own tables

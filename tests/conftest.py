@@ -47,3 +47,13 @@ def plant_host(plant_fmu):
     host = Host(plant_fmu)
     yield host
     host.close()
+
+
+@pytest.fixture(scope="session")
+def binary():
+    """target/release/auv-campaign, the campaign's native host."""
+    from auvsim import campaign
+    try:
+        return campaign.check_binary()
+    except FileNotFoundError as e:
+        pytest.fail(str(e))

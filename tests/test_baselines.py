@@ -15,14 +15,6 @@ from auvsim import baselines, campaign
 from auvsim.structure import build_baseline
 
 
-@pytest.fixture(scope="module")
-def binary():
-    try:
-        return campaign.check_binary()
-    except FileNotFoundError as e:
-        pytest.fail(str(e))
-
-
 def test_the_controllers_campaign_runs_are_the_campaign_hosts(binary, plant_fmu):
     dist = plant_fmu.parent
     runs = campaign.draw(3, 1, 60.0, realistic=True)[1:3]

@@ -17,14 +17,6 @@ from auvsim import campaign
 ROOT = Path(__file__).resolve().parent.parent
 
 
-@pytest.fixture(scope="module")
-def binary():
-    try:
-        return campaign.check_binary()
-    except FileNotFoundError as e:
-        pytest.fail(str(e))
-
-
 def test_draws_depend_only_on_seed_and_index():
     a, b = campaign.draw(20, 5), campaign.draw(40, 5)
     assert a == b[:20]

@@ -110,6 +110,16 @@ def export(dist: Path, out: Path):
             bottom_osp, echo_ssp]
 
 
+def _resume_and_timeout(p: argparse.ArgumentParser) -> None:
+    """The options campaign and seabed-campaign share for long and remote runs."""
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted campaign: the draws OUT/results.jsonl holds "
+                        "(written as they arrive) are not run again")
+    p.add_argument("--timeout", type=float, default=60.0,
+                   help="with --scheduler: seconds to wait for it and for a worker that runs "
+                        "this package (default 60); then an error naming the cause")
+
+
 def main(argv=None):
     # `auvsim ...` (the console script of python/pyproject.toml) or
     # `python -m auvsim ...`: the help names the way it was called.
@@ -172,12 +182,7 @@ def main(argv=None):
     c.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
     c.add_argument("--scheduler", help="address of an existing Dask scheduler "
                                        "(default: a local cluster)")
-    c.add_argument("--resume", action="store_true",
-                 help="continue an interrupted campaign: the draws OUT/results.jsonl holds "
-                      "(written as they arrive) are not run again")
-    c.add_argument("--timeout", type=float, default=60.0,
-                   help="with --scheduler: seconds to wait for it and for a worker that runs "
-                        "this package (default 60); then an error naming the cause")
+    _resume_and_timeout(c)
     c.add_argument("--workers", type=int, help="local workers (default: one per core)")
     c.add_argument("--chunk", type=int, default=25, help="draws per Dask task (default 25)")
     c.add_argument("--replay", type=int, metavar="INDEX",
@@ -207,12 +212,7 @@ def main(argv=None):
     sb.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
     sb.add_argument("--scheduler", help="address of an existing Dask scheduler (the workers "
                                         "must see --out, where the seabed files are written)")
-    sb.add_argument("--resume", action="store_true",
-                  help="continue an interrupted campaign: the draws OUT/results.jsonl holds "
-                       "(written as they arrive) are not run again")
-    sb.add_argument("--timeout", type=float, default=60.0,
-                    help="with --scheduler: seconds to wait for it and for a worker that runs "
-                         "this package (default 60); then an error naming the cause")
+    _resume_and_timeout(sb)
     sb.add_argument("--workers", type=int, help="local workers (default: one per core)")
     sb.add_argument("--no-progress", action="store_true", help="no progress bar")
     sb.add_argument("--master", choices=("native", "fmpy"), default="native",

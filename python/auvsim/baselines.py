@@ -95,13 +95,12 @@ def campaign_system(run: dict, label: str, dist: Path):
     with ``realistic=True``) with controller ``label`` of ``CONTROLLERS``:
     the draw's plant, its disturbances ``Z_H = a sin(t + p)``, ``M_P = a
     cos(1.5 t + p)``, its sensor seed, as ``auv-campaign`` runs it."""
-    from .master import Cosine, Sine
+    from .campaign import disturbances
     from .scenarios import _vehicle
     fmu, start = CONTROLLERS[label]
     system = _vehicle({"sensor": {"seed": run["sensor_seed"]}}, start, run["plant"],
                       controller=fmu)(Path(dist))
-    system.signals["plant"] = {"Z_H": Sine(run["z_h"][0], 1.0, run["z_h"][1]),
-                               "M_P": Cosine(run["m_p"][0], 1.5, run["m_p"][1])}
+    system.signals["plant"] = disturbances(run)
     return system
 
 

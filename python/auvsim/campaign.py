@@ -90,6 +90,15 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
     return runs
 
 
+def disturbances(run: dict) -> dict:
+    """The plant's disturbance signals of draw ``run`` for a Python master:
+    ``Z_H = a sin(t + p)``, ``M_P = a cos(1.5 t + p)``, as ``auv-campaign``
+    computes them."""
+    from .master import Cosine, Sine
+    (a, p), (b, q) = run["z_h"], run["m_p"]
+    return {"Z_H": Sine(a, 1.0, p), "M_P": Cosine(b, 1.5, q)}
+
+
 def run_chunk(runs: list[dict], dist: str, binary: str) -> list[dict]:
     """Run a chunk of draws in one ``auv-campaign`` process (a Dask task)."""
     lines = "".join(json.dumps(r) + "\n" for r in runs)

@@ -39,8 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import WORKER_TIMEOUT, Journal, draw, map_on_dask, write_histograms
-from .master import Cosine, Sine
+from .campaign import WORKER_TIMEOUT, Journal, disturbances, draw, map_on_dask, write_histograms
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
 #: values): AuvSonar's two beams, and its downward beam alone (a
@@ -129,15 +128,13 @@ def draw_systems(run: dict, dist: Path, seabed_file: Path, altimeters=None) -> l
     ``ALTIMETERS``): the draw's plant, disturbances and sensor seed, the
     sonar's seed ``index + 1``."""
     from .scenarios import _bottom
-    z_h, m_p = run["z_h"], run["m_p"]
     systems = []
     for guidance in (ALTIMETERS if altimeters is None else altimeters).values():
         system = _bottom({"seabed_profile": 5, "seabed_file": str(seabed_file),
                           "seed": run["index"] + 1}, guidance=guidance, controller=None)(dist)
         system.start_values["plant"].update(run["plant"])
         system.start_values["sensor"]["seed"] = run["sensor_seed"]
-        system.signals["plant"] = {"Z_H": Sine(z_h[0], 1.0, z_h[1]),
-                                   "M_P": Cosine(m_p[0], 1.5, m_p[1])}
+        system.signals["plant"] = disturbances(run)
         systems.append(system)
     return systems
 

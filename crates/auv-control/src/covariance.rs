@@ -31,41 +31,52 @@ pub const SERIES_TOLERANCE: f64 = 1e-9;
 /// substep rule's bound of 1, which cannot happen).
 pub const SERIES_TERMS: usize = 40;
 
-/// The non-zero entries of a state matrix `(row, column, value)`.
+/// The non-zero entries of a state matrix `(row, column, value)`, row by
+/// row and, within a row, by column.
 #[derive(Clone, Copy, Debug)]
 pub struct Sparse {
     entries: [(u8, u8, f64); N * N],
+    /// `entries[row_end[i - 1]..row_end[i]]` are row `i`'s.
+    row_end: [u8; N],
     len: usize,
     /// The largest absolute row sum (the infinity norm).
     norm_inf: f64,
 }
 
 impl Sparse {
-    /// The non-zero entries of `m`, column by column.
+    /// The non-zero entries of `m`.
     pub fn of(m: &Matrix) -> Sparse {
         let mut s = Sparse {
             entries: [(0, 0, 0.0); N * N],
+            row_end: [0; N],
             len: 0,
             norm_inf: 0.0,
         };
-        let mut rows = [0.0f64; N];
-        for j in 0..N {
-            for (i, row) in rows.iter_mut().enumerate() {
+        for i in 0..N {
+            let mut row = 0.0f64;
+            for j in 0..N {
                 let v = m[(i, j)];
                 if v != 0.0 {
                     s.entries[s.len] = (i as u8, j as u8, v);
                     s.len += 1;
-                    *row += v.abs();
+                    row += v.abs();
                 }
             }
+            s.row_end[i] = s.len as u8;
+            s.norm_inf = s.norm_inf.max(row);
         }
-        s.norm_inf = rows.iter().fold(0.0, |a, &b| a.max(b));
         s
     }
 
     /// The non-zero entries.
     pub fn entries(&self) -> &[(u8, u8, f64)] {
         &self.entries[..self.len]
+    }
+
+    /// Row `i`'s non-zero entries.
+    fn row(&self, i: usize) -> &[(u8, u8, f64)] {
+        let start = if i == 0 { 0 } else { self.row_end[i - 1] };
+        &self.entries[usize::from(start)..usize::from(self.row_end[i])]
     }
 
     /// The infinity norm (largest absolute row sum).
@@ -81,17 +92,26 @@ impl Sparse {
     }
 
     /// [`Sparse::mul_transposed_right`] into `out` (overwritten; no
-    /// 13x13 temporary returned by value).
+    /// 13x13 temporary returned by value). Each column is summed in a
+    /// local accumulator over row `i`'s entries in column order (the same
+    /// additions, in the same order, as entry by entry into `out`).
     pub fn mul_transposed_right_into(&self, x: &Matrix, out: &mut Matrix) {
         let cols = &x.data.0;
-        let out = &mut out.data.0;
-        *out = [[0.0f64; N]; N];
-        for &(i, j, v) in self.entries() {
-            let (dst, src) = (&mut out[usize::from(i)], &cols[usize::from(j)]);
-            for (d, s) in dst.iter_mut().zip(src) {
-                *d += v * s;
+        for (i, column) in out.data.0.iter_mut().enumerate() {
+            *column = self.combination(i, cols);
+        }
+    }
+
+    /// `sum_j S_ij cols[j]` over row `i`'s entries.
+    #[inline(always)]
+    fn combination(&self, i: usize, cols: &[[f64; N]; N]) -> [f64; N] {
+        let mut acc = [0.0f64; N];
+        for &(_, j, v) in self.row(i) {
+            for (a, x) in acc.iter_mut().zip(&cols[usize::from(j)]) {
+                *a += v * x;
             }
         }
+        acc
     }
 }
 
@@ -247,11 +267,27 @@ impl Transition {
         }
     }
 
-    /// `Phi P Phi' + Q_d`, as `(T' Phi')' + Q_d` with `T = P Phi'` (the
-    /// result is symmetric: two contiguous sparse products).
+    /// `Phi P Phi' + Q_d` for a symmetric `P`.
     pub fn apply(&self, p: &Matrix) -> Matrix {
-        let t = self.phi.mul_transposed_right(p).transpose();
-        let r = self.phi.mul_transposed_right(&t) + self.qd;
-        (r + r.transpose()) * 0.5
+        let mut out = *p;
+        self.apply_in_place(&mut out);
+        out
+    }
+
+    /// [`Transition::apply`] in place: `T = Phi P` (as `(P Phi')'`), `R =
+    /// T Phi' + Q_d` (two contiguous sparse products into scratch and
+    /// `p`), returned symmetrised as `(R + R') / 2`.
+    pub fn apply_in_place(&self, p: &mut Matrix) {
+        let mut t = Matrix::zeros();
+        self.phi.mul_transposed_right_into(p, &mut t);
+        t.transpose_mut();
+        self.phi.mul_transposed_right_into(&t, p);
+        let (out, q) = (&mut p.data.0, &self.qd.data.0);
+        for c in 0..N {
+            for r in 0..=c {
+                let v = ((out[c][r] + q[c][r]) + (out[r][c] + q[r][c])) * 0.5;
+                (out[c][r], out[r][c]) = (v, v);
+            }
+        }
     }
 }

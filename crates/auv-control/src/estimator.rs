@@ -1011,7 +1011,7 @@ impl Estimator {
                 };
                 if due {
                     if !taken && k > at {
-                        p = gaps.get(k - at).apply(&p);
+                        gaps.get(k - at).apply_in_place(&mut p);
                         at = k;
                     }
                     taken = true;

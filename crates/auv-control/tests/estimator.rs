@@ -211,6 +211,32 @@ fn covariance_prediction_matches_van_loan() {
     }
 }
 
+/// The sparse product `X S'` (row-grouped accumulation) against nalgebra's
+/// dense product, on a matrix with the Jacobian's kind of pattern (whole
+/// zero rows and columns, a zero first row) and on the identity.
+#[test]
+fn sparse_product_matches_the_dense_product() {
+    let s = Matrix::from_fn(|i, j| {
+        if i == 0 || j == 4 || (i + 2 * j) % 5 == 0 {
+            0.0
+        } else {
+            (1.0 + i as f64 - 0.3 * j as f64) / 7.0
+        }
+    });
+    let x = Matrix::from_fn(|i, j| (0.5 + (3 * i + j) as f64).sin());
+    for (m, what) in [(s, "patterned"), (Matrix::identity(), "identity")] {
+        let sparse = Sparse::of(&m);
+        let nnz = m.iter().filter(|v| **v != 0.0).count();
+        assert_eq!(sparse.entries().len(), nnz, "{what}: non-zeros");
+        let e = (sparse.mul_transposed_right(&x) - x * m.transpose())
+            .abs()
+            .max();
+        assert!(e <= 1e-14, "{what}: largest difference {e:e}");
+        let row_sums = m.abs().column_sum().max();
+        assert_eq!(sparse.norm_inf(), row_sums, "{what}: infinity norm");
+    }
+}
+
 /// Depth only, 10 Hz, as AuvDepthSensor's default channel; `latency` and
 /// the sample clock's start `t0` set by the caller.
 fn params(latency: f64) -> EstimatorParams {

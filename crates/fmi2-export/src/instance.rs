@@ -446,7 +446,12 @@ impl<M: FmuModel> Instance<M> {
     /// After a batch is stored: the model told of a tunable parameter's
     /// change (`previous`: the values before the batch, kept only when the
     /// batch touched one), and restored if it refuses the change.
-    fn after_set(&mut self, previous: Option<Values>) -> CallResult {
+    fn after_set(&mut self, previous: Option<Values>, changed: bool) -> CallResult {
+        if !changed {
+            // Every value set equals the one held (bit for bit): the outputs
+            // computed from them are still current, and no tunable moved.
+            return Ok(Status::Ok);
+        }
         self.outputs_current = false;
         self.initial_model = None;
         if let Some(previous) = previous
@@ -471,20 +476,26 @@ impl<M: FmuModel> Instance<M> {
         let tunable = !self.layout.plain_real_inputs(vrs, values)
             && self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
         let previous = tunable.then(|| self.values.clone());
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
-            self.values.real[vr as usize] = value;
+            let slot = &mut self.values.real[vr as usize];
+            changed |= slot.to_bits() != value.to_bits();
+            *slot = value;
         }
-        self.after_set(previous)
+        self.after_set(previous, changed)
     }
 
     /// `fmi2SetInteger`.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::Integer, vrs, values, check_integer)?;
         let previous = tunable.then(|| self.values.clone());
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
-            self.values.integer[vr as usize] = value;
+            let slot = &mut self.values.integer[vr as usize];
+            changed |= *slot != value;
+            *slot = value;
         }
-        self.after_set(previous)
+        self.after_set(previous, changed)
     }
 
     /// `fmi2SetBoolean`.
@@ -493,10 +504,13 @@ impl<M: FmuModel> Instance<M> {
         let tunable = !self.layout.plain_boolean_inputs(vrs, values)
             && self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
-            self.values.boolean[vr as usize] = value != 0;
+            let slot = &mut self.values.boolean[vr as usize];
+            changed |= *slot != (value != 0);
+            *slot = value != 0;
         }
-        self.after_set(previous)
+        self.after_set(previous, changed)
     }
 
     /// Whether `vr` is a String variable settable now (checked by
@@ -511,10 +525,12 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::String, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
+            changed |= self.values.string(vr) != value;
             self.values.set_string(vr, value);
         }
-        self.after_set(previous)
+        self.after_set(previous, changed)
     }
 
     // ---- stepping -----------------------------------------------------------

@@ -89,7 +89,8 @@ def test_errors_name_the_fmu_the_variable_and_the_call(plant_fmu):
 
 def test_the_binary_says_how_it_is_used():
     p = subprocess.run([str(native.binary()), "--help"], capture_output=True, text=True)
-    assert p.returncode == 0 and "usage: auv-master SYSTEM.json OUT.npy" in p.stdout
+    assert p.returncode == 0 and "usage: auv-master [--cache DIR] SYSTEM.json OUT.npy" in p.stdout
+    assert "--cache DIR" in p.stdout.split("usage:")[1].split("\n\n", 2)[2]
     p = subprocess.run([str(native.binary())], capture_output=True, text=True)
     assert p.returncode == 2 and "usage" in p.stderr
     p = subprocess.run([str(native.binary()), "-", "/dev/null"], input="{", capture_output=True,
@@ -118,6 +119,29 @@ def test_several_systems_in_one_process_record_what_each_records_alone(plant_fmu
     for args in (["-", "a.npy", "-", "b.npy"], ["a.json", "a.npy", "b.json"]):
         p = subprocess.run([str(native.binary()), *args], capture_output=True, text=True)
         assert p.returncode == 2 and "usage" in p.stderr, args
+
+
+def test_the_cache_unpacks_each_archive_once_for_every_process(plant_fmu, tmp_path):
+    """``auv-master --cache DIR`` (``native.run_many(..., cache=DIR)``): the
+    six-FMU system in two processes records bit for bit what it records
+    without the cache; DIR holds one folder per distinct archive, made by
+    the first process and left as it was by the second (not unpacked
+    again); an archive of other bytes gets a folder of its own."""
+    follower = _scenario("bottom-seamount").build(plant_fmu.parent)
+    plain = native.run(follower, 5.0, 0.01)
+    cache = tmp_path / "cache"
+    first = native.run_many([(follower, 5.0, 0.01)], cache=cache)[0]
+    folders = {p.name: p.stat().st_mtime_ns for p in cache.iterdir()}
+    assert len(folders) == len(set(follower.fmus.values())) == 6, sorted(folders)
+    assert not [p for p in cache.iterdir() if p.name.startswith(".")], "no partial folder left"
+    second = native.run_many([(follower, 5.0, 0.01)], cache=cache)[0]
+    assert {p.name: p.stat().st_mtime_ns for p in cache.iterdir()} == folders
+    assert _largest_difference(plain, first) == 0.0 and _largest_difference(plain, second) == 0.0
+    other = tmp_path / "AuvPlant.fmu"
+    other.write_bytes(plant_fmu.read_bytes() + b"\0")   # a zip with a trailing byte: other bytes
+    follower.fmus["plant"] = other
+    assert _largest_difference(plain, native.run_many([(follower, 5.0, 0.01)], cache=cache)[0]) == 0.0
+    assert len(list(cache.iterdir())) == 7
 
 
 def test_a_tabulated_reference_runs_the_same_in_both_masters(plant_fmu):

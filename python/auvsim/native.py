@@ -16,8 +16,10 @@ binary needs the Python interpreter of the process that loads it, and
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 from pathlib import Path
@@ -114,23 +116,44 @@ def run(system, stop_time: float, step: float, coupling: str = "gauss-seidel") -
     return run_many([(system, stop_time, step, coupling)])[0]
 
 
-def run_many(runs) -> list[np.ndarray]:
+_CACHE: list[Path] = []
+
+
+def process_cache() -> Path:
+    """This process's cache of unpacked archives (``auv-master --cache``):
+    a temporary folder made on first use and removed when the process
+    exits, so that a campaign worker unpacks each archive once however many
+    draws it runs."""
+    if not _CACHE:
+        path = Path(tempfile.mkdtemp(prefix="auv-fmu-cache-"))
+        atexit.register(shutil.rmtree, path, ignore_errors=True)
+        _CACHE.append(path)
+    return _CACHE[0]
+
+
+def run_many(runs, cache: Path | None = None,
+             executable: Path | None = None) -> list[np.ndarray]:
     """:func:`run` of each ``(system, stop_time, step[, coupling])`` of
     ``runs`` in one ``auv-master`` process, one after the other, each
-    distinct archive unpacked and loaded once for all of them; the
-    recordings in order. The first failure raises :class:`NativeError`
-    with the failing run's ``index`` (the runs before it are discarded)."""
+    distinct archive unpacked and loaded once for all of them (with
+    ``cache``, once for every process given that folder, e.g.
+    :func:`process_cache`); the recordings in order. The first failure
+    raises :class:`NativeError` with the failing run's ``index`` (the runs
+    before it are discarded). ``executable``: this ``auv-master`` instead
+    of :func:`binary`'s."""
     runs = list(runs)
+    master = binary() if executable is None else executable
     with tempfile.TemporaryDirectory(prefix="auv-master-") as tmp:
-        args = []
+        args = [] if cache is None else ["--cache", str(cache)]
         for i, spec in enumerate(runs):
             path = Path(tmp) / f"system{i}.json"
             path.write_text(json.dumps(describe(*spec)))
             args += [str(path), str(Path(tmp) / f"run{i}.npy")]
-        p = subprocess.run([str(binary()), *args], capture_output=True, text=True, check=False)
+        p = subprocess.run([str(master), *args], capture_output=True, text=True, check=False)
         if p.returncode != 0:
             message = p.stderr.strip() or f"auv-master exited with {p.returncode}"
-            failing = [i for i, a in enumerate(args[::2]) if f"{a}: " in message]
+            systems = args[len(args) % 2::2]
+            failing = [i for i, a in enumerate(systems) if f"{a}: " in message]
             index = failing[0] if failing else 0
-            raise NativeError(message.replace(f"{args[2 * index]}: ", "", 1), index)
+            raise NativeError(message.replace(f"{systems[index]}: ", "", 1), index)
         return [np.load(Path(tmp) / f"run{i}.npy") for i in range(len(runs))]

@@ -377,14 +377,29 @@ pub struct Model {
     variables: HashMap<String, Variable>,
 }
 
+/// Where archives are unpacked: each into its own folder of a work folder,
+/// or once into a cache folder shared by processes
+/// ([`LoadedFmu::open_cached`]).
+#[derive(Clone, Copy, Debug)]
+pub enum Unpack<'a> {
+    /// A fresh folder per archive under this one.
+    Into(&'a Path),
+    /// The cache folder: one folder per archive content, reused.
+    Cached(&'a Path),
+}
+
 impl Model {
-    /// Extract `path` into `work` and load it.
-    pub fn open(path: &Path, work: &Path) -> Result<Model, MasterError> {
+    /// Unpack `path` as `unpack` says and load it.
+    pub fn open(path: &Path, unpack: Unpack) -> Result<Model, MasterError> {
         let load = |reason: String| MasterError::Load {
             path: path.to_path_buf(),
             reason,
         };
-        let fmu = LoadedFmu::open(path, work).map_err(load)?;
+        let fmu = match unpack {
+            Unpack::Into(work) => LoadedFmu::open(path, work),
+            Unpack::Cached(cache) => LoadedFmu::open_cached(path, cache),
+        }
+        .map_err(load)?;
         let variables = variables(&fmu.model_description).map_err(load)?;
         Ok(Model { fmu, variables })
     }
@@ -844,17 +859,22 @@ fn steps(system: &System) -> Result<usize, MasterError> {
 }
 
 /// Load every distinct archive of `system` not in `models` yet, each in its
-/// own folder of `work` (several systems of one process share their
-/// archives).
+/// own folder of `Unpack::Into`'s work folder or from the cache (several
+/// systems of one process share their archives).
 pub fn load_into(
     models: &mut HashMap<PathBuf, Model>,
     system: &System,
-    work: &Path,
+    unpack: Unpack,
 ) -> Result<(), MasterError> {
     for (_, path) in &system.fmus {
         if !models.contains_key(path) {
-            let dir = work.join(models.len().to_string());
-            models.insert(path.clone(), Model::open(path, &dir)?);
+            let model = match unpack {
+                Unpack::Into(work) => {
+                    Model::open(path, Unpack::Into(&work.join(models.len().to_string())))
+                }
+                cached => Model::open(path, cached),
+            }?;
+            models.insert(path.clone(), model);
         }
     }
     Ok(())

@@ -56,18 +56,59 @@ fn attribute<'a>(xml: &'a str, element: &str, name: &str) -> Option<&'a str> {
     tag[at..].split('"').next()
 }
 
+/// Unpack the archive `fmu` into `dir`.
+fn extract(fmu: &Path, dir: &Path) -> Result<(), String> {
+    let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    archive
+        .extract(dir)
+        .map_err(|e| format!("{}: {e}", fmu.display()))
+}
+
 impl LoadedFmu {
     /// Extract `fmu` (a `.fmu` archive) into `work` and load
     /// `binaries/linux64/<modelIdentifier>.so`.
     pub fn open(fmu: &Path, work: &Path) -> Result<LoadedFmu, String> {
-        let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
-        let mut archive =
-            zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
         let stem = fmu.file_stem().and_then(|s| s.to_str()).unwrap_or("fmu");
         let dir = work.join(stem);
-        archive
-            .extract(&dir)
-            .map_err(|e| format!("{}: {e}", fmu.display()))?;
+        extract(fmu, &dir)?;
+        LoadedFmu::load(fmu, dir)
+    }
+
+    /// [`LoadedFmu::open`] through a cache of extracted archives shared by
+    /// the processes that name the same `cache` folder: the archive goes
+    /// to `cache/<hash>-<length>/` (a 64-bit SipHash of its bytes, 2
+    /// instructions a byte where SHA-256 costs as much as the unpacking)
+    /// the first time, extracted beside it and renamed into place so that a
+    /// concurrent process sees a whole folder or none, and is loaded from
+    /// there every time.
+    pub fn open_cached(fmu: &Path, cache: &Path) -> Result<LoadedFmu, String> {
+        use std::hash::Hasher;
+        let bytes = std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let mut hasher = std::hash::DefaultHasher::new();
+        hasher.write(&bytes);
+        let key = format!("{:016x}-{}", hasher.finish(), bytes.len());
+        let dir = cache.join(&key);
+        if !dir.is_dir() {
+            let partial = cache.join(format!(".{key}.{}", std::process::id()));
+            extract(fmu, &partial)?;
+            if std::fs::rename(&partial, &dir).is_err() {
+                // Another process put the same archive in place first.
+                let _ = std::fs::remove_dir_all(&partial);
+                if !dir.is_dir() {
+                    return Err(format!(
+                        "{}: cannot cache it in {}",
+                        fmu.display(),
+                        dir.display()
+                    ));
+                }
+            }
+        }
+        LoadedFmu::load(fmu, dir)
+    }
+
+    /// Load the extracted archive `dir` (of `fmu`, named in messages).
+    fn load(fmu: &Path, dir: PathBuf) -> Result<LoadedFmu, String> {
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
             .map_err(|e| format!("{}: modelDescription.xml: {e}", fmu.display()))?;
         let id = attribute(&xml, "CoSimulation", "modelIdentifier")

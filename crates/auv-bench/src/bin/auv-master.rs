@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use auv_bench::cosim::{self, System};
 
 const HELP: &str = "\
-usage: auv-master SYSTEM.json OUT.npy [SYSTEM.json OUT.npy ...]
+usage: auv-master [--cache DIR] SYSTEM.json OUT.npy [SYSTEM.json OUT.npy ...]
 
 Runs the co-simulation SYSTEM.json describes (- reads it from stdin) with the
 packaged FMUs it names, the same FMI calls in the same order as the fmpy
@@ -19,6 +19,12 @@ master of python/auvsim/master.py, and writes the recorded variables at every
 communication point to OUT.npy (a structured array: time, fmu.variable ...).
 With several pairs the systems run one after the other in this process, each
 distinct archive unpacked and loaded once for all of them (- only once).
+
+--cache DIR: unpack each archive once into DIR/<hash of its bytes>-<length>/ and
+load it from there in this and every later process given the same DIR (a
+campaign worker's processes; DIR is created if missing and never cleaned up
+by auv-master). Without it the archives go to a temporary folder removed on
+exit.
 
 SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\", ...],
   \"order\": [name, ...], \"coupling\": \"gauss-seidel\" | \"jacobi\",
@@ -38,13 +44,30 @@ fn main() -> ExitCode {
         println!("{HELP}");
         return ExitCode::SUCCESS;
     }
+    let (cache, args) = match args.split_first() {
+        Some((flag, rest)) if flag == "--cache" => match rest.split_first() {
+            Some((dir, rest)) => (Some(PathBuf::from(dir)), rest.to_vec()),
+            None => (None, Vec::new()),
+        },
+        _ => (None, args),
+    };
     let stdin_uses = args.iter().step_by(2).filter(|a| *a == "-").count();
     if args.is_empty() || !args.len().is_multiple_of(2) || stdin_uses > 1 {
         eprintln!("{HELP}");
         return ExitCode::from(2);
     }
     let work = std::env::temp_dir().join(format!("auv-master-{}", std::process::id()));
-    let result = run_all(&args, &work);
+    let unpack = match &cache {
+        Some(dir) => {
+            if let Err(e) = std::fs::create_dir_all(dir) {
+                eprintln!("auv-master: --cache {}: {e}", dir.display());
+                return ExitCode::from(1);
+            }
+            cosim::Unpack::Cached(dir)
+        }
+        None => cosim::Unpack::Into(&work),
+    };
+    let result = run_all(&args, unpack);
     let _ = std::fs::remove_dir_all(&work);
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -57,11 +80,11 @@ fn main() -> ExitCode {
 
 /// Each `(SYSTEM.json, OUT.npy)` pair of `args` in turn, the archives
 /// loaded once; the first failure ends the run, named by its description.
-fn run_all(args: &[String], work: &std::path::Path) -> Result<(), String> {
+fn run_all(args: &[String], unpack: cosim::Unpack) -> Result<(), String> {
     let mut models = HashMap::new();
     for pair in args.chunks(2) {
         let (system, out) = (&pair[0], PathBuf::from(&pair[1]));
-        run(system, &out, work, &mut models).map_err(|e| {
+        run(system, &out, unpack, &mut models).map_err(|e| {
             if args.len() > 2 {
                 format!("{system}: {e}")
             } else {
@@ -75,7 +98,7 @@ fn run_all(args: &[String], work: &std::path::Path) -> Result<(), String> {
 fn run(
     system: &str,
     out: &std::path::Path,
-    work: &std::path::Path,
+    unpack: cosim::Unpack,
     models: &mut HashMap<PathBuf, cosim::Model>,
 ) -> Result<(), String> {
     let text = if system == "-" {
@@ -89,7 +112,7 @@ fn run(
     };
     let system: System =
         serde_json::from_str(&text).map_err(|e| format!("system description: {e}"))?;
-    cosim::load_into(models, &system, work).map_err(|e| e.to_string())?;
+    cosim::load_into(models, &system, unpack).map_err(|e| e.to_string())?;
     let recording = cosim::simulate(&system, models).map_err(|e| e.to_string())?;
     let bytes = recording.to_npy().map_err(|e| e.to_string())?;
     std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))

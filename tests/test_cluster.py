@@ -8,12 +8,12 @@ depend only on (seed, index), so the file is again the local run's); a
 scheduler without workers, or none at the address, is an error after
 --timeout that names the cause. Every process started here is stopped here.
 
-Not covered (docs/performance.md says so): workers that do not see the
-client's files (the tasks carry the client's paths of the FMUs and the
-native hosts, and the seabed campaign's files), and workers that cannot
-import the package (the connection check runs ``campaign.worker_identity``
-on every worker and refuses the cluster, but no worker here lacks the
-package). Retries of a failing task are tested on a local cluster in
+Workers that do not see the client's files are tested too: started in
+mount namespaces where the checkout shows only the installed package, they
+run every campaign from the archives and native hosts the tasks ship as
+data (``auvsim.shipment``); so are workers whose namespace hides the
+package itself, which the connection check (``campaign.worker_identity``
+run on every worker) refuses with an error naming the cause. Retries of a failing task are tested on a local cluster in
 tests/test_campaign.py."""
 
 import os
@@ -46,7 +46,8 @@ class Cluster:
     """A scheduler and ``n`` single-threaded workers without nannies (so
     that killing one kills it), logs in ``where``."""
 
-    def __init__(self, where: Path, n: int = 2):
+    def __init__(self, where: Path, n: int = 2, hide: list[Path] | None = None,
+                 package: bool = True):
         self.where = where
         self.procs: list[subprocess.Popen] = []
         self.logs: list = []
@@ -61,10 +62,10 @@ class Cluster:
         except BaseException:
             self.stop()
             raise
-        self.workers = [self._start(f"worker{i}", [str(BIN / "dask"), "worker",
-                                                   "--scheduler-file", str(address_file),
-                                                   "--nthreads", "1", "--no-nanny",
-                                                   "--no-dashboard", "--name", f"w{i}"])
+        worker = [str(BIN / "dask"), "worker", "--scheduler-file", str(address_file),
+                  "--nthreads", "1", "--no-nanny", "--no-dashboard"]
+        wrap = [] if hide is None else _hiding(hide, package)
+        self.workers = [self._start(f"worker{i}", wrap + worker + ["--name", f"w{i}"])
                         for i in range(n)]
         from dask.distributed import Client
         try:
@@ -110,6 +111,28 @@ class Cluster:
             log.close()
 
 
+def _hiding(hidden: list[Path], package: bool = True) -> list[str]:
+    """A command prefix that runs the command in a mount namespace of its
+    own where the checkout shows nothing but the installed package (its
+    ``python/`` folder, which the editable install imports, and the
+    virtual environment; without ``package`` only the environment: dask
+    runs, ``import auvsim`` fails), and each of ``hidden`` is an empty
+    folder: the scheduler file and the worker's own folder (under
+    ``hidden``'s parents, not hidden) stay visible."""
+    venv = Path(sys.prefix)
+    script = ['set -e', 'keep=$(mktemp -d)', 'mkdir "$keep/python" "$keep/venv"',
+              f'mount --bind "{ROOT / "python"}" "$keep/python"',
+              f'mount --bind "{venv}" "$keep/venv"',
+              f'mount -t tmpfs tmpfs "{ROOT}"',
+              f'mkdir -p "{ROOT / "python"}" "{venv}"',
+              f'mount --bind "$keep/venv" "{venv}"']
+    if package:
+        script.append(f'mount --bind "$keep/python" "{ROOT / "python"}"')
+    script += [f'mount -t tmpfs tmpfs "{h}"' for h in hidden]
+    script.append('exec "$@"')
+    return ["unshare", "--mount", "sh", "-c", "\n".join(script), "hiding"]
+
+
 def _auvsim(args: list[str], out: Path, cwd: Path, **kw) -> subprocess.Popen:
     return subprocess.Popen([str(BIN / "auvsim"), *args, "--no-progress", "--dist", str(DIST),
                              "--out", str(out)], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
@@ -150,6 +173,67 @@ def test_a_campaign_on_real_workers_is_the_local_run(mode, cluster, tmp_path):
     _finish(_auvsim(args + ["--scheduler", cluster.address], remote, tmp_path), f"{mode} on the cluster")
     _finish(_auvsim(args + ["--workers", "2"], local, tmp_path), f"{mode} locally")
     assert (remote / "runs.csv").read_bytes() == (local / "runs.csv").read_bytes()
+
+
+def _namespaces_allowed() -> bool:
+    probe = ["unshare", "--mount", "sh", "-c", "mount -t tmpfs tmpfs /mnt"]
+    return shutil.which("unshare") is not None and \
+        subprocess.run(probe, capture_output=True).returncode == 0
+
+
+def test_workers_that_see_only_the_installed_package(tmp_path):
+    """Two workers in mount namespaces where the checkout holds only the
+    installed package (no dist/, no target/, no scripts) and the client's
+    --out folder is empty: the depth, realistic and seabed campaigns still
+    give the local run's runs.csv byte for byte, because the tasks carry
+    the archives and the native hosts as data (``auvsim.shipment``) and
+    write the seabed files on the worker. The workers are first asked what
+    they see, so that the test cannot pass with the hiding broken."""
+    if not _namespaces_allowed():
+        pytest.skip("unshare --mount with a tmpfs mount is not permitted here (needs root or "
+                    "CAP_SYS_ADMIN): the hidden-checkout workers cannot be started")
+    from dask.distributed import Client
+    remote = tmp_path / "remote"
+    remote.mkdir()
+    probe = [str(DIST / "AuvPlant.fmu"), str(ROOT / "target"), str(ROOT / "scripts"),
+             str(ROOT / "python" / "auvsim" / "campaign.py")]
+    c = Cluster(tmp_path / "cluster", hide=[remote])
+    try:
+        (remote / "marker").write_text("the client's")
+        with Client(c.address, timeout=60) as client:
+            seen = client.run(lambda: [os.path.exists(p) for p in probe + [str(remote / "marker")]])
+        assert len(seen) == 2 and all(v == [False, False, False, True, False]
+                                      for v in seen.values()), seen
+        for mode, args in CAMPAIGNS.items():
+            _finish(_auvsim(args + ["--scheduler", c.address], remote / mode, tmp_path),
+                    f"{mode} on the hidden-checkout workers")
+            _finish(_auvsim(args + ["--workers", "2"], tmp_path / "local" / mode, tmp_path),
+                    f"{mode} locally")
+            assert (remote / mode / "runs.csv").read_bytes() == \
+                (tmp_path / "local" / mode / "runs.csv").read_bytes(), mode
+    finally:
+        c.stop()
+
+
+def test_workers_without_the_package_are_refused_in_time(tmp_path):
+    """Workers that run dask but cannot import auvsim (their namespace hides
+    the package): the campaign ends within about --timeout with the
+    connection check's error naming the cause and the fix, not a hang."""
+    if not _namespaces_allowed():
+        pytest.skip("unshare --mount with a tmpfs mount is not permitted here (needs root or "
+                    "CAP_SYS_ADMIN): the workers without the package cannot be started")
+    c = Cluster(tmp_path / "cluster", hide=[], package=False)
+    try:
+        t0 = time.perf_counter()
+        run = _auvsim(["campaign", "--runs", "4", "--scheduler", c.address, "--timeout", "10"],
+                      tmp_path / "out", tmp_path)
+        out, _ = run.communicate(timeout=120)
+        assert run.returncode == 1, out
+        assert f"Dask workers of {c.address} cannot run auvsim" in out, out
+        assert "No module named 'auvsim'" in out and "install the package" in out, out
+        assert time.perf_counter() - t0 < 60
+    finally:
+        c.stop()
 
 
 def test_a_worker_killed_mid_campaign_loses_no_draw(tmp_path):

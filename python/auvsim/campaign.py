@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from . import reference as ref
+from .shipment import Shipment
 
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "target" / "release" / "auv-campaign"
@@ -106,6 +107,25 @@ def run_chunk(runs: list[dict], dist: str, binary: str) -> list[dict]:
     if p.returncode != 0:
         raise RuntimeError(f"auv-campaign failed ({p.returncode}): {p.stderr.strip()}")
     return [json.loads(line) for line in p.stdout.splitlines() if line.strip()]
+
+
+#: The archives ``auv-campaign`` loads from its folder.
+HOST_FMUS = ("AuvPlant.fmu", "AuvController.fmu", "AuvThruster.fmu", "AuvDepthSensor.fmu")
+
+
+def host_shipment(dist: Path, binary: Path | None = None) -> Shipment:
+    """What a chunk needs on a worker (``auvsim.shipment``): the four
+    archives of ``dist`` ``auv-campaign`` loads and the binary itself."""
+    binary = check_binary() if binary is None else binary
+    return Shipment.of({**{name: dist / name for name in HOST_FMUS}, "auv-campaign": binary},
+                       executables=["auv-campaign"])
+
+
+def run_shipped_chunk(runs: list[dict], shipment: Shipment) -> list[dict]:
+    """:func:`run_chunk` from the files of ``shipment`` unpacked on this
+    worker (a Dask task: no path of the client)."""
+    folder = shipment.unpack()
+    return run_chunk(runs, str(folder), str(folder / "auv-campaign"))
 
 
 def check_binary(binary: Path = BINARY) -> Path:
@@ -242,6 +262,9 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
         client = Client(cluster)
     t_ready = time.perf_counter()
     try:
+        # Shipments go to every worker once, not with every task.
+        kwargs = {k: client.scatter(v, broadcast=True) if isinstance(v, Shipment) else v
+                  for k, v in kwargs.items()}
         futures = client.map(fn, items, pure=False, retries=TASK_RETRIES, **kwargs)
         position = {f.key: i for i, f in enumerate(futures)}
         results: list = [None] * len(items)
@@ -282,7 +305,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     results are journalled there as they arrive (:class:`Journal`); with
     ``resume`` the draws a journal of the same campaign holds are not run
     again."""
-    binary = str(check_binary())
+    shipment = host_shipment(dist)
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     identity = {"kind": "campaign", "n": n, "seed": seed, "duration": duration,
                 "realistic": realistic, "ahrs": ahrs, "controller": controller or {},
@@ -292,9 +315,9 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     todo = [r for r in runs if r["index"] not in done]
     chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
     try:
-        parts, timing = map_on_dask(run_chunk, chunks, scheduler, workers, progress, timeout,
-                                    failed_chunk, journal.add if journal else None,
-                                    dist=str(dist), binary=binary)
+        parts, timing = map_on_dask(run_shipped_chunk, chunks, scheduler, workers, progress,
+                                    timeout, failed_chunk, journal.add if journal else None,
+                                    shipment=shipment)
     finally:
         if journal is not None:
             journal.close()

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .campaign import WORKER_TIMEOUT, Journal, disturbances, draw, map_on_dask, write_histograms
+from .shipment import Shipment
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
 #: values): AuvSonar's two beams, and its downward beam alone (a
@@ -139,7 +140,34 @@ def draw_systems(run: dict, dist: Path, seabed_file: Path, altimeters=None) -> l
     return systems
 
 
-def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
+#: The archives of the six-FMU vehicle (``scenarios._bottom``).
+VEHICLE_FMUS = ("AuvSonar.fmu", "AuvGuidance.fmu", "AuvController.fmu", "AuvThruster.fmu",
+                "AuvPlant.fmu", "AuvDepthSensor.fmu")
+
+
+def vehicle_shipment(dist: Path, master: str = "native") -> Shipment:
+    """What a draw needs on a worker (``auvsim.shipment``): the six archives
+    of ``dist`` and, for the native master, ``auv-master``."""
+    from . import native
+    files = {name: dist / name for name in VEHICLE_FMUS}
+    if master == "native":
+        files["auv-master"] = native.binary()
+    return Shipment.of(files, executables=[n for n in files if n == "auv-master"])
+
+
+def run_shipped(run: dict, shipment: Shipment, master: str = "native") -> dict:
+    """:func:`run_one` from the files of ``shipment`` unpacked on this
+    worker, the seabed file written beside them (a Dask task: no path of
+    the client)."""
+    folder = shipment.unpack()
+    seabeds = folder / "seabeds"
+    seabeds.mkdir(exist_ok=True)
+    binary = folder / "auv-master" if master == "native" else None
+    return run_one(run, str(folder), str(seabeds), master, binary)
+
+
+def run_one(run: dict, dist: str, seabeds: str, master: str = "native",
+            binary: Path | None = None) -> dict:
     """One draw through the six FMUs (a Dask task) in ``master`` (the native
     master of ``auvsim.native`` by default, or the fmpy one: the same
     recording), once with each altimeter configuration, and the two limits of its seabed along its
@@ -155,10 +183,12 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native") -> dict:
                 "failed": f"{list(ALTIMETERS)[i]}: " + " | ".join(str(e).split("\n"))}
 
     if master == "native":
-        # Both configurations in one auv-master process (the archives
-        # unpacked once).
+        # Both configurations in one auv-master process, the archives
+        # unpacked once per worker process (its cache).
         try:
-            recordings = native.run_many([(s, run["duration"], 0.01) for s in systems])
+            recordings = native.run_many([(s, run["duration"], 0.01) for s in systems],
+                                         cache=native.process_cache(),
+                                         executable=binary)
         except Exception as e:
             return failed(getattr(e, "index", 0), e)
     else:
@@ -198,16 +228,19 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     ``resume`` the draws a journal of the same campaign holds are not run
     again."""
     runs = draws(n, seed)
+    shipment = vehicle_shipment(dist, master)
+    # The report's copy of every draw's seabed (the workers write their own).
     seabeds = out / "seabeds"
     seabeds.mkdir(parents=True, exist_ok=True)
+    for run in runs:
+        write_seabed(run, seabeds)
     journal = Journal(out, {"kind": "seabed-campaign", "n": n, "seed": seed, "master": master},
                       resume)
     todo = [r for r in runs if r["index"] not in journal.done]
     try:
-        new, timing = map_on_dask(run_one, todo, scheduler, workers, progress, timeout,
+        new, timing = map_on_dask(run_shipped, todo, scheduler, workers, progress, timeout,
                                   failed_draw, lambda r: journal.add([r]),
-                                  dist=str(dist.resolve()), seabeds=str(seabeds.resolve()),
-                                  master=master)
+                                  shipment=shipment, master=master)
     finally:
         journal.close()
     results = list(journal.done.values()) + new

@@ -448,8 +448,9 @@ impl<M: FmuModel> Instance<M> {
     /// batch touched one), and restored if it refuses the change.
     fn after_set(&mut self, previous: Option<Values>, changed: bool) -> CallResult {
         if !changed {
-            // Every value set equals the one held (bit for bit): the outputs
-            // computed from them are still current, and no tunable moved.
+            // In Initialization Mode every value set equals the one held
+            // (bit for bit): the outputs computed from them are still
+            // current. (Outside it `changed` is not looked for.)
             return Ok(Status::Ok);
         }
         self.outputs_current = false;
@@ -476,11 +477,13 @@ impl<M: FmuModel> Instance<M> {
         let tunable = !self.layout.plain_real_inputs(vrs, values)
             && self.check_set_batch(BaseType::Real, vrs, values, check_real)?;
         let previous = tunable.then(|| self.values.clone());
-        let mut changed = false;
+        let changed = self.mode != Mode::InitializationMode
+            || vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &value)| self.values.real[vr as usize].to_bits() != value.to_bits());
         for (&vr, &value) in vrs.iter().zip(values) {
-            let slot = &mut self.values.real[vr as usize];
-            changed |= slot.to_bits() != value.to_bits();
-            *slot = value;
+            self.values.real[vr as usize] = value;
         }
         self.after_set(previous, changed)
     }
@@ -489,11 +492,13 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::Integer, vrs, values, check_integer)?;
         let previous = tunable.then(|| self.values.clone());
-        let mut changed = false;
+        let changed = self.mode != Mode::InitializationMode
+            || vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &value)| self.values.integer[vr as usize] != value);
         for (&vr, &value) in vrs.iter().zip(values) {
-            let slot = &mut self.values.integer[vr as usize];
-            changed |= *slot != value;
-            *slot = value;
+            self.values.integer[vr as usize] = value;
         }
         self.after_set(previous, changed)
     }
@@ -504,11 +509,13 @@ impl<M: FmuModel> Instance<M> {
         let tunable = !self.layout.plain_boolean_inputs(vrs, values)
             && self.check_set_batch(BaseType::Boolean, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
-        let mut changed = false;
+        let changed = self.mode != Mode::InitializationMode
+            || vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &value)| self.values.boolean[vr as usize] != (value != 0));
         for (&vr, &value) in vrs.iter().zip(values) {
-            let slot = &mut self.values.boolean[vr as usize];
-            changed |= *slot != (value != 0);
-            *slot = value != 0;
+            self.values.boolean[vr as usize] = value != 0;
         }
         self.after_set(previous, changed)
     }
@@ -525,9 +532,12 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::String, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
-        let mut changed = false;
+        let changed = self.mode != Mode::InitializationMode
+            || vrs
+                .iter()
+                .zip(values)
+                .any(|(&vr, &value)| self.values.string(vr) != value);
         for (&vr, &value) in vrs.iter().zip(values) {
-            changed |= self.values.string(vr) != value;
             self.values.set_string(vr, value);
         }
         self.after_set(previous, changed)

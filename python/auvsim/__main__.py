@@ -180,8 +180,9 @@ def main(argv=None):
     c.add_argument("--runs", type=int, default=1000, help="number of draws (default 1000)")
     c.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
     c.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
-    c.add_argument("--scheduler", help="address of an existing Dask scheduler "
-                                       "(default: a local cluster)")
+    c.add_argument("--scheduler", help="address of an existing Dask scheduler (default: a "
+                                       "local cluster; the workers need only the installed "
+                                       "package, docs/cluster.md)")
     _resume_and_timeout(c)
     c.add_argument("--workers", type=int, help="local workers (default: one per core)")
     c.add_argument("--chunk", type=int, default=25, help="draws per Dask task (default 25)")
@@ -210,8 +211,9 @@ def main(argv=None):
                              "campaign's plant and disturbance draws, on Dask")
     sb.add_argument("--runs", type=int, default=200, help="number of draws (default 200)")
     sb.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
-    sb.add_argument("--scheduler", help="address of an existing Dask scheduler (the workers "
-                                        "must see --out, where the seabed files are written)")
+    sb.add_argument("--scheduler", help="address of an existing Dask scheduler (default: a "
+                                        "local cluster; the workers need only the installed "
+                                        "package, docs/cluster.md)")
     _resume_and_timeout(sb)
     sb.add_argument("--workers", type=int, help="local workers (default: one per core)")
     sb.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -221,9 +221,11 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
                  scheduler: str | None = None, progress: bool = True, master: str = "native",
                  timeout: float = WORKER_TIMEOUT, resume: bool = False):
     """Run on Dask (a local cluster, one worker process per core, unless a
-    scheduler address is given: the seabed files are written to ``out``,
-    which the workers must see); returns the draws, the results sorted by
-    index and the timing of ``campaign.map_on_dask``. The results are
+    scheduler address is given; the tasks carry the archives and
+    ``auv-master`` as a :class:`~auvsim.shipment.Shipment` and write each
+    draw's seabed file on the worker, while the report's copies go to
+    ``out/seabeds``); returns the draws, the results sorted by index and
+    the timing of ``campaign.map_on_dask``. The results are
     journalled in ``out`` as they arrive (``campaign.Journal``); with
     ``resume`` the draws a journal of the same campaign holds are not run
     again."""

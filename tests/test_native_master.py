@@ -1,4 +1,4 @@
-"""The native master (``auvsim.native``, ``crates/auv-bench/src/cosim.rs``)
+"""The native master (``auvsim.native``, ``crates/auv-bench/src/cosim/``)
 against the fmpy master it is the twin of: the same systems give the same
 recording, column by column, under both couplings; the first draws of the
 seabed campaign give the same metrics; bad descriptions and failing FMUs are

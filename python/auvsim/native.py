@@ -1,6 +1,6 @@
 """The native twin of the fmpy master: a :class:`~auvsim.scenarios.System`
 described as JSON and run by ``target/release/auv-master``
-(``crates/auv-bench/src/cosim.rs``), which makes the same FMI calls in the
+(``crates/auv-bench/src/cosim/``), which makes the same FMI calls in the
 same order with the same values as :class:`auvsim.master.CoSimulation` and
 returns the same recording, bit for bit (``tests/test_native_master.py``),
 at the cost of the FMUs alone.

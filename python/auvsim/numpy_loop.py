@@ -8,9 +8,9 @@ an independent cross-check of the packaged FMUs. It mirrors:
   (the force model itself, ``crates/auv-dynamics/src/model.rs``
   ``Vehicle::forces``, is ported in :meth:`InternalModel.forces`);
 * ``crates/auv-dynamics/src/trim.rs``      -> :func:`level_trim` (Newton, central differences);
-* ``crates/auv-control/src/estimator.rs``  -> :func:`rates`, :func:`jacobian`, :func:`predict_state`,
+* ``crates/auv-control/src/estimator/``    -> :func:`rates`, :func:`jacobian`, :func:`predict_state`,
   :class:`Estimator` (the extended Kalman filter: sample clocks, latency by re-filtering,
-  covariance points, stationary resolution);
+  covariance points; the stationary resolution in ``resolution.rs``);
 * ``crates/auv-control/src/covariance.rs`` -> :func:`predict_covariance`, :func:`series` (the series of the
   Lyapunov equation's solution), :class:`Transition`;
 * ``crates/auv-control/src/funnel.rs``     -> :class:`Funnel`, :func:`transform`;
@@ -265,7 +265,7 @@ def level_trim(model, u, z_h=0.0, m_p=0.0):
 
 
 # ---------------------------------------------------------------------------
-# Extended state estimator (estimator.rs)
+# Extended state estimator (estimator/mod.rs)
 # ---------------------------------------------------------------------------
 
 #: State indices: u, w, q, theta, z, d_u, b_w, b_q, o_w1, o_w2, o_q1, o_q2,
@@ -275,7 +275,7 @@ N_STATES = 13
 #: Sensors in estimator order: (suffix of the parameters, measured state,
 #: noise floor of Sensor::floor).
 SENSORS = (("z", Z, 1e-4), ("u", U, 1e-4), ("theta", THETA, 1e-4), ("q", Q, 1e-4))
-#: Initial standard deviations (estimator.rs INITIAL_STD).
+#: Initial standard deviations (estimator/mod.rs INITIAL_STD).
 INITIAL_STD = (1.0, 0.05, 0.02, 0.02, 1.0, 0.02, 0.02, 0.02, 0.01, 0.01, 0.03, 0.03, 0.0)
 #: Correlation time of the model-error noise [s] (UNCERTAINTY_CORRELATION).
 UNCERTAINTY_CORRELATION = 1.0
@@ -478,7 +478,7 @@ def _apply(x, p, i, y, r):
 
 
 class Estimator:
-    """The extended Kalman filter of estimator.rs: samples on each sensor's
+    """The extended Kalman filter of estimator/mod.rs: samples on each sensor's
     clock ``t0 + k / rate``, applied at the step they belong to (latency) and
     re-filtered to now; the covariance kept only at the steps a measurement
     belongs to (covariance points), predicted between them through the
@@ -511,7 +511,7 @@ class Estimator:
         return self.attitude or i < 2
 
     def exact(self):
-        """Every used channel exact (estimator.rs EstimatorParams::exact)."""
+        """Every used channel exact (estimator/mod.rs EstimatorParams::exact)."""
         return all(self.channel(i) == (0.0, 0.0, 0.0, 0.0) for i in range(4) if self.uses(i))
 
     def variance(self, i):

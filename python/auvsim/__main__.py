@@ -8,8 +8,10 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any, Iterable
 
 import numpy as np
+import numpy.typing as npt
 
 from .metrics import bottom_metrics, bottom_table, closed_loop_metrics, markdown_table
 from .plots import PLOTS
@@ -37,13 +39,14 @@ def _known(arg: str | None) -> bool | list[str]:
     return True if arg == "all" else [n for n in arg.split(",") if n]
 
 
-def write_csv(data, path: Path):
+def write_csv(data: npt.NDArray[Any], path: Path) -> None:
+    assert data.dtype.names is not None  # a structured recording
     names = list(data.dtype.names)
     np.savetxt(path, np.column_stack([data[n] for n in names]), delimiter=",",
                header=",".join(names), comments="", fmt="%.17g")
 
 
-def run(names, dist: Path, out: Path):
+def run(names: Iterable[str], dist: Path, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     table, bottom = {}, {}
     for name in names:
@@ -77,7 +80,7 @@ def run(names, dist: Path, out: Path):
         print(md)
 
 
-def export(dist: Path, out: Path):
+def export(dist: Path, out: Path) -> list[Path]:
     """The documented command behind `python -m auvsim export`."""
     from .structure import build_baseline, build_third_party, write_container, write_osp, write_ssp
     from .scenarios import CONTAINER_INPUTS, CONTAINER_OUTPUTS, SSP_PARAMETER_SETS
@@ -120,7 +123,7 @@ def _resume_and_timeout(p: argparse.ArgumentParser) -> None:
                         "this package (default 60); then an error naming the cause")
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     # `auvsim ...` (the console script of python/pyproject.toml) or
     # `python -m auvsim ...`: the help names the way it was called.
     called = Path(sys.argv[0]).name
@@ -301,8 +304,8 @@ def main(argv=None):
         print(json.dumps(native.describe(system, stop, scenario.step, args.coupling), indent=1))
         return 0
     if args.cmd == "list":
-        for s in SCENARIOS.values():
-            print(f"{s.name:20s} {s.stop_time:6g} s  {s.description}")
+        for scenario in SCENARIOS.values():
+            print(f"{scenario.name:20s} {scenario.stop_time:6g} s  {scenario.description}")
         return 0
     names = args.scenarios or list(SCENARIOS)
     unknown = [n for n in names if n not in SCENARIOS]

@@ -27,13 +27,17 @@ import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from .metrics import DEG, chatter_rms, fin_moving_average_deviation, fin_std, rms_between
 
+if TYPE_CHECKING:
+    from .scenarios import System
+
 #: The controllers compared: label -> (controller archive in dist/, start values).
-CONTROLLERS = {
+CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
     "AuvController (defaults)": ("AuvController.fmu", {}),
     "LQG": ("baseline/AuvBaseline.fmu", {"design": 0}),
     "LQG + wave states": ("baseline/AuvBaseline.fmu", {"design": 1}),
@@ -65,7 +69,7 @@ CAMPAIGN_LAST = 10.0
 CAMPAIGN_RMS_FROM = 40.0
 
 
-def run_one(job: tuple) -> dict:
+def run_one(job: tuple[str, str, int, str]) -> dict[str, Any]:
     """One run: (controller label, plant label, seed, dist) -> metrics."""
     from .scenarios import _vehicle, scaled_plant
     label, plant, seed, dist = job
@@ -75,6 +79,7 @@ def run_one(job: tuple) -> dict:
     system = _vehicle({"sensor": {"seed": seed}}, start, plant_start, controller=fmu)(Path(dist))
     d = system.run(90.0, 0.01)
     t, z, delta = d["time"], d["plant.z"], d["controller.delta"]
+    assert d.dtype.names is not None  # a structured recording
     names = set(d.dtype.names)
     breaches = (int(d["controller.funnel_breaches"][-1])
                 if "controller.funnel_breaches" in names else None)
@@ -90,7 +95,7 @@ def run_one(job: tuple) -> dict:
     }
 
 
-def campaign_system(run: dict, label: str, dist: Path):
+def campaign_system(run: Mapping[str, Any], label: str, dist: str | Path) -> System:
     """The four-FMU system of campaign draw ``run`` (``auvsim.campaign.draw``
     with ``realistic=True``) with controller ``label`` of ``CONTROLLERS``:
     the draw's plant, its disturbances ``Z_H = a sin(t + p)``, ``M_P = a
@@ -104,11 +109,12 @@ def campaign_system(run: dict, label: str, dist: Path):
     return system
 
 
-def campaign_one(job: tuple) -> dict:
+def campaign_one(job: tuple[str, dict[str, Any], str]) -> dict[str, Any]:
     """One campaign run: (controller label, draw, dist) -> metrics."""
     label, run, dist = job
     d = campaign_system(run, label, dist).run(run["duration"], 0.01)
     t, z, delta = d["time"], d["plant.z"], d["controller.delta"]
+    assert d.dtype.names is not None  # a structured recording
     names = set(d.dtype.names)
     last = t > run["duration"] - CAMPAIGN_LAST
     return {
@@ -125,7 +131,7 @@ def campaign_one(job: tuple) -> dict:
 
 
 def run_campaign_table(dist: Path, n: int, seed: int = 1,
-                       workers: int | None = None) -> list[dict]:
+                       workers: int | None = None) -> list[dict[str, Any]]:
     """Every controller over the first ``n`` realistic campaign draws of
     ``seed``, in a fixed order."""
     from .campaign import draw
@@ -135,7 +141,7 @@ def run_campaign_table(dist: Path, n: int, seed: int = 1,
         return list(ex.map(campaign_one, jobs, chunksize=4))
 
 
-def campaign_markdown(results: list[dict], n: int, seed: int) -> str:
+def campaign_markdown(results: list[dict[str, Any]], n: int, seed: int) -> str:
     """The campaign table: per controller the fractions of draws within 10
     and 5 cm over the last 10 s, that error's median / 99th percentile /
     worst, the medians of the RMS, overshoot and fin metrics, and the draws
@@ -153,7 +159,7 @@ def campaign_markdown(results: list[dict], n: int, seed: int) -> str:
         last = np.array([r["last_10s"] for r in rs]) * 100
         over = np.array([r["overshoot"] for r in rs]) * 100
 
-        def med(k, scale=1.0, rs=rs):
+        def med(k: str, scale: float = 1.0, rs: list[dict[str, Any]] = rs) -> float:
             return float(np.median([r[k] for r in rs])) * scale
         b = [r["breaches"] for r in rs]
         breaches = "-" if any(x is None for x in b) else str(sum(x > 0 for x in b))
@@ -166,7 +172,7 @@ def campaign_markdown(results: list[dict], n: int, seed: int) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_campaign(results: list[dict], out: Path, n: int, seed: int,
+def write_campaign(results: list[dict[str, Any]], out: Path, n: int, seed: int,
                    docs: Path | None) -> str:
     """``campaign.csv`` and ``campaign.md`` in ``out``, and the table between
     the campaign markers of ``docs``."""
@@ -177,7 +183,7 @@ def write_campaign(results: list[dict], out: Path, n: int, seed: int,
     return md
 
 
-def _write_csv(results: list[dict], path: Path) -> None:
+def _write_csv(results: list[dict[str, Any]], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     keys = list(results[0])
     lines = [",".join(keys)] + [",".join(repr(r[k]) if isinstance(r[k], float) else str(r[k])
@@ -198,7 +204,7 @@ def _replace_marked(docs: Path | None, begin: str, end: str, md: str) -> None:
 
 
 def run_table(dist: Path, seeds: int = 10, robust_seeds: int = 5,
-              workers: int | None = None) -> list[dict]:
+              workers: int | None = None) -> list[dict[str, Any]]:
     """Every run of the table, in a fixed order."""
     jobs = [(c, p, s, str(dist)) for c in CONTROLLERS for p in PLANTS
             for s in range(1, (seeds if p == "nominal" else robust_seeds) + 1)]
@@ -206,16 +212,16 @@ def run_table(dist: Path, seeds: int = 10, robust_seeds: int = 5,
         return list(ex.map(run_one, jobs))
 
 
-def _breaches(rows: list[dict]) -> str:
+def _breaches(rows: list[dict[str, Any]]) -> str:
     b = [r["breaches"] for r in rows]
     if any(x is None for x in b):
         return "-"
     return f"{min(b)}" if min(b) == max(b) else f"{min(b)}-{max(b)}"
 
 
-def markdown(results: list[dict], seeds: int, robust_seeds: int) -> str:
+def markdown(results: list[dict[str, Any]], seeds: int, robust_seeds: int) -> str:
     """The tables: nominal plant (every metric), then the robustness plants."""
-    def rows_of(c, p):
+    def rows_of(c: str, p: str) -> list[dict[str, Any]]:
         return [r for r in results if r["controller"] == c and r["plant"] == p]
 
     out = [f"Nominal plant, sensor seeds 1-{seeds} (means over seeds; breaches: range):", "",
@@ -247,7 +253,7 @@ def markdown(results: list[dict], seeds: int, robust_seeds: int) -> str:
     return "\n".join(out) + "\n"
 
 
-def write(results: list[dict], out: Path, seeds: int, robust_seeds: int,
+def write(results: list[dict[str, Any]], out: Path, seeds: int, robust_seeds: int,
           docs: Path | None) -> str:
     _write_csv(results, out / "results.csv")
     md = markdown(results, seeds, robust_seeds)
@@ -256,5 +262,5 @@ def write(results: list[dict], out: Path, seeds: int, robust_seeds: int,
     return md
 
 
-def not_nan(x) -> bool:
+def not_nan(x: object) -> bool:
     return x is not None and not (isinstance(x, float) and math.isnan(x))

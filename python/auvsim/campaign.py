@@ -35,12 +35,20 @@ import os
 import subprocess
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Callable, Mapping, TypeVar
 
 import numpy as np
 
 from . import reference as ref
 from .shipment import Shipment
+
+if TYPE_CHECKING:
+    from distributed import Client, LocalCluster
+
+    from .master import Signal
+
+_Item = TypeVar("_Item")
+_Result = TypeVar("_Result")
 
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "target" / "release" / "auv-campaign"
@@ -52,8 +60,8 @@ METRICS = ["z_settle", "overshoot", "final_error", "last_error", "delta_peak_deg
 
 
 def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
-         ahrs: bool = False, controller: dict | None = None,
-         known_model: bool | list[str] = False) -> list[dict]:
+         ahrs: bool = False, controller: Mapping[str, float] | None = None,
+         known_model: bool | list[str] = False) -> list[dict[str, Any]]:
     """The ``n`` runs of a campaign, each a pure function of (seed, index)
     (the plant and disturbance draws do not depend on the mode);
     ``controller`` sets AuvController Real parameters by name in every run;
@@ -91,7 +99,7 @@ def draw(n: int, seed: int, duration: float = 60.0, realistic: bool = False,
     return runs
 
 
-def disturbances(run: dict) -> dict:
+def disturbances(run: Mapping[str, Any]) -> dict[str, Signal]:
     """The plant's disturbance signals of draw ``run`` for a Python master:
     ``Z_H = a sin(t + p)``, ``M_P = a cos(1.5 t + p)``, as ``auv-campaign``
     computes them."""
@@ -100,7 +108,7 @@ def disturbances(run: dict) -> dict:
     return {"Z_H": Sine(a, 1.0, p), "M_P": Cosine(b, 1.5, q)}
 
 
-def run_chunk(runs: list[dict], dist: str, binary: str) -> list[dict]:
+def run_chunk(runs: list[dict[str, Any]], dist: str, binary: str) -> list[dict[str, Any]]:
     """Run a chunk of draws in one ``auv-campaign`` process (a Dask task)."""
     lines = "".join(json.dumps(r) + "\n" for r in runs)
     p = subprocess.run([binary, dist], input=lines, capture_output=True, text=True, check=False)
@@ -121,7 +129,7 @@ def host_shipment(dist: Path, binary: Path | None = None) -> Shipment:
                        executables=["auv-campaign"])
 
 
-def run_shipped_chunk(runs: list[dict], shipment: Shipment) -> list[dict]:
+def run_shipped_chunk(runs: list[dict[str, Any]], shipment: Shipment) -> list[dict[str, Any]]:
     """:func:`run_chunk` from the files of ``shipment`` unpacked on this
     worker (a Dask task: no path of the client)."""
     folder = shipment.unpack()
@@ -147,7 +155,7 @@ def worker_identity() -> str:
     return f"auvsim {version('auvsim')}"
 
 
-def connect(scheduler: str, timeout: float = WORKER_TIMEOUT):
+def connect(scheduler: str, timeout: float = WORKER_TIMEOUT) -> Client:
     """A client of the Dask scheduler at ``scheduler`` with at least one
     worker, every worker running this version of the package (checked by
     running :func:`worker_identity` on each); ``RuntimeError`` naming the
@@ -190,7 +198,7 @@ def connect(scheduler: str, timeout: float = WORKER_TIMEOUT):
 TASK_RETRIES = 2
 
 
-def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
+def failed_chunk(chunk: list[dict[str, Any]], error: str) -> list[dict[str, Any]]:
     """The results of a chunk of draws whose task failed: each draw failed,
     with the error (``map_on_dask``'s ``failed``)."""
     return [{"index": r["index"], "failed": error} for r in chunk]
@@ -207,11 +215,11 @@ class Journal:
 
     NAME = "results.jsonl"
 
-    def __init__(self, out: Path, identity: dict, resume: bool = False):
+    def __init__(self, out: Path, identity: dict[str, Any], resume: bool = False) -> None:
         out.mkdir(parents=True, exist_ok=True)
         self.path = out / self.NAME
         head = {"campaign": identity}
-        kept: list[dict] = []
+        kept: list[dict[str, Any]] = []
         if resume and self.path.exists():
             lines = self.path.read_text().splitlines()
             found = json.loads(lines[0]) if lines else None
@@ -223,12 +231,13 @@ class Journal:
                     kept.append(json.loads(line))
                 except json.JSONDecodeError:
                     break
-        self.done = {r["index"]: r for r in kept if r.get("failed") is None}
+        self.done: dict[int, dict[str, Any]] = {r["index"]: r for r in kept
+                                                if r.get("failed") is None}
         self._file = open(self.path, "w")
         self._file.write(json.dumps(head) + "\n")
         self.add(list(self.done.values()))
 
-    def add(self, results: list[dict]) -> None:
+    def add(self, results: list[dict[str, Any]]) -> None:
         for r in results:
             self._file.write(json.dumps(r) + "\n")
         self._file.flush()
@@ -237,9 +246,11 @@ class Journal:
         self._file.close()
 
 
-def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, progress: bool,
-                timeout: float = WORKER_TIMEOUT, failed=None, on_result=None,
-                **kwargs) -> tuple[list, dict]:
+def map_on_dask(fn: Callable[..., _Result], items: list[_Item], scheduler: str | None,
+                workers: int | None, progress: bool, timeout: float = WORKER_TIMEOUT,
+                failed: Callable[[_Item, str], _Result] | None = None,
+                on_result: Callable[[_Result], object] | None = None,
+                **kwargs: Any) -> tuple[list[_Result], dict[str, float]]:
     """``[fn(item, **kwargs) for item in items]`` as Dask tasks, on the
     scheduler at ``scheduler`` (through :func:`connect`, ``timeout``) or a
     local cluster of ``workers`` processes (default one per core); a task
@@ -254,6 +265,7 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
     t0 = time.perf_counter()
     if not items:
         return [], {"wall_s": 0.0, "startup_s": 0.0, "compute_s": 0.0}
+    cluster: LocalCluster | None
     if scheduler:
         client, cluster = connect(scheduler, timeout), None
     else:
@@ -267,7 +279,7 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
                   for k, v in kwargs.items()}
         futures = client.map(fn, items, pure=False, retries=TASK_RETRIES, **kwargs)
         position = {f.key: i for i, f in enumerate(futures)}
-        results: list = [None] * len(items)
+        results: list[Any] = [None] * len(items)
         for done, future in enumerate(as_completed(futures), 1):
             i = position[future.key]
             try:
@@ -296,10 +308,10 @@ def map_on_dask(fn, items: list, scheduler: str | None, workers: int | None, pro
 def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
                  scheduler: str | None = None, workers: int | None = None,
                  chunk: int = 25, progress: bool = True, realistic: bool = False,
-                 ahrs: bool = False, controller: dict | None = None,
+                 ahrs: bool = False, controller: Mapping[str, float] | None = None,
                  known_model: bool | list[str] = False, timeout: float = WORKER_TIMEOUT,
                  out: Path | None = None, resume: bool = False
-                 ) -> tuple[list[dict], list[dict], dict]:
+                 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], dict[str, float]]:
     """Run a campaign on Dask; returns (draws, results sorted by index,
     timing) with the timing of :func:`map_on_dask`. With ``out`` the
     results are journalled there as they arrive (:class:`Journal`); with
@@ -327,12 +339,12 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     return runs, results, timing
 
 
-def settled(r: dict, duration: float) -> bool:
+def settled(r: Mapping[str, Any], duration: float) -> bool:
     """In the 2 % band (0.4 m) of 20 m for the last 10 s and after, with no breach."""
     return r.get("failed") is None and r["z_settle"] <= duration - 10.0
 
 
-def summary(results: list[dict], duration: float) -> dict:
+def summary(results: list[dict[str, Any]], duration: float) -> dict[str, float]:
     ok = [r for r in results if r.get("failed") is None]
     arr = {m: np.array([r[m] for r in ok], dtype=float) for m in METRICS}
     n = len(results)
@@ -356,8 +368,9 @@ def summary(results: list[dict], duration: float) -> dict:
     return s
 
 
-def write_report(runs: list[dict], results: list[dict], out: Path, duration: float,
-                 timing: dict, workers: int | str) -> dict:
+def write_report(runs: list[dict[str, Any]], results: list[dict[str, Any]], out: Path,
+                 duration: float, timing: Mapping[str, float],
+                 workers: int | str | None) -> dict[str, Any]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -372,7 +385,7 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
                *[r.get(m, "") for m in METRICS]]
         lines.append(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
     (out / "runs.csv").write_text("\n".join(lines) + "\n")
-    s = summary(results, duration)
+    s: dict[str, Any] = summary(results, duration)
     s.update({**timing, "workers": workers, "duration_s": duration})
     ok = [r for r in results if r.get("failed") is None]
     worst = sorted(ok, key=lambda r: -r["last_error"])[:10]
@@ -431,8 +444,9 @@ def write_report(runs: list[dict], results: list[dict], out: Path, duration: flo
     return s
 
 
-def write_histograms(rows: list[dict], panels: list[tuple[str, str]], path: Path, title: str,
-                     grid: tuple[int, int], size: tuple[float, float], bins: int):
+def write_histograms(rows: list[dict[str, Any]], panels: list[tuple[str, str]], path: Path,
+                     title: str, grid: tuple[int, int], size: tuple[float, float],
+                     bins: int) -> None:
     """One histogram per ``(metric, axis label)`` of ``panels`` over ``rows``,
     on a ``grid`` of subplots, saved to ``path``."""
     import matplotlib
@@ -452,7 +466,8 @@ def write_histograms(rows: list[dict], panels: list[tuple[str, str]], path: Path
 
 def replay(seed: int, index: int, n: int, dist: Path, duration: float = 60.0,
            realistic: bool = False, ahrs: bool = False,
-           controller: dict | None = None, known_model: bool | list[str] = False) -> dict:
+           controller: Mapping[str, float] | None = None,
+           known_model: bool | list[str] = False) -> dict[str, Any]:
     """Rerun draw ``index`` of a campaign of ``n`` draws with ``seed``."""
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     return run_chunk([runs[index]], str(dist), str(check_binary()))[0]

@@ -13,12 +13,14 @@ setting at 400 draws and 9 s per 1000-draw test campaign on two cores.
         --out out/campaign-search.jsonl
 """
 
+from __future__ import annotations
+
 import argparse
 import json
 import math
 import random
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from . import campaign
 from .numpy_loop import controller_defaults
@@ -38,13 +40,13 @@ TEST_SEEDS = (2, 3)
 FIN_SLACK = 0.01
 
 
-def score(m: dict) -> float:
+def score(m: Mapping[str, float]) -> float:
     """What the search maximises: the fraction within 10 cm over the last
     10 s, and half the fraction within 5 cm (the two campaign targets of docs/controller.md §13)."""
     return m["within_10cm_fraction"] + 0.5 * m["within_5cm_fraction"]
 
 
-def select(lines: list[dict]) -> dict:
+def select(lines: list[dict[str, Any]]) -> dict[str, Any]:
     """The line the search picks from its lines (the first the defaults'):
     of those with no breach on the training draws and a median fin std at
     most ``FIN_SLACK`` above the defaults', the highest :func:`score` (ties:
@@ -56,7 +58,7 @@ def select(lines: list[dict]) -> dict:
     return max(ok or lines[:1], key=lambda line: (score(line["m"]), -line["m"]["last_error_max"]))
 
 
-def judge(p: dict, seeds: tuple[int, ...], draws: int, dist: Path) -> dict:
+def judge(p: Mapping[str, float], seeds: tuple[int, ...], draws: int, dist: Path) -> dict[str, Any]:
     """The setting ``p`` over the test set: each seed's campaign summary
     (``KEYS``) and their mean."""
     per_seed = {}
@@ -69,11 +71,12 @@ def judge(p: dict, seeds: tuple[int, ...], draws: int, dist: Path) -> dict:
     return {"seeds": per_seed, "mean": mean}
 
 
-def adopt(defaults: dict, pick: dict) -> bool:
+def adopt(defaults: Mapping[str, Any], pick: Mapping[str, Any]) -> bool:
     """Whether the pick is better than the defaults on the test set: no
     lower within either band, no breach more, no more fin (``FIN_SLACK``),
     and better in one band."""
-    d, q = defaults["mean"], pick["mean"]
+    d: Mapping[str, float] = defaults["mean"]
+    q: Mapping[str, float] = pick["mean"]
     return (q["within_10cm_fraction"] >= d["within_10cm_fraction"]
             and q["within_5cm_fraction"] >= d["within_5cm_fraction"]
             and q["no_breach_fraction"] >= d["no_breach_fraction"]
@@ -81,13 +84,14 @@ def adopt(defaults: dict, pick: dict) -> bool:
             and score(q) > score(d))
 
 
-def report(args, lines: list[dict], pick: dict, tested: dict) -> str:
+def report(args: argparse.Namespace, lines: list[dict[str, Any]], pick: dict[str, Any],
+           tested: dict[str, Any]) -> str:
     """The Markdown report: both sets, the pick, both judged, the decision."""
     fmt = {"within_10cm_fraction": "{:.1%}", "within_5cm_fraction": "{:.1%}",
            "no_breach_fraction": "{:.2%}", "last_error_max": "{:.3f}",
            "fin_std_deg_median": "{:.2f}"}
 
-    def cells(m: dict) -> str:
+    def cells(m: Mapping[str, float]) -> str:
         return " | ".join(fmt[k].format(m[k]) for k in KEYS)
 
     out = ["# Campaign search: training and test sets", "",
@@ -111,7 +115,7 @@ def report(args, lines: list[dict], pick: dict, tested: dict) -> str:
     return "\n".join(out)
 
 
-def setting(rng: random.Random, defaults: dict) -> dict:
+def setting(rng: random.Random, defaults: Mapping[str, float]) -> dict[str, float]:
     """One setting: every parameter of VARIED scaled log-uniformly around
     its value in ``defaults``, and ``model_uncertainty`` left 0 in two of
     three draws."""
@@ -122,7 +126,8 @@ def setting(rng: random.Random, defaults: dict) -> dict:
     return p
 
 
-def search(args, rng: random.Random, defaults: dict) -> list[dict]:
+def search(args: argparse.Namespace, rng: random.Random,
+           defaults: Mapping[str, float]) -> list[dict[str, Any]]:
     """The settings scored on the training set, written to ``args.out`` as
     they come (the first the defaults)."""
     lines = []
@@ -138,7 +143,7 @@ def search(args, rng: random.Random, defaults: dict) -> list[dict]:
     return lines
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--evals", type=int, default=160, help="settings, the first the defaults")
     ap.add_argument("--draws", type=int, default=400, help="campaign draws per setting")

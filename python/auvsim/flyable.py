@@ -93,6 +93,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 from fmpy import read_model_description
 
 from . import reference as ref
@@ -112,7 +113,7 @@ DEFAULT_RATES = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.5)
 DEFAULT_SINES = ((0.15, 0.4), (0.15, 0.8), (0.3, 0.4), (0.3, 0.8))
 
 #: What the controller and the sensor are told for each sensor setting.
-SENSORS: dict[str, tuple[dict, dict]] = {
+SENSORS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "realistic": ({}, {}),
     "ideal": ({"ideal_sensors": True}, {"ideal": True}),
 }
@@ -215,7 +216,7 @@ def _start(path: Path) -> dict[str, float]:
             if v.causality == "parameter" and v.type == "Real" and v.start is not None}
 
 
-def trim_start(dist: Path, u: float = U_REF) -> tuple[dict, float]:
+def trim_start(dist: Path, u: float = U_REF) -> tuple[dict[str, float], float]:
     """Plant start values for level flight at ``u`` (the Table 1 defaults of
     ``reference``) and the thruster's shaft speed [rpm] giving the trim
     thrust at ``u``: ``T = rho D^4 (K_T0 n^2 - K_T1 (1 - w_t) u n / D)``."""
@@ -291,7 +292,7 @@ def direction_name(m: Manoeuvre) -> str:
     return "dive" if m.direction > 0 else "climb"
 
 
-def score(case: Case, data, delta_max: float, max_error: float, max_saturation: float,
+def score(case: Case, data: npt.NDArray[Any], delta_max: float, max_error: float, max_saturation: float,
           cpu: float) -> Result:
     """The scores of a run and its verdict."""
     m = case.manoeuvre
@@ -586,7 +587,7 @@ def headline(rs: list[Result], accels: Sequence[float], rates: Sequence[float],
 
 def worst_rows(rs: list[Result], accel: float) -> list[Result]:
     """Per (direction, cruise, rate) at ``accel``: the worst seed."""
-    groups: dict[tuple, list[Result]] = {}
+    groups: dict[tuple[str, float, float], list[Result]] = {}
     for r in rs:
         if r.shape == "trapezoid" and math.isclose(r.accel, accel):
             groups.setdefault((r.direction, -r.cruise, r.rate), []).append(r)

@@ -79,8 +79,15 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from scipy.sparse import csc_matrix
+
+_Array = npt.NDArray[np.float64]
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -123,9 +130,9 @@ class Track:
     [s], ``seabed`` the true seabed depth under the vehicle at ``t`` [m,
     positive down], ``seabed_rate`` its rate of change [m/s] (the seabed's
     slope times ``x'``), ``z0`` the vehicle's initial depth (at rest)."""
-    t: np.ndarray
-    seabed: np.ndarray
-    seabed_rate: np.ndarray
+    t: _Array
+    seabed: _Array
+    seabed_rate: _Array
     z0: float = 0.0
 
     @property
@@ -133,8 +140,8 @@ class Track:
         return float(self.t[1] - self.t[0])
 
 
-def make_track(t: np.ndarray, seabed: np.ndarray, z0: float = 0.0,
-               seabed_rate: np.ndarray | None = None) -> Track:
+def make_track(t: npt.ArrayLike, seabed: npt.ArrayLike, z0: float = 0.0,
+               seabed_rate: npt.ArrayLike | None = None) -> Track:
     """A ``Track`` from the seabed depth on a uniform grid ``t``;
     ``seabed_rate`` defaults to the backward difference on the grid (what a
     follower knows at ``t_k``: the seabed under it now and one step ago;
@@ -152,12 +159,12 @@ def make_track(t: np.ndarray, seabed: np.ndarray, z0: float = 0.0,
     return Track(t, seabed, np.asarray(seabed_rate, dtype=float), float(z0))
 
 
-def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
+def _grid(t0: float, t1: float, dt: float) -> _Array:
     n = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
     return t0 + dt * np.arange(n)
 
 
-def track_from_run(data, dt: float = DT) -> Track:
+def track_from_run(data: npt.NDArray[Any], dt: float = DT) -> Track:
     """The true seabed under a recorded bottom-following run (``time``,
     ``plant.z``, ``sonar.altitude_true``) on a grid of ``dt``: row ``k``'s
     seabed is ``plant.z[k] + sonar.altitude_true[k + 1]`` (AuvSonar steps
@@ -168,7 +175,7 @@ def track_from_run(data, dt: float = DT) -> Track:
     return make_track(tg, np.interp(tg, t[:-1], seabed), float(z[0]))
 
 
-def track_from_points(points: np.ndarray, t: np.ndarray, x: np.ndarray, z0: float = 0.0,
+def track_from_points(points: _Array, t: _Array, x: _Array, z0: float = 0.0,
                       dt: float = DT) -> Track:
     """The seabed of ``points`` (rows ``x, depth``, linear between them and
     constant beyond the ends, as AuvSonar's points profile) along the path
@@ -185,9 +192,9 @@ class Limit:
     each step), the closest approach to the seabed over the whole run, and
     for the causal follower its bandwidth and the scan."""
     rms: float
-    z: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
+    z: _Array
+    v: _Array
+    a: _Array
     alt_min: float
     bandwidth: float = math.nan
     scan: dict[float, float] = field(default_factory=dict)
@@ -195,7 +202,7 @@ class Limit:
     status: str = ""
 
 
-def _rms(track: Track, z: np.ndarray, t0: float, altitude_ref: float) -> float:
+def _rms(track: Track, z: _Array, t0: float, altitude_ref: float) -> float:
     win = track.t >= t0 - 1e-9
     if not win.any():
         raise ValueError(f"no grid point at or after t0 = {t0} s")
@@ -204,7 +211,8 @@ def _rms(track: Track, z: np.ndarray, t0: float, altitude_ref: float) -> float:
 
 
 def full_preview_qp(track: Track, t0: float, altitude_ref: float, altitude_min: float,
-                    rate_max: float, accel_max: float):
+                    rate_max: float, accel_max: float
+                    ) -> tuple[csc_matrix, _Array, csc_matrix, _Array, list[Any]]:
     """``full_preview_limit``'s QP in Clarabel's form: minimise ``x' P x / 2
     + q' x`` subject to ``A x + s = b``, ``s`` in the cones, for ``x = (z,
     v)`` at the grid points: the objective ``sum_i (z_i - target_i)^2 / m``
@@ -277,7 +285,7 @@ def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
                  float(np.min(track.seabed - zv)), solve_s=solve_s, status=status)
 
 
-def preview_limit(track: Track, x: np.ndarray, preview: float, t0: float = SCENARIO_AFTER,
+def preview_limit(track: Track, x: npt.ArrayLike, preview: float, t0: float = SCENARIO_AFTER,
                   altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
                   rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1]) -> Limit:
     """The receding-horizon follower with ``preview`` metres of exact
@@ -344,8 +352,9 @@ def preview_limit(track: Track, x: np.ndarray, preview: float, t0: float = SCENA
                  status=f"floor dropped {no_floor}, inaccurate {inaccurate}")
 
 
-def follow(track: Track, bandwidths, altitude_ref: float = ALTITUDE_REF,
-           rate_max=BOUNDS[0][0], accel_max=BOUNDS[0][1]):
+def follow(track: Track, bandwidths: npt.ArrayLike, altitude_ref: float = ALTITUDE_REF,
+           rate_max: npt.ArrayLike = BOUNDS[0][0],
+           accel_max: npt.ArrayLike = BOUNDS[0][1]) -> tuple[_Array, _Array, _Array]:
     """The bounded critically damped follower with rate feed-forward over
     ``track`` for each bandwidth (vectorised): ``a_k = clamp(w^2 (r_k -
     z_k) + 2 w (r'_k - v_k), -accel_max, accel_max)``, ``v_{k+1} =
@@ -388,7 +397,8 @@ def follow(track: Track, bandwidths, altitude_ref: float = ALTITUDE_REF,
 
 
 def causal_limits(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float = ALTITUDE_REF,
-                  bounds=BOUNDS, bandwidths=None) -> list[Limit]:
+                  bounds: Sequence[tuple[float, float]] = BOUNDS,
+                  bandwidths: npt.ArrayLike | None = None) -> list[Limit]:
     """``causal_limit`` for each ``(rate_max, accel_max)`` of ``bounds``, all
     bandwidths of every bound in one pass of ``follow``."""
     if bandwidths is None:
@@ -414,7 +424,7 @@ def causal_limits(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float 
 
 def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float = ALTITUDE_REF,
                  rate_max: float = BOUNDS[0][0], accel_max: float = BOUNDS[0][1],
-                 bandwidths=None) -> Limit:
+                 bandwidths: npt.ArrayLike | None = None) -> Limit:
     """The follower of ``follow`` with the bandwidth of ``bandwidths``
     (default: those of ``BANDWIDTHS`` with ``w dt <= W_DT_MAX``) that gives
     the smallest RMS altitude error over ``t >= t0`` (the first on a tie);
@@ -422,9 +432,10 @@ def causal_limit(track: Track, t0: float = SCENARIO_AFTER, altitude_ref: float =
     return causal_limits(track, t0, altitude_ref, [(rate_max, accel_max)], bandwidths)[0]
 
 
-def limits(track: Track, t0: float, bounds=BOUNDS, altitude_ref: float = ALTITUDE_REF,
-           altitude_min: float = ALTITUDE_MIN, x: np.ndarray | None = None,
-           previews=()) -> dict[tuple[float, float], dict[str, Limit]]:
+def limits(track: Track, t0: float, bounds: Sequence[tuple[float, float]] = BOUNDS,
+           altitude_ref: float = ALTITUDE_REF, altitude_min: float = ALTITUDE_MIN,
+           x: _Array | None = None,
+           previews: Sequence[float] = ()) -> dict[tuple[float, float], dict[str, Limit]]:
     """Both limits for each ``(rate_max, accel_max)`` of ``bounds``, and the
     receding-horizon follower for each preview length of ``previews`` [m]
     (keys ``"preview L"``; needs the path ``x`` on the track's grid)."""
@@ -460,7 +471,8 @@ def _bounds_label(vm: float, am: float) -> str:
     return f"{vm:g} m/s, {am:g} m/s^2"
 
 
-def scenarios_table(rows: dict[str, dict], bounds, after: float, dt: float) -> str:
+def scenarios_table(rows: dict[str, dict[str, Any]], bounds: Sequence[tuple[float, float]],
+                    after: float, dt: float) -> str:
     """The Markdown table of the ``scenarios`` command: per scenario the
     run's own altitude RMS after ``after`` and its guidance's part, and
     for each bound setting the full-preview RMS and the causal RMS with its
@@ -487,8 +499,9 @@ def scenarios_table(rows: dict[str, dict], bounds, after: float, dt: float) -> s
     return "\n".join(lines) + "\n"
 
 
-def run_scenarios(names: list[str], dist: Path, bounds=BOUNDS, after: float = SCENARIO_AFTER,
-                  dt: float = DT, progress: bool = True) -> dict[str, dict]:
+def run_scenarios(names: list[str], dist: Path, bounds: Sequence[tuple[float, float]] = BOUNDS,
+                  after: float = SCENARIO_AFTER, dt: float = DT,
+                  progress: bool = True) -> dict[str, dict[str, Any]]:
     """Run each scenario's FMUs and compute both limits over its seabed."""
     from .metrics import bottom_metrics
     from .native import unsupported
@@ -520,7 +533,7 @@ def run_scenarios(names: list[str], dist: Path, bounds=BOUNDS, after: float = SC
 
 # --- the random-seabed campaign --------------------------------------------------------------
 
-def nominal_path(dist: Path, stop_time: float = 120.0) -> tuple[np.ndarray, np.ndarray, float]:
+def nominal_path(dist: Path, stop_time: float = 120.0) -> tuple[_Array, _Array, float]:
     """``t``, ``x(t)`` and the initial depth of the ``bottom-flat`` system
     run for ``stop_time`` (the campaign's runs start and speed up alike)."""
     from .scenarios import SCENARIOS
@@ -529,7 +542,7 @@ def nominal_path(dist: Path, stop_time: float = 120.0) -> tuple[np.ndarray, np.n
     return d["time"], d["plant.x"], float(d["plant.z"][0])
 
 
-def campaign_seabeds(n: int, seed: int) -> list[tuple[int, np.ndarray]]:
+def campaign_seabeds(n: int, seed: int) -> list[tuple[int, _Array]]:
     """The seabed points of the first ``n`` runs of ``seabed-campaign
     --seed seed``, from the campaign's own draws and generator."""
     from . import seabed_campaign as sc
@@ -537,8 +550,9 @@ def campaign_seabeds(n: int, seed: int) -> list[tuple[int, np.ndarray]]:
         np.random.SeedSequence(r["seabed_seed"])))) for r in sc.draws(n, seed)]
 
 
-def run_campaign(n: int, seed: int, dist: Path, bounds=BOUNDS, after: float = CAMPAIGN_AFTER,
-                 dt: float = DT, progress: bool = True, previews=()) -> list[dict]:
+def run_campaign(n: int, seed: int, dist: Path, bounds: Sequence[tuple[float, float]] = BOUNDS,
+                 after: float = CAMPAIGN_AFTER, dt: float = DT, progress: bool = True,
+                 previews: Sequence[float] = ()) -> list[dict[str, Any]]:
     """Both limits (and the receding-horizon follower of each preview
     length of ``previews``) over the first ``n`` campaign seabeds along the
     nominal path; one dict per seabed (``index``, ``limits``)."""
@@ -560,7 +574,7 @@ def run_campaign(n: int, seed: int, dist: Path, bounds=BOUNDS, after: float = CA
     return rows
 
 
-def _guidance_campaign(path: Path, n: int, seed: int) -> np.ndarray | None:
+def _guidance_campaign(path: Path, n: int, seed: int) -> _Array | None:
     """The campaign's own altitude RMS of the first ``n`` runs from its
     ``runs.csv``, if there is one of the same seed with them all."""
     if not path.exists():
@@ -576,11 +590,11 @@ def _guidance_campaign(path: Path, n: int, seed: int) -> np.ndarray | None:
         return None
 
 
-def campaign_table(rows: list[dict], bounds, after: float, dt: float, seed: int,
-                   guidance: np.ndarray | None = None) -> str:
+def campaign_table(rows: list[dict[str, Any]], bounds: Sequence[tuple[float, float]],
+                   after: float, dt: float, seed: int, guidance: _Array | None = None) -> str:
     """min / median / max over the campaign seabeds of each limit (and of
     the campaign's own runs if given)."""
-    def stats(a) -> str:
+    def stats(a: npt.ArrayLike) -> str:
         a = np.asarray(a, dtype=float)
         return f"{a.min():.3f} / {np.median(a):.3f} / {a.max():.3f}"
     lines = [f"Altitude error RMS after {after:g} s over the first {len(rows)} seabeds of "

@@ -19,9 +19,11 @@ import math
 import shutil
 from ctypes import byref
 from dataclasses import dataclass
-from typing import Callable, Iterable
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
+import numpy.typing as npt
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -38,10 +40,10 @@ class SimulationError(RuntimeError):
 # fmpy's logger proxy keeps one Python callback per process (the last one
 # registered wins), so one module-level callback routes messages to the Fmu
 # that owns the instance name.
-_ROUTES: dict[str, list] = {}
+_ROUTES: dict[str, list[tuple[str, str, str]]] = {}
 
 
-def _route(_env, instance, status, category, message):
+def _route(_env: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
     target = _ROUTES.get(instance.decode(errors="replace"))
     if target is not None:
         target.append((STATUS[status] if 0 <= status < 6 else str(status),
@@ -58,7 +60,7 @@ addLoggerProxy(byref(_CALLBACKS))
 class Fmu:
     """One instance of an FMU archive, addressed by variable name."""
 
-    def __init__(self, path, name: str | None = None, logging_on: bool = False):
+    def __init__(self, path: str | Path, name: str | None = None, logging_on: bool = False) -> None:
         self.path = str(path)
         self.md = read_model_description(self.path)
         self.name = name or self.md.modelName
@@ -71,7 +73,7 @@ class Fmu:
                                instanceName=self.name)
         self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
 
-    def _vr(self, names: Iterable[str], kind: str):
+    def _vr(self, names: Iterable[str], kind: str) -> list[int]:
         vrs = []
         for n in names:
             v = self.variables.get(n)
@@ -82,9 +84,10 @@ class Fmu:
             vrs.append(v.valueReference)
         return vrs
 
-    def set(self, values: dict):
+    def set(self, values: Mapping[str, Any]) -> None:
         """Set variables by name (Real, Integer, Boolean or String)."""
-        by_kind: dict[str, list] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
+        by_kind: dict[str, list[tuple[int, Any]]] = {"Real": [], "Integer": [], "Boolean": [],
+                                                     "String": []}
         for n, x in values.items():
             v = self.variables.get(n)
             if v is None:
@@ -100,7 +103,8 @@ class Fmu:
             [a for a, _ in by_kind["String"]], [str(b) for _, b in by_kind["String"]]))
 
     def get_real(self, names: list[str]) -> list[float]:
-        return self._call(lambda: self.slave.getReal(self._vr(names, "Real")))
+        values: list[float] = self._call(lambda: self.slave.getReal(self._vr(names, "Real")))
+        return values
 
     def reader(self, names: list[str]) -> Callable[[], list[float]]:
         """A function returning the current values of ``names`` (any base
@@ -116,7 +120,7 @@ class Fmu:
         getters = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
                    "Boolean": self.slave.getBoolean}
 
-        def read():
+        def read() -> list[float]:
             out = [0.0] * len(names)
             for kind, (idx, vrs) in groups.items():
                 for i, x in zip(idx, self._call(lambda kind=kind, vrs=vrs: getters[kind](vrs))):
@@ -124,14 +128,14 @@ class Fmu:
             return out
         return read
 
-    def _call(self, f):
+    def _call(self, f: Callable[..., Any]) -> Any:
         try:
             return f()
         except FMICallException as e:
             log = "\n  ".join(f"[{s}] {m}" for s, _, m in self.messages[-5:])
             raise SimulationError(f"{self.name}: {e}\n  {log}") from e
 
-    def close(self):
+    def close(self) -> None:
         try:
             self.slave.freeInstance()
         finally:
@@ -168,7 +172,7 @@ class Constant:
     def __call__(self, t: float) -> float:
         return self.value
 
-    def spec(self) -> dict:
+    def spec(self) -> dict[str, Any]:
         return {"kind": "constant", "value": self.value}
 
 
@@ -182,7 +186,7 @@ class Sine:
     def __call__(self, t: float) -> float:
         return self.amplitude * math.sin(self.omega * t + self.phase)
 
-    def spec(self) -> dict:
+    def spec(self) -> dict[str, Any]:
         return {"kind": "sine", "amplitude": self.amplitude, "omega": self.omega,
                 "phase": self.phase}
 
@@ -209,7 +213,7 @@ class Sampled:
                              f"{self.start} + k {self.step}")
         return self.values[k]
 
-    def spec(self) -> dict:
+    def spec(self) -> dict[str, Any]:
         return {"kind": "samples", "start": self.start, "step": self.step,
                 "values": list(self.values)}
 
@@ -224,7 +228,7 @@ class Cosine:
     def __call__(self, t: float) -> float:
         return self.amplitude * math.cos(self.omega * t + self.phase)
 
-    def spec(self) -> dict:
+    def spec(self) -> dict[str, Any]:
         return {"kind": "cosine", "amplitude": self.amplitude, "omega": self.omega,
                 "phase": self.phase}
 
@@ -233,7 +237,7 @@ class CoSimulation:
     """Fixed-step master. ``order`` lists FMU names in stepping order."""
 
     def __init__(self, fmus: dict[str, Fmu], connections: Iterable[Connection | str],
-                 order: list[str] | None = None, coupling: str = "gauss-seidel"):
+                 order: list[str] | None = None, coupling: str = "gauss-seidel") -> None:
         if coupling not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"unknown coupling '{coupling}'")
         self.fmus = fmus
@@ -242,18 +246,20 @@ class CoSimulation:
         self.order = order or list(fmus)
         self.coupling = coupling
         #: Output readers by (FMU, variable names), built on first use.
-        self._readers: dict[tuple, Callable[[], list[float]]] = {}
+        self._readers: dict[tuple[str, tuple[str, ...]], Callable[[], list[float]]] = {}
         for c in self.connections:
             for fmu, var in ((c.src, c.src_var), (c.dst, c.dst_var)):
                 if fmu not in fmus or var not in fmus[fmu].variables:
                     raise KeyError(f"connection {c}: no variable {fmu}.{var}")
 
-    def _inputs_for(self, name: str, latest: dict) -> dict:
+    def _inputs_for(self, name: str, latest: dict[tuple[str, str], float]) -> dict[str, float]:
         return {c.dst_var: latest[(c.src, c.src_var)] for c in self.connections if c.dst == name}
 
-    def run(self, stop_time: float, step: float, start_values: dict[str, dict] | None = None,
+    def run(self, stop_time: float, step: float,
+            start_values: dict[str, dict[str, Any]] | None = None,
             signals: dict[str, dict[str, Signal]] | None = None,
-            record: dict[str, list[str]] | None = None, start_time: float = 0.0):
+            record: dict[str, list[str]] | None = None, start_time: float = 0.0
+            ) -> npt.NDArray[Any]:
         """Run and return a NumPy structured array with ``time`` and the
         recorded ``fmu.variable`` columns at every communication point."""
         start_values = start_values or {}
@@ -265,7 +271,7 @@ class CoSimulation:
         if not math.isclose(start_time + n_steps * step, stop_time, rel_tol=1e-12, abs_tol=1e-12):
             raise ValueError("stop_time - start_time must be a multiple of step")
 
-        def drive(name, t):
+        def drive(name: str, t: float) -> dict[str, float]:
             return {var: f(t) for var, f in signals.get(name, {}).items()}
 
         for name, fmu in self.fmus.items():
@@ -277,7 +283,7 @@ class CoSimulation:
         # Initialisation Mode: outputs depend on parameters and inputs, so
         # propagate connected values until every FMU has seen its sources
         # (one pass per FMU suffices for a loop without algebraic feedthrough).
-        latest: dict = {}
+        latest: dict[tuple[str, str], float] = {}
         for _ in range(len(self.fmus)):
             for name in self.order:
                 fmu = self.fmus[name]
@@ -297,7 +303,7 @@ class CoSimulation:
 
         readers = {n: self.fmus[n].reader(names) for n, names in record.items()}
 
-        def sample(k, t):
+        def sample(k: int, t: float) -> None:
             data["time"][k] = t
             for n, names in record.items():
                 for v, x in zip(names, readers[n]()):
@@ -324,7 +330,8 @@ class CoSimulation:
             fmu._call(fmu.slave.terminate)
         return data
 
-    def _refresh(self, latest, sources):
+    def _refresh(self, latest: dict[tuple[str, str], float],
+                 sources: Iterable[tuple[str, str]]) -> None:
         """Read the connected outputs of ``sources`` (Real, Integer or
         Boolean; a reader per FMU and variable list, built once)."""
         by_fmu: dict[str, list[str]] = {}
@@ -337,6 +344,6 @@ class CoSimulation:
             for var, x in zip(names, self._readers[key]()):
                 latest[(src, var)] = x
 
-    def close(self):
+    def close(self) -> None:
         for fmu in self.fmus.values():
             fmu.close()

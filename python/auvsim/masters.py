@@ -12,17 +12,23 @@ their first step, so the row at ``t = 0`` is not observable the same way).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Iterator
+
 import numpy as np
+import numpy.typing as npt
 from fmpy import read_model_description
 
+if TYPE_CHECKING:
+    from .scenarios import System
 
-def _columns(system):
+
+def _columns(system: System) -> tuple[list[tuple[str, str]], list[tuple[str, type[float]]]]:
     cols = [(n, v) for n, names in system.record.items() for v in names]
     dtype = [("time", float)] + [(f"{n}.{v}", float) for n, v in cols]
     return cols, dtype
 
 
-def _types(system):
+def _types(system: System) -> dict[str, dict[str, tuple[int, str]]]:
     """variable name -> (value reference, FMI type) per instance."""
     out = {}
     for name, path in system.fmus.items():
@@ -31,7 +37,7 @@ def _types(system):
     return out
 
 
-def _connections(system):
+def _connections(system: System) -> Iterator[tuple[str, str, str, str]]:
     for spec in system.connections:
         left, right = (x.strip() for x in spec.split("->"))
         a, av = left.split(".", 1)
@@ -39,7 +45,7 @@ def _connections(system):
         yield a, av, b, bv
 
 
-def run_libcosim(system, stop_time: float, step: float):
+def run_libcosim(system: System, stop_time: float, step: float) -> npt.NDArray[Any]:
     """Run with OSP libcosim's fixed-step (Jacobi) algorithm. Start values
     become libcosim initial values; signals are applied before every step
     through an override manipulator."""
@@ -106,7 +112,7 @@ def run_libcosim(system, stop_time: float, step: float):
     return data
 
 
-def run_ecos(system, stop_time: float, step: float):
+def run_ecos(system: System, stop_time: float, step: float) -> npt.NDArray[Any]:
     """Run with Ecos (``ecospy``). Start values are passed as a named
     parameter set (the only way Ecos applies them); signals are set before
     every step."""

@@ -4,13 +4,20 @@ outputs (columns ``plant.*`` and ``controller.*`` of a run)."""
 from __future__ import annotations
 
 import math
+from typing import Any, Mapping, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 DEG = 180.0 / math.pi
 
+#: A run's recording: the structured array of a master (``time`` and the
+#: ``fmu.variable`` columns) or the same columns as a dict of arrays.
+Recording = npt.NDArray[Any] | Mapping[str, npt.NDArray[np.float64]]
+_Array = npt.NDArray[np.float64]
 
-def settling_time(t, x, target, tol):
+
+def settling_time(t: _Array, x: _Array, target: float, tol: float) -> float:
     """First time after which |x - target| <= tol for the rest of the run
     (inf if it never settles, 0 if always inside)."""
     bad = np.nonzero(np.abs(x - target) > tol)[0]
@@ -20,19 +27,20 @@ def settling_time(t, x, target, tol):
     return float(t[i]) if i < len(t) else math.inf
 
 
-def chatter_rms(t, x, after):
+def chatter_rms(t: _Array, x: _Array, after: float) -> float:
     """RMS of the step-to-step increments of x for t >= after."""
     d = np.diff(x[t >= after])
     return float(np.sqrt(np.mean(d * d))) if len(d) else 0.0
 
 
-def fin_std(t, delta, after=40.0):
+def fin_std(t: _Array, delta: _Array, after: float = 40.0) -> float:
     """Standard deviation of the fin angle for t >= after."""
     x = delta[t >= after]
     return float(np.std(x)) if len(x) else math.nan
 
 
-def fin_moving_average_deviation(t, delta, after=40.0, window=1.0):
+def fin_moving_average_deviation(t: _Array, delta: _Array, after: float = 40.0,
+                                 window: float = 1.0) -> float:
     """RMS of the fin's deviation from its centred ``window``-second moving
     average for t >= after (points within half a window of the end
     excluded): the fin's activity above 1 Hz, which the step-to-step
@@ -48,41 +56,42 @@ def fin_moving_average_deviation(t, delta, after=40.0, window=1.0):
     return float(np.sqrt(np.mean(d * d))) if len(d) else math.nan
 
 
-def rms_between(t, x, target, t0=60.0, t1=90.0):
+def rms_between(t: _Array, x: _Array, target: float, t0: float = 60.0, t1: float = 90.0) -> float:
     """RMS of x - target over [t0, t1]."""
     sel = (t >= t0) & (t <= t1)
     e = x[sel] - target
     return float(np.sqrt(np.mean(e * e))) if len(e) else math.nan
 
 
-def closed_loop_metrics(data, u_ref=2.0, z_ref=20.0, observer_after=5.0, last=10.0):
+def closed_loop_metrics(data: Recording, u_ref: float = 2.0, z_ref: float | None = 20.0,
+                        observer_after: float = 5.0, last: float = 10.0) -> dict[str, float]:
     """The metrics of docs/controller.md §12-13 for a run against constant
     references (``z_ref=None`` for a trajectory: the step-response metrics
     are NaN). Columns a controller does not output (the baseline has no
     funnels) give NaN."""
     t = data["time"]
     u, z = data["plant.u"], data["plant.z"]
-    names = set(data.dtype.names) if hasattr(data, "dtype") else set(data)
+    names = set(data.dtype.names or ()) if hasattr(data, "dtype") else set(data)
 
-    def c(n):
+    def c(n: str) -> _Array:
         key = f"controller.{n}"
         return data[key] if key in names else np.full(len(t), math.nan)
     after = t >= observer_after
     tail = t >= t[-1] - last
-    step = z_ref is not None
     nan = math.nan
     m = {
         "u_settle_2pct": settling_time(t, u, u_ref, 0.02 * abs(u_ref)),
-        "z_settle_2pct": settling_time(t, z, z_ref, 0.02 * abs(z_ref)) if step else nan,
-        "z_overshoot": float(max(0.0, np.max((z - z_ref) * np.sign(z_ref - z[0])))) if step else nan,
-        "z_final_error": float(abs(z[-1] - z_ref)) if step else nan,
-        "z_last_error": float(np.max(np.abs(z[tail] - z_ref))) if step else nan,
+        "z_settle_2pct": settling_time(t, z, z_ref, 0.02 * abs(z_ref)) if z_ref is not None else nan,
+        "z_overshoot": (float(max(0.0, np.max((z - z_ref) * np.sign(z_ref - z[0]))))
+                        if z_ref is not None else nan),
+        "z_final_error": float(abs(z[-1] - z_ref)) if z_ref is not None else nan,
+        "z_last_error": float(np.max(np.abs(z[tail] - z_ref))) if z_ref is not None else nan,
         "delta_peak_deg": float(np.max(np.abs(c("delta"))) * DEG),
         "F_P_peak": float(np.max(np.abs(c("F_P")))),
         "delta_chatter_rms_deg": chatter_rms(t, c("delta"), 10.0) * DEG,
         "delta_std_deg": fin_std(t, c("delta")) * DEG,
         "delta_ma_dev_deg": fin_moving_average_deviation(t, c("delta")) * DEG,
-        "z_rms_60_90": rms_between(t, z, z_ref) if step else nan,
+        "z_rms_60_90": rms_between(t, z, z_ref) if z_ref is not None else nan,
         "F_P_chatter_rms": chatter_rms(t, c("F_P"), 10.0),
         "obs_theta_err_deg": float(np.max(np.abs(c("theta_hat") - data["plant.theta"])[after]) * DEG),
         "obs_q_err_degps": float(np.max(np.abs(c("q_hat") - data["plant.q"])[after]) * DEG),
@@ -123,7 +132,8 @@ TABLE = [
 ]
 
 
-def _table(rows: dict[str, dict], columns, missing: str, infinite: str) -> str:
+def _table(rows: Mapping[str, Mapping[str, float]], columns: Sequence[tuple[str, str, str]],
+           missing: str, infinite: str) -> str:
     """``rows`` (scenario -> metrics) as a Markdown table of ``columns``
     ``(key, label, format)``; NaN or absent values print as ``missing``,
     infinite ones as ``infinite``."""
@@ -143,12 +153,15 @@ def _table(rows: dict[str, dict], columns, missing: str, infinite: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def markdown_table(rows: dict[str, dict]) -> str:
+def markdown_table(rows: Mapping[str, Mapping[str, float]]) -> str:
     """The closed-loop metrics as a Markdown table."""
     return _table(rows, TABLE, "n/a", "inf")
 
 
-def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10.0, tol=0.10):
+def bottom_metrics(data: Recording, altitude_ref: float = 5.0,
+                   window_x: tuple[float, float] | None = None,
+                   window_t: tuple[float, float] | None = None, last: float = 10.0,
+                   tol: float = 0.10) -> dict[str, float]:
     """The metrics of docs/guidance.md for a bottom-following run: when the true
     altitude settles within ``tol`` of ``altitude_ref`` (for good), its
     largest error over the last ``last`` seconds, over a horizontal window
@@ -200,7 +213,7 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     # mm; auvsim.follower_limits.track_from_run pairs the rows exactly).
     late = t >= 40.0
     m["rms_after_40"] = _rms(err[late])
-    names = set(data.dtype.names) if hasattr(data, "dtype") else set(data)
+    names = set(data.dtype.names or ()) if hasattr(data, "dtype") else set(data)
     if "guidance.z_ref" in names:
         m["guidance_rms"], m["controller_rms"] = reference_parts(data, 40.0, altitude_ref)
     if "guidance.seabed_depth_hat" in names:
@@ -208,7 +221,7 @@ def bottom_metrics(data, altitude_ref=5.0, window_x=None, window_t=None, last=10
     return m
 
 
-def reference_parts(data, after: float, altitude_ref: float = 5.0) -> tuple[float, float]:
+def reference_parts(data: Recording, after: float, altitude_ref: float = 5.0) -> tuple[float, float]:
     """The RMS over ``t >= after`` of a bottom-following run's two parts of
     its altitude error: the guidance's (true seabed ``plant.z +
     sonar.altitude_true`` - ``guidance.z_ref`` - ``altitude_ref``) and the
@@ -219,7 +232,7 @@ def reference_parts(data, after: float, altitude_ref: float = 5.0) -> tuple[floa
     return _rms((z + a - z_ref - altitude_ref)[late]), _rms((z - z_ref)[late])
 
 
-def seabed_estimate_error(data, after: float = 5.0) -> float:
+def seabed_estimate_error(data: Recording, after: float = 5.0) -> float:
     """The largest error of the guidance's seabed estimate against the true
     seabed under the vehicle for ``t >= after`` (the estimate is 0 before
     the first echo: those rows are left out; NaN if no row is left)."""
@@ -229,7 +242,7 @@ def seabed_estimate_error(data, after: float = 5.0) -> float:
     return float(np.max(err)) if len(err) else math.nan
 
 
-def _rms(e) -> float:
+def _rms(e: _Array) -> float:
     """RMS of ``e`` (NaN when empty)."""
     return float(np.sqrt(np.mean(e * e))) if len(e) else math.nan
 
@@ -252,6 +265,6 @@ BOTTOM_TABLE = [
 ]
 
 
-def bottom_table(rows: dict[str, dict]) -> str:
+def bottom_table(rows: Mapping[str, Mapping[str, float]]) -> str:
     """The bottom-following metrics as a Markdown table."""
     return _table(rows, BOTTOM_TABLE, "-", "never")

@@ -23,8 +23,13 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Iterable
 
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from .scenarios import System
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The native master; ``AUV_MASTER`` overrides it.
@@ -55,7 +60,7 @@ def binary() -> Path:
     return path
 
 
-def unsupported(system) -> str | None:
+def unsupported(system: System) -> str | None:
     """Why ``system`` cannot run in the native master (a signal that is a
     Python function, a PythonFMU), or None when it can."""
     from zipfile import ZipFile
@@ -71,7 +76,7 @@ def unsupported(system) -> str | None:
     return None
 
 
-def _value(fmu: str, name: str, x):
+def _value(fmu: str, name: str, x: object) -> bool | int | float | str:
     if isinstance(x, (bool, int, float, str)):
         return x
     if isinstance(x, (np.integer, np.floating, np.bool_)):
@@ -81,8 +86,8 @@ def _value(fmu: str, name: str, x):
     raise NotDescribable(f"start value {fmu}.{name} = {x!r} is not a number, bool or string")
 
 
-def describe(system, stop_time: float, step: float, coupling: str = "gauss-seidel",
-             start_time: float = 0.0) -> dict:
+def describe(system: System, stop_time: float, step: float, coupling: str = "gauss-seidel",
+             start_time: float = 0.0) -> dict[str, Any]:
     """The JSON description ``auv-master`` reads (dict order kept as lists
     of pairs, so that values are set in the fmpy master's order)."""
     signals = []
@@ -110,7 +115,7 @@ def describe(system, stop_time: float, step: float, coupling: str = "gauss-seide
     }
 
 
-def run(system, stop_time: float, step: float, coupling: str = "gauss-seidel") -> np.ndarray:
+def run(system: System, stop_time: float, step: float, coupling: str = "gauss-seidel") -> npt.NDArray[Any]:
     """Run ``system`` in ``auv-master``; the recorded structured array, as
     :meth:`auvsim.master.CoSimulation.run` returns it."""
     return run_many([(system, stop_time, step, coupling)])[0]
@@ -131,8 +136,8 @@ def process_cache() -> Path:
     return _CACHE[0]
 
 
-def run_many(runs, cache: Path | None = None,
-             executable: Path | None = None) -> list[np.ndarray]:
+def run_many(runs: Iterable[tuple[System, float, float] | tuple[System, float, float, str]],
+             cache: Path | None = None, executable: Path | None = None) -> list[npt.NDArray[Any]]:
     """:func:`run` of each ``(system, stop_time, step[, coupling])`` of
     ``runs`` in one ``auv-master`` process, one after the other, each
     distinct archive unpacked and loaded once for all of them (with

@@ -51,8 +51,10 @@ import copy
 import math
 from collections import namedtuple
 from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence, TypedDict, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from . import reference as ref
 
@@ -64,10 +66,12 @@ from . import reference as ref
 #: parameters' start values (crates/fmu-tables/src/controller.rs, the one table).
 CONTROLLER_FMU = Path(__file__).resolve().parents[2] / "dist" / "AuvController.fmu"
 
-_DEFAULTS: dict = {}
+_DEFAULTS: dict[str, dict[str, bool | int | float]] = {}
+
+_Array = npt.NDArray[np.float64]
 
 
-def controller_defaults(fmu=CONTROLLER_FMU) -> dict:
+def controller_defaults(fmu: str | Path = CONTROLLER_FMU) -> dict[str, bool | int | float]:
     """The controller FMU's parameters and their start values, read from its
     generated modelDescription.xml (Real and Integer as float/int, Boolean
     as bool); the internal vehicle model defaults to Table 1."""
@@ -107,7 +111,7 @@ ZERO_OUTPUT = Output(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
 
 # Rust's f64::max / f64::min / clamp: a NaN operand of max/min is ignored,
 # clamp passes NaN through.
-def _fmax(a, b):
+def _fmax(a: float, b: float) -> float:
     if a != a:
         return b
     if b != b:
@@ -115,7 +119,7 @@ def _fmax(a, b):
     return a if a >= b else b
 
 
-def _fmin(a, b):
+def _fmin(a: float, b: float) -> float:
     if a != a:
         return b
     if b != b:
@@ -123,11 +127,11 @@ def _fmin(a, b):
     return a if a <= b else b
 
 
-def _clamp(x, lo, hi):
+def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
-def _powf(x, y):
+def _powf(x: float, y: float) -> float:
     """f64::powf for x >= 0: 0^negative is +inf instead of an exception."""
     if x == 0.0 and y < 0.0:
         return math.inf
@@ -142,7 +146,7 @@ class InternalModel:
     """Eq. (1) split into the pieces the control laws need, from the same
     force model as the plant."""
 
-    def __init__(self, p):
+    def __init__(self, p: Mapping[str, float]) -> None:
         self.p = {k: float(p[k]) for k in ref.params()}
         q = self.p
         mass = np.array([[q["m"] - q["X_udot"], 0.0, 0.0],
@@ -159,11 +163,12 @@ class InternalModel:
         self.bg_x = q["xG"] * q["W"] - q["xB"] * q["B"]        # [N m]
 
     @property
-    def g_u(self):
+    def g_u(self) -> float:
         """``g_u = 1 / (m - X_udot)`` [1/kg] (eq. 26)."""
         return self.inv[0][0]
 
-    def forces(self, u, w, q, theta, delta, f_p=0.0, z_h=0.0, m_p=0.0):
+    def forces(self, u: float, w: float, q: float, theta: float, delta: float, f_p: float = 0.0,
+               z_h: float = 0.0, m_p: float = 0.0) -> tuple[float, float, float]:
         """Generalised forces (X [N], Z [N], M [N m]): Vehicle::forces."""
         p = self.p
         d = delta
@@ -180,7 +185,7 @@ class InternalModel:
              - self.bg_z * s - self.bg_x * c + m_p)
         return x, z, m
 
-    def fin_forces(self, u, w, q):
+    def fin_forces(self, u: float, w: float, q: float) -> tuple[float, float, float]:
         """forces(delta = 1) - forces(delta = 0) from the fin terms alone
         (Vehicle::fin_forces) [N, N, N m]."""
         p = self.p
@@ -188,21 +193,23 @@ class InternalModel:
                 p["Z_uudelta"] * u * u,
                 p["M_uudelta"] * u * u)
 
-    def _mul_inv(self, f):
+    def _mul_inv(self, f: Sequence[float]) -> tuple[float, float, float]:
         (a, b, c), (d, e, g), (h, i, j) = self.inv
         return (a * f[0] + b * f[1] + c * f[2],
                 d * f[0] + e * f[1] + g * f[2],
                 h * f[0] + i * f[1] + j * f[2])
 
-    def accelerations(self, u, w, q, theta, delta, f_p=0.0, z_h=0.0, m_p=0.0):
+    def accelerations(self, u: float, w: float, q: float, theta: float, delta: float,
+                      f_p: float = 0.0, z_h: float = 0.0,
+                      m_p: float = 0.0) -> tuple[float, float, float]:
         """(u', w', q') = M^-1 (f_x + g_x) [m/s^2, m/s^2, rad/s^2]."""
         return self._mul_inv(self.forces(u, w, q, theta, delta, f_p, z_h, m_p))
 
-    def f_u(self, u, w, q, theta, delta):
+    def f_u(self, u: float, w: float, q: float, theta: float, delta: float) -> float:
         """Surge acceleration without thrust [m/s^2] (eq. 26)."""
         return self.inv[0][0] * self.forces(u, w, q, theta, delta)[0]
 
-    def heave_pitch(self, u, w, q, theta):
+    def heave_pitch(self, u: float, w: float, q: float, theta: float) -> HeavePitch:
         """(f_w, f_q, g_w, g_q): w' = f_w + g_w delta, q' = f_q + g_q delta."""
         f0 = self.forces(u, w, q, theta, 0.0)
         a0 = self._mul_inv(f0)
@@ -210,12 +217,12 @@ class InternalModel:
         return HeavePitch(a0[1], a0[2], a1[1], a1[2])
 
 
-def z_dot(u, w, theta):
+def z_dot(u: float, w: float, theta: float) -> float:
     """z' = -u sin(theta) + w cos(theta) [m/s]."""
     return -u * math.sin(theta) + w * math.cos(theta)
 
 
-def z_ddot(u, u_dot, w, w_dot, q, theta):
+def z_ddot(u: float, u_dot: float, w: float, w_dot: float, q: float, theta: float) -> float:
     """z'' = -u' sin(theta) - u q cos(theta) + w' cos(theta) - w q sin(theta) [m/s^2]."""
     s, c = math.sin(theta), math.cos(theta)
     return -u_dot * s - u * q * c + w_dot * c - w * q * s
@@ -225,7 +232,7 @@ def z_ddot(u, u_dot, w, w_dot, q, theta):
 # Level-flight trim (auv-dynamics/src/trim.rs)
 # ---------------------------------------------------------------------------
 
-def _central_jacobian(f, x0, rel_step):
+def _central_jacobian(f: Callable[[_Array], _Array], x0: _Array, rel_step: float) -> _Array:
     """Central-difference Jacobian of f at x0, steps rel_step (1 + |x0_k|)
     (as the Rust code's trim Newton)."""
     jac = np.empty((len(f(x0)), len(x0)))
@@ -238,10 +245,11 @@ def _central_jacobian(f, x0, rel_step):
     return jac
 
 
-def level_trim(model, u, z_h=0.0, m_p=0.0):
+def level_trim(model: InternalModel, u: float, z_h: float = 0.0,
+               m_p: float = 0.0) -> tuple[float, ...] | None:
     """(w [m/s], theta [rad], delta [rad], F_P [N]) of level flight at speed u
     [m/s], or None when Newton does not converge (e.g. u = 0)."""
-    def residual(v):
+    def residual(v: _Array) -> _Array:
         w, theta, delta, f_p = v
         du, dw, dq = model.accelerations(u, w, 0.0, theta, delta, f_p, z_h, m_p)
         return np.array([du, dw, dq, z_dot(u, w, theta)])
@@ -288,7 +296,7 @@ class DisturbanceModel:
     """The lumped disturbances (DisturbanceModel): random walks, oscillators,
     white process noise, model uncertainty."""
 
-    def __init__(self, p):
+    def __init__(self, p: Mapping[str, float]) -> None:
         self.bias = (p["dist_bias_u"], p["dist_bias_w"], p["dist_bias_q"])
         self.omega = (p["wave_omega_w"], p["wave_omega_q"])
         self.zeta = p["wave_zeta"]
@@ -300,14 +308,16 @@ class DisturbanceModel:
         self.on = tuple(1.0 if o > 0.0 else 0.0 for o in self.omega)
 
 
-def lift_error_acceleration(model, u, w, e):
+def lift_error_acceleration(model: InternalModel, u: float, w: float,
+                            e: float) -> tuple[float, float]:
     """(w', q') of a relative error e of Z_uw: dZ = e Z_uw u w through M^-1
     (estimator::lift_error_acceleration)."""
     dz = e * model.p["Z_uw"] * u * w
     return model.inv[1][1] * dz, model.inv[2][1] * dz
 
 
-def rates(model, dm, x, delta, f_p):
+def rates(model: InternalModel, dm: DisturbanceModel, x: _Array, delta: float,
+          f_p: float) -> _Array:
     """The states' rates with the commands held (estimator::rates)."""
     u, w, q, theta = x[U], x[W], x[Q], x[THETA]
     f = model.forces(u, w, q, theta, delta)
@@ -328,7 +338,7 @@ def rates(model, dm, x, delta, f_p):
     return r
 
 
-def noise_intensities(dm):
+def noise_intensities(dm: DisturbanceModel) -> _Array:
     q = np.zeros(N_STATES)
     q[U], q[W], q[Q] = dm.process
     q[DU], q[BW], q[BQ] = dm.bias
@@ -339,7 +349,8 @@ def noise_intensities(dm):
     return q
 
 
-def jacobian(model, dm, x, delta, f_p):
+def jacobian(model: InternalModel, dm: DisturbanceModel, x: _Array, delta: float,
+             f_p: float) -> _Array:
     """Central differences in (u, w, q, theta) and e_Zuw, the disturbance
     columns exact."""
     a = np.zeros((N_STATES, N_STATES))
@@ -380,14 +391,14 @@ DIRECT_PIECES = 8
 MAX_DOUBLINGS = 60
 
 
-def substeps(a, h):
+def substeps(a: _Array, h: float) -> float:
     """Equal pieces of at most SERIES_SUBSTEP with |A|_inf h_s <= 1
     (covariance::substeps)."""
     n = _fmax(math.ceil(h / SERIES_SUBSTEP), math.ceil(h * np.abs(a).sum(axis=1).max()))
     return 1.0 if math.isnan(n) else min(_fmax(n, 1.0), 2.0 ** MAX_DOUBLINGS)
 
 
-def series(a, q, p, h):
+def series(a: _Array, q: _Array, p: _Array, h: float) -> _Array:
     """One piece of the Taylor series of P' = A P + P A' + Q's solution
     (covariance::series): T_1 = h (L(P) + Q), T_k = (h / k) L(T_{k-1})."""
     t = p @ a.T
@@ -404,7 +415,7 @@ def series(a, q, p, h):
     return total
 
 
-def predict_covariance(a, q, p, h):
+def predict_covariance(a: _Array, q: _Array, p: _Array, h: float) -> _Array:
     """P(h) with A held (covariance::predict_covariance): the series over each
     substep, or a Transition by doubling beyond DIRECT_PIECES pieces."""
     n = substeps(a, h)
@@ -416,7 +427,7 @@ def predict_covariance(a, q, p, h):
     return p
 
 
-def piece_transition(a, h):
+def piece_transition(a: _Array, h: float) -> _Array:
     """exp(A h) of one piece by its Taylor series (covariance::piece_transition)."""
     term = np.eye(N_STATES)
     total = term.copy()
@@ -432,7 +443,7 @@ class Transition:
     """P -> Phi P Phi' + Q_d over a gap h with A constant (covariance::Transition):
     one piece h / 2^k composed by k doublings."""
 
-    def __init__(self, a, q, h):
+    def __init__(self, a: _Array, q: _Array, h: float) -> None:
         doublings = int(math.ceil(math.log2(substeps(a, h))))
         hs = h / 2.0 ** doublings
         phi = piece_transition(a, hs)
@@ -443,12 +454,13 @@ class Transition:
             phi = phi @ phi
         self.phi, self.qd = phi, qd
 
-    def apply(self, p):
+    def apply(self, p: _Array) -> _Array:
         r = self.phi @ p @ self.phi.T + self.qd
         return (r + r.T) * 0.5
 
 
-def predict_state(model, dm, x, delta, f_p, h, max_substep):
+def predict_state(model: InternalModel, dm: DisturbanceModel, x: _Array, delta: float,
+                  f_p: float, h: float, max_substep: float) -> _Array:
     """Heun's method over equal substeps of at most max_substep (estimator::predict_state)."""
     n = int(_fmax(math.ceil(h / max_substep), 1.0))
     hs = h / n
@@ -460,7 +472,7 @@ def predict_state(model, dm, x, delta, f_p, h, max_substep):
     return x
 
 
-def initial_covariance(dm):
+def initial_covariance(dm: DisturbanceModel) -> _Array:
     """INITIAL_STD squared, lift_error_std squared for e_Zuw
     (estimator::initial_covariance)."""
     d = np.square(INITIAL_STD)
@@ -468,13 +480,34 @@ def initial_covariance(dm):
     return np.diag(d)
 
 
-def _apply(x, p, i, y, r):
+def _apply(x: _Array, p: _Array, i: int, y: float, r: float) -> tuple[_Array, _Array]:
     """Scalar Kalman update of state i measured as y with variance r."""
     pc = p[:, i].copy()
     k = pc / (pc[i] + r)
     x = x + k * (y - x[i])
     p = p - np.outer(k, pc)
     return x, (p + p.T) * 0.5
+
+
+class _Step(TypedDict):
+    """One communication step of the estimator's history: its id and time,
+    the state before its measurements, the measurements that belong to it
+    (by channel, None: none), the commands held over it and its length."""
+    id: int
+    t: float
+    prior: _Array
+    meas: list[float | None]
+    c: tuple[float, float]
+    h: float
+
+
+class _Node(TypedDict):
+    """A covariance point: the step's id, the covariance before and after
+    its measurements and the state after them."""
+    id: int
+    prior: _Array
+    post: _Array
+    x: _Array
 
 
 class Estimator:
@@ -484,7 +517,8 @@ class Estimator:
     belongs to (covariance points), predicted between them through the
     Jacobian at each piece's middle step."""
 
-    def __init__(self, p, model, op_x, op_c, h, t0, z, u):
+    def __init__(self, p: Mapping[str, Any], model: InternalModel, op_x: _Array,
+                 op_c: tuple[float, float], h: float, t0: float, z: float, u: float) -> None:
         self.dm = DisturbanceModel(p)
         self.ideal = bool(p["ideal_sensors"])
         self.attitude = bool(p["use_attitude_sensor"])
@@ -497,53 +531,53 @@ class Estimator:
         self.op_x, self.op_c = op_x.copy(), op_c
         self.h = h
         self.t0 = t0
-        self.history = []
-        self.nodes = []
+        self.history: list[_Step] = []
+        self.nodes: list[_Node] = []
         self.next_id = 0
         self.finite_covariance = True
         self.last_sample = [-1.0] * 4
         self.restart(z, u)
 
-    def channel(self, i):
+    def channel(self, i: int) -> tuple[float, ...]:
         return (0.0, 0.0, 0.0, 0.0) if self.ideal else self.channels[i]
 
-    def uses(self, i):
+    def uses(self, i: int) -> bool:
         return self.attitude or i < 2
 
-    def exact(self):
+    def exact(self) -> bool:
         """Every used channel exact (estimator/mod.rs EstimatorParams::exact)."""
         return all(self.channel(i) == (0.0, 0.0, 0.0, 0.0) for i in range(4) if self.uses(i))
 
-    def variance(self, i):
+    def variance(self, i: int) -> float:
         sigma, res, _, _ = self.channel(i)
         floor = SENSORS[i][2]
         return _fmax(sigma * sigma + res * res / 12.0, floor * floor)
 
-    def max_latency(self):
+    def max_latency(self) -> float:
         return max([self.channel(i)[3] for i in range(4) if self.uses(i)] + [0.0])
 
-    def restart(self, z, u):
-        self.x = np.zeros(N_STATES)
+    def restart(self, z: float, u: float) -> None:
+        self.x: _Array = np.zeros(N_STATES)
         self.x[U], self.x[Z] = u, z
         self.history = []
         self.nodes = []
         self.finite_covariance = True
 
-    def redesign(self, model, op_x, op_c):
+    def redesign(self, model: InternalModel, op_x: _Array, op_c: tuple[float, float]) -> None:
         self.a = jacobian(model, self.dm, op_x, *op_c)
         self.op_x, self.op_c = op_x.copy(), op_c
 
-    def disturbance(self):
+    def disturbance(self) -> tuple[float, float, float]:
         x, on = self.x, self.dm.on
         return x[DU], x[BW] + on[0] * x[OW1], x[BQ] + on[1] * x[OQ1]
 
-    def z_dot(self):
+    def z_dot(self) -> float:
         return z_dot(self.x[U], self.x[W], self.x[THETA])
 
-    def is_finite(self):
+    def is_finite(self) -> bool:
         return bool(self.finite_covariance and np.all(np.isfinite(self.x)))
 
-    def _new_sample(self, i, t):
+    def _new_sample(self, i: int, t: float) -> float | None:
         _, _, rate, latency = self.channel(i)
         if rate <= 0.0:
             return t - latency
@@ -553,10 +587,10 @@ class Estimator:
             return self.t0 + k / rate - latency
         return None
 
-    def _index(self, node):
+    def _index(self, node: _Step | _Node) -> int:
         return node["id"] - self.history[0]["id"]
 
-    def update(self, model, t, values):
+    def update(self, model: InternalModel, t: float, values: Sequence[float | None]) -> None:
         self.history.append({"id": self.next_id, "t": t, "prior": self.x, "meas": [None] * 4,
                              "c": (0.0, 0.0), "h": 0.0})
         self.next_id += 1
@@ -583,7 +617,7 @@ class Estimator:
         if start is not None:
             self._refilter(model, start)
 
-    def _trim(self, model, t):
+    def _trim(self, model: InternalModel, t: float) -> None:
         keep_after = t - self.max_latency() - self.h * 1.5
         edge = None
         for idx in range(len(self.history) - 1, -1, -1):
@@ -602,7 +636,7 @@ class Estimator:
             self.nodes[0] = {"id": e["id"], "prior": p, "post": p, "x": e["prior"]}
         del self.history[:self._index(self.nodes[0])]
 
-    def _refilter(self, model, start):
+    def _refilter(self, model: InternalModel, start: int) -> None:
         last = len(self.history) - 1
         k = max(i for i, n in enumerate(self.nodes) if self._index(n) <= start)
         at = self._index(self.nodes[k])
@@ -627,7 +661,7 @@ class Estimator:
                     y = e["meas"][i]
                     if y is not None:
                         x, post = _apply(x, post, SENSORS[i][1], y, self.variance(i))
-                node = {"id": e["id"], "prior": prior, "post": post, "x": x}
+                node: _Node = {"id": e["id"], "prior": prior, "post": post, "x": x}
                 if is_node:
                     self.nodes[k] = node
                 else:
@@ -640,7 +674,8 @@ class Estimator:
         self.x = x
         self.finite_covariance = bool(np.all(np.isfinite(self.nodes[-1]["post"])))
 
-    def _propagated(self, model, p, x, start, to):
+    def _propagated(self, model: InternalModel, p: _Array, x: _Array, start: int,
+                    to: int) -> _Array:
         """The covariance p at step start (after its measurements, state x)
         predicted to step to: pieces of at most COVARIANCE_PIECE, each with the
         Jacobian at its middle step (Estimator::propagated)."""
@@ -663,7 +698,8 @@ class Estimator:
             i = j
         return p
 
-    def _model_error_noise(self, model, a, x, c):
+    def _model_error_noise(self, model: InternalModel, a: _Array, x: _Array,
+                           c: tuple[float, float]) -> _Array:
         q = np.zeros(N_STATES)
         mu = self.dm.model_uncertainty
         if mu <= 0.0:
@@ -678,18 +714,18 @@ class Estimator:
             q[i] = (mu * terms) ** 2 * UNCERTAINTY_CORRELATION
         return q
 
-    def propagate(self, model, c, h):
+    def propagate(self, model: InternalModel, c: tuple[float, float], h: float) -> None:
         self.h = h
         if self.history:
             self.history[-1]["c"], self.history[-1]["h"] = c, h
         self.x = predict_state(model, self.dm, self.x, c[0], c[1], h, self.max_substep)
 
-    def stationary_std(self, rows, h, duration):
+    def stationary_std(self, rows: Sequence[_Array], h: float, duration: float) -> list[float]:
         """What the estimate resolves (Estimator::stationary_std): the covariance
         from sample step to sample step by the design model's transitions."""
         gaps = {}
 
-        def gap(steps):
+        def gap(steps: int) -> Transition:
             if steps not in gaps:
                 gaps[steps] = Transition(self.a, self.noise, steps * h)
             return gaps[steps]
@@ -730,7 +766,8 @@ class Estimator:
                 s, ps = samples[0]
                 pd = gap(k - s).apply(ps) if k > s else ps
                 for n, row in enumerate(rows):
-                    worst[n] = _fmax(worst[n], math.sqrt(_fmax(row @ pd @ row, 0.0)))
+                    # row @ pd @ row: a scalar (numpy's stubs type it as an array)
+                    worst[n] = _fmax(worst[n], math.sqrt(_fmax(cast(float, row @ pd @ row), 0.0)))
         return worst
 
 
@@ -742,23 +779,24 @@ class Funnel:
     """F(t) = (width0 - gamma_inf) exp(-a0 (t - t0)) + gamma_inf (eq. 35),
     re-armed at t0 with width0 = max(gamma0 + gamma_inf, |e| / margin)."""
 
-    def __init__(self, gamma0, gamma_inf, a0, t, e, margin):
+    def __init__(self, gamma0: float, gamma_inf: float, a0: float, t: float, e: float,
+                 margin: float) -> None:
         self.gamma0, self.gamma_inf, self.a0 = gamma0, gamma_inf, a0
         self.t0, self.width0 = t, gamma0 + gamma_inf
         self.arm(t, e, margin)
 
-    def arm(self, t, e, margin):
+    def arm(self, t: float, e: float, margin: float) -> None:
         self.t0 = t
         self.width0 = _fmax(self.gamma0 + self.gamma_inf, abs(e) / margin)
 
-    def eval(self, t):
+    def eval(self, t: float) -> FunnelValue:
         a = self.width0 - self.gamma_inf
         decay = math.exp(-self.a0 * (t - self.t0))
         return FunnelValue(a * decay + self.gamma_inf, -self.a0 * a * decay,
                            self.a0 * self.a0 * a * decay)
 
 
-def transform(e, e_dot, fv):
+def transform(e: float, e_dot: float, fv: FunnelValue) -> Transformed | None:
     """sigma = e / (F - |e|) and its derivatives (eq. 33, 36-37, 57-61);
     None outside the funnel."""
     f, fd, fdd = fv
@@ -780,7 +818,7 @@ _FALLBACK = Transformed(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
 # Reaching law (reaching.rs)
 # ---------------------------------------------------------------------------
 
-def reaching_gain(robust, k, f, phi):
+def reaching_gain(robust: bool, k: float, f: float, phi: float) -> float:
     """c of S' = -c |S|^rho sgn S: k (paper) or k (F^2 Phi)^2 (robust)."""
     if not robust:
         return k
@@ -788,7 +826,7 @@ def reaching_gain(robust, k, f, phi):
     return k * closeness * closeness
 
 
-def implicit_magnitude(b, a, rho):
+def implicit_magnitude(b: float, a: float, rho: float) -> float:
     """Positive root x of x + a x^rho = b (safeguarded Newton in [0, b])."""
     if b <= 0.0 or a <= 0.0:
         return _fmax(b, 0.0)
@@ -798,7 +836,8 @@ def implicit_magnitude(b, a, rho):
     return _newton(b, a, rho, (0.0, b), x, _powf(x, rho))
 
 
-def implicit_magnitude_above(b, a, rho, lo, lo_power):
+def implicit_magnitude_above(b: float, a: float, rho: float, lo: float,
+                             lo_power: float) -> float:
     """implicit_magnitude where the root lies above lo > 0 (lo^rho given):
     Newton from lo, rising monotonically to the root."""
     if abs(rho - 1.0) < 1e-15:
@@ -806,7 +845,8 @@ def implicit_magnitude_above(b, a, rho, lo, lo_power):
     return _newton(b, a, rho, (lo, b), lo, lo_power)
 
 
-def _newton(b, a, rho, bracket, x, power):
+def _newton(b: float, a: float, rho: float, bracket: tuple[float, float], x: float,
+            power: float) -> float:
     """Safeguarded Newton on x + a x^rho - b inside bracket from x (x^rho =
     power), one power per further iteration (reaching.rs ``newton``)."""
     lo, hi = bracket
@@ -830,7 +870,7 @@ def _newton(b, a, rho, bracket, x, power):
     return x
 
 
-def reach(s, c, rho, h, kappa):
+def reach(s: float, c: float, rho: float, h: float, kappa: float) -> float:
     """Desired S' over a step h [s]: implicit Euler of S' = -c |S|^rho sgn S,
     removing at most a fraction kappa of S."""
     b, a = abs(s), h * c
@@ -849,7 +889,8 @@ def reach(s, c, rho, h, kappa):
     return (math.copysign(magnitude, s) - s) / h
 
 
-def reach_with_layer(s, c, rho, h, kappa, phi):
+def reach_with_layer(s: float, c: float, rho: float, h: float, kappa: float,
+                     phi: float) -> float:
     """reach with a boundary layer of half-width phi: linear inside
     (S' = -c phi^(rho-1) S), the terminal law outside."""
     if phi > 0.0 and c > 0.0:
@@ -870,33 +911,33 @@ class Shaper:
 
     MAX_OMEGA_SUBSTEP = 0.5
 
-    def __init__(self, rate_max, omega, z):
+    def __init__(self, rate_max: float, omega: float, z: float) -> None:
         self.rate_max, self.omega = rate_max, omega
         self.za = z                      # slew-limited command [m]
-        self.x = [z, 0.0, 0.0]           # z_d [m], z_d' [m/s], z_d'' [m/s^2]
+        self.x: list[float] = [z, 0.0, 0.0]  # z_d [m], z_d' [m/s], z_d'' [m/s^2]
 
-    def _jerk(self, x, za):
+    def _jerk(self, x: Sequence[float], za: float) -> float:
         w = self.omega
         return w * w * w * (za - x[0]) - 3.0 * w * w * x[1] - 3.0 * w * x[2]
 
-    def value(self):
+    def value(self) -> tuple[float, float, float, float]:
         """(z_d, z_d', z_d'', z_d''')."""
         z, zd, zdd = self.x
         return z, zd, zdd, self._jerk(self.x, self.za)
 
-    def substeps(self, h):
+    def substeps(self, h: float) -> float:
         return _fmax(math.ceil(self.omega * h / self.MAX_OMEGA_SUBSTEP), 1.0)
 
-    def advance(self, z_ref, h):
+    def advance(self, z_ref: float, h: float) -> None:
         """Advance over h [s] towards z_ref [m] (held), RK4 with z_a ramping."""
         limit = self.rate_max * h
         step = _clamp(z_ref - self.za, -limit, limit)
         za0, za_dot = self.za, step / h
 
-        def f(x, tau):
+        def f(x: Sequence[float], tau: float) -> tuple[float, float, float]:
             return (x[1], x[2], self._jerk(x, za0 + za_dot * tau))
 
-        def add(x, k, s):
+        def add(x: Sequence[float], k: Sequence[float], s: float) -> tuple[float, float, float]:
             return (x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2])
 
         n = self.substeps(h)
@@ -917,7 +958,8 @@ class Shaper:
 # Controller (controller.rs)
 # ---------------------------------------------------------------------------
 
-def operating_point(model, u, u_min):
+def operating_point(model: InternalModel, u: float,
+                    u_min: float) -> tuple[_Array, tuple[float, float], float]:
     """The level trim at max(u, u_min) as the estimator's design state and
     commands, and its pitch; level and at rest when no trim exists."""
     u_design = _fmax(u, u_min)
@@ -931,7 +973,7 @@ def operating_point(model, u, u_min):
     return x, (0.0, 0.0), 0.0
 
 
-def resolution_rows(op, l, alpha):  # noqa: E741
+def resolution_rows(op: _Array, l: float, alpha: float) -> list[_Array]:  # noqa: E741
     """Rows of y = z - l sin(theta), of y' + alpha y and of e_u at op."""
     u, w, th = op[U], op[W], op[THETA]
     s, c = math.sin(th), math.cos(th)
@@ -948,7 +990,7 @@ def resolution_rows(op, l, alpha):  # noqa: E741
 EXACT_DISTURBANCE_BANDWIDTH = 10.0
 
 
-def fin_filter(previous, command, omega, h):
+def fin_filter(previous: float, command: float, omega: float, h: float) -> float:
     """The first-order fin-command filter of bandwidth omega [rad/s]."""
     if omega > 0.0:
         return previous + (command - previous) * -math.expm1(-omega * h)
@@ -959,7 +1001,8 @@ class Controller:
     """The AuvController: estimator, funnels, reference shaper, NTSM speed and
     depth laws. ``p``: overrides of :func:`controller_defaults`."""
 
-    def __init__(self, p, m, r, t0=0.0):
+    def __init__(self, p: Mapping[str, Any] | None, m: Measurements, r: References,
+                 t0: float = 0.0) -> None:
         self.p = p = {**controller_defaults(), **(p or {})}
         if p["F_P_min"] > p["F_P_max"]:
             raise ValueError("F_P_min is greater than F_P_max")
@@ -995,7 +1038,7 @@ class Controller:
         self.last_measurements = m
         self.out = ZERO_OUTPUT
 
-    def _transformed(self, funnel, t, e, e_dot):
+    def _transformed(self, funnel: Funnel, t: float, e: float, e_dot: float) -> Transformed:
         """transform() with breach handling: re-arm around e and count."""
         tr = transform(e, e_dot, funnel.eval(t))
         if tr is not None:
@@ -1005,17 +1048,17 @@ class Controller:
         tr = transform(e, e_dot, funnel.eval(t))
         return tr if tr is not None else _FALLBACK
 
-    def _restart_at(self, m):
+    def _restart_at(self, m: Measurements) -> None:
         x = self.estimator.x
 
-        def pick(valid, measured, estimate):
+        def pick(valid: bool, measured: float, estimate: float) -> float:
             for v, ok in ((measured, valid), (estimate, True)):
                 if ok and math.isfinite(v):
                     return v
             return 0.0
         self.estimator.restart(pick(m.z_valid, m.z, x[Z]), pick(m.u_valid, m.u, x[U]))
 
-    def command(self, t, h, m, r):
+    def command(self, t: float, h: float, m: Measurements, r: References) -> Output:
         """Commands for [t, t + h] from the measurements m and references r at t
         (t [s], h [s]): the estimator takes the samples new at t, the laws act
         on the estimate; does not advance the estimator."""
@@ -1126,7 +1169,7 @@ class Controller:
                           active, self.breaches)
         return self.out
 
-    def propagate(self, r, h):
+    def propagate(self, r: References, h: float) -> None:
         """Advance estimator, integral and shaper over [t, t + h], commands held."""
         self.estimator.propagate(self.model, (self.out.delta, self.out.f_p), h)
         if not self.estimator.is_finite():
@@ -1136,7 +1179,7 @@ class Controller:
         if self.shaper is not None:
             self.shaper.advance(r.z, h)
 
-    def step(self, t, h, m, r):
+    def step(self, t: float, h: float, m: Measurements, r: References) -> Output:
         """command then propagate: the commands for [t, t + h] and the
         estimates propagated to t + h."""
         self.command(t, h, m, r)
@@ -1151,7 +1194,8 @@ class Controller:
 # Plant step and closed loop
 # ---------------------------------------------------------------------------
 
-def plant_step(x, f_p, delta, z_h, m_p, p, h, max_substep=PLANT_MAX_SUBSTEP):
+def plant_step(x: _Array, f_p: float, delta: float, z_h: float, m_p: float, p: Mapping[str, float],
+               h: float, max_substep: float = PLANT_MAX_SUBSTEP) -> _Array:
     """Advance the plant state [u, w, q, theta, z, x] over h [s] with the inputs
     held (F_P [N], delta [rad], Z_H [N], M_P [N m]): classical RK4 in
     ceil(h / max_substep) equal substeps (auv-dynamics/src/integrate.rs)."""
@@ -1167,7 +1211,7 @@ def plant_step(x, f_p, delta, z_h, m_p, p, h, max_substep=PLANT_MAX_SUBSTEP):
     return x
 
 
-def _model_step(h):
+def _model_step(h: float) -> float:
     """The step size the FMUs use: h rounded to their 1 ns time grid
     (fmi2-export instance.rs ``model_step``; f64::round rounds half away from 0)."""
     if 1e-9 <= h <= 1e6:
@@ -1181,8 +1225,12 @@ SIGNALS = ("t", "u", "w", "q", "theta", "z", "x", "Z_H", "M_P", "F_P", "delta", 
            "funnel_breaches", "depth_active", "u_ref", "z_ref")
 
 
-def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller_params=None,
-             plant_start=None, u_ref=2.0, z_ref=20.0, coupling="gauss-seidel", valid=None):
+def simulate(t_end: float = 100.0, h: float = 0.01, disturbed: bool = False,
+             plant_params: Mapping[str, float] | None = None,
+             controller_params: Mapping[str, Any] | None = None,
+             plant_start: Mapping[str, float] | None = None, u_ref: float = 2.0,
+             z_ref: float = 20.0, coupling: str = "gauss-seidel",
+             valid: Callable[[float], tuple[bool, bool]] | None = None) -> dict[str, _Array]:
     """Run the closed loop from t = 0 to t_end [s] with communication step h [s].
 
     ``disturbed``: Z_H = 0.3 sin t [N], M_P = 0.2 cos 1.5t [N m] on the plant
@@ -1211,12 +1259,12 @@ def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller
     x = np.array([start[k] for k in ("u0", "w0", "q0", "theta0", "z0", "x0")], dtype=float)
     hm = _model_step(h)
 
-    def disturbances(t):
+    def disturbances(t: float) -> tuple[float, float]:
         if disturbed:
             return 0.3 * math.sin(t), 0.2 * math.cos(1.5 * t)
         return 0.0, 0.0
 
-    def measure(x, t=0.0):
+    def measure(x: _Array, t: float = 0.0) -> Measurements:
         u_valid, z_valid = valid(t) if valid is not None else (True, True)
         return Measurements(float(x[0]), float(x[4]), float(x[3]), float(x[2]), u_valid, z_valid)
 
@@ -1229,7 +1277,7 @@ def simulate(t_end=100.0, h=0.01, disturbed=False, plant_params=None, controller
 
     rec = {k: np.empty(n_steps + 1) for k in SIGNALS}
 
-    def record(k, t, x, out, zh, mp):
+    def record(k: int, t: float, x: _Array, out: Output, zh: float, mp: float) -> None:
         rec["t"][k] = t
         for i, name in enumerate(("u", "w", "q", "theta", "z", "x")):
             rec[name][k] = x[i]

@@ -4,16 +4,22 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
+import numpy.typing as npt
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
 DEG = 180.0 / math.pi
 
 
-def plant_states(data, title: str, path: Path):
+def plant_states(data: npt.NDArray[Any], title: str, path: Path) -> None:
     t = data["time"]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     panels = [
@@ -37,7 +43,7 @@ def plant_states(data, title: str, path: Path):
 PLOTS = {"plant-states": plant_states}
 
 
-def _finish(fig, ax, title, path):
+def _finish(fig: Figure, ax: Axes | npt.NDArray[Any], title: str, path: Path) -> None:
     for a in (ax.flat if hasattr(ax, "flat") else [ax]):
         a.grid(True, alpha=0.3)
     fig.suptitle(title)
@@ -46,13 +52,14 @@ def _finish(fig, ax, title, path):
     plt.close(fig)
 
 
-def _column(data, name):
+def _column(data: npt.NDArray[Any], name: str) -> npt.NDArray[Any] | None:
     """``data[name]``, or None for a controller without that output (the
     textbook baselines have no funnels)."""
+    assert data.dtype.names is not None  # a structured recording
     return data[name] if name in data.dtype.names else None
 
 
-def speed(data, title, path):
+def speed(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Paper Fig. 2: forward speed with its funnel around u_d (whole run and
     the first 5 s)."""
     t = data["time"]
@@ -73,7 +80,7 @@ def speed(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def depth(data, title, path):
+def depth(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Paper Fig. 3/6: depth, its reference and the funnel of the look-ahead
     error drawn around the tracked reference."""
     t = data["time"]
@@ -100,7 +107,7 @@ def depth(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def states(data, title, path):
+def states(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Paper Fig. 4/7: w, theta, q with the observer's estimates."""
     t = data["time"]
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
@@ -115,7 +122,7 @@ def states(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def controls(data, title, path):
+def controls(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Paper Fig. 5/8: the control laws' outputs."""
     t = data["time"]
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -127,7 +134,7 @@ def controls(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def funnels(data, title, path):
+def funnels(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Both errors normalised by their funnels: inside means |e|/F < 1."""
     t = data["time"]
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -142,7 +149,7 @@ def funnels(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def devices(data, title, path):
+def devices(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Four-FMU runs (docs/devices.md): shaft speed, thrust demanded vs delivered,
     measured vs true depth and speed."""
     t = data["time"]
@@ -175,7 +182,8 @@ PLOTS.update({"speed": speed, "depth": depth, "states": states, "controls": cont
               "funnels": funnels, "devices": devices})
 
 
-def _beam_hits(data, angle, half_width, r_col, valid_col):
+def _beam_hits(data: npt.NDArray[Any], angle: float, half_width: float, r_col: str,
+               valid_col: str) -> tuple[npt.NDArray[Any], npt.NDArray[Any]]:
     """Where each valid return of a beam lies, placed as for a flat seabed
     (along the cone's edge nearest the vertical), in (x, z)."""
     import numpy as np
@@ -186,7 +194,7 @@ def _beam_hits(data, angle, half_width, r_col, valid_col):
     return (data["plant.x"] + r * np.sin(edge))[ok], (data["plant.z"] + r * np.cos(edge))[ok]
 
 
-def profile(data, title, path):
+def profile(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Bottom following (docs/guidance.md): the x-z profile with the seabed (truth:
     vehicle depth + true altitude), the guidance's seabed estimate, the
     vehicle's path, the reference and the two beams' returns."""
@@ -209,7 +217,7 @@ def profile(data, title, path):
     _finish(fig, ax, title, path)
 
 
-def altitude(data, title, path):
+def altitude(data: npt.NDArray[Any], title: str, path: Path) -> None:
     """Bottom following: true and estimated altitude against the reference,
     the error, and the guidance mode."""
     t = data["time"]

@@ -11,7 +11,12 @@ Rust crates. Tests compare the FMU against it:
 * ``level_trim``: the level-flight trim by ``scipy.optimize.fsolve``.
 """
 
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
 import numpy as np
+import numpy.typing as npt
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
@@ -33,14 +38,15 @@ EXTRA_DEFAULTS = {"X_uabsu": 0.0}
 STATE_NAMES = ("u", "w", "q", "theta", "z", "x")
 
 
-def params(**overrides):
+def params(**overrides: float) -> dict[str, float]:
     p = dict(TABLE1)
     p.update(EXTRA_DEFAULTS)
     p.update(overrides)
     return p
 
 
-def derivatives(x, F_P, delta, Z_H, M_P, p):
+def derivatives(x: Sequence[float] | npt.NDArray[np.float64], F_P: float, delta: float, Z_H: float,
+                M_P: float, p: Mapping[str, float]) -> npt.NDArray[np.float64]:
     """Time derivative of [u, w, q, theta, z, x] with held inputs."""
     u, w, q, th, z, xh = x
     s, c = np.sin(th), np.cos(th)
@@ -66,7 +72,10 @@ def derivatives(x, F_P, delta, Z_H, M_P, p):
     return np.array([du, dw, dq, q, -u * s + w * c, u * c + w * s])
 
 
-def simulate_zoh(x0, times, inputs, p, rtol=1e-10, atol=1e-12):
+def simulate_zoh(x0: npt.ArrayLike, times: Sequence[float] | npt.NDArray[np.float64],
+                 inputs: Sequence[Sequence[float]] | npt.NDArray[np.float64],
+                 p: Mapping[str, float], rtol: float = 1e-10,
+                 atol: float = 1e-12) -> npt.NDArray[np.float64]:
     """States at ``times`` with ``inputs[k] = (F_P, delta, Z_H, M_P)`` held on
     [times[k], times[k+1]]. Returns an array of shape (len(times), 6)."""
     out = np.empty((len(times), 6))
@@ -82,9 +91,10 @@ def simulate_zoh(x0, times, inputs, p, rtol=1e-10, atol=1e-12):
     return out
 
 
-def level_trim(u, p, Z_H=0.0, M_P=0.0):
+def level_trim(u: float, p: Mapping[str, float], Z_H: float = 0.0,
+               M_P: float = 0.0) -> tuple[float, ...]:
     """(w, theta, delta, F_P) for level flight at speed u."""
-    def residual(v):
+    def residual(v: npt.NDArray[np.float64]) -> list[float]:
         w, th, d, fp = v
         f = derivatives([u, w, 0.0, th, 0.0, 0.0], fp, d, Z_H, M_P, p)
         return [f[0], f[1], f[2], f[4]]
@@ -94,8 +104,10 @@ def level_trim(u, p, Z_H=0.0, M_P=0.0):
     return tuple(sol)
 
 
-def relative_error(result, reference):
+def relative_error(result: npt.NDArray[np.float64],
+                   reference: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """Per state: max over time of |result - reference| divided by the
     reference's range scale max(max|reference|, 1e-3)."""
     scale = np.maximum(np.abs(reference).max(axis=0), 1e-3)
-    return (np.abs(result - reference) / scale).max(axis=0)
+    error: npt.NDArray[np.float64] = (np.abs(result - reference) / scale).max(axis=0)
+    return error

@@ -37,7 +37,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Mapping
+
+import numpy.typing as npt
 
 from . import reference as ref
 from .master import Constant, CoSimulation, Cosine, Fmu, Signal, Sine
@@ -110,12 +112,12 @@ class System:
     fmus: dict[str, Path]
     connections: list[str]
     order: list[str]
-    start_values: dict[str, dict]
+    start_values: dict[str, dict[str, Any]]
     signals: dict[str, dict[str, Signal]]
     record: dict[str, list[str]]
 
     def run(self, stop_time: float, step: float, coupling: str = "gauss-seidel",
-            master: str = "fmpy"):
+            master: str = "fmpy") -> npt.NDArray[Any]:
         """Run with the project's fmpy master (``master="fmpy"``) or its
         native twin (``"native"``, ``auvsim.native``: the same FMI calls, the
         same recording, without Python in the loop); returns the recorded
@@ -154,23 +156,24 @@ class Scenario:
     #: ... or the time window (an echo outage and what follows it).
     window_t: tuple[float, float] | None = None
 
-    def run(self, dist: Path, coupling: str = "gauss-seidel", master: str = "fmpy"):
+    def run(self, dist: Path, coupling: str = "gauss-seidel", master: str = "fmpy") -> npt.NDArray[Any]:
         """Build and run (``master``: ``System.run``'s); returns the recorded
         array with ``aliases`` applied."""
         data = self.build(dist).run(self.stop_time, self.step, coupling, master)
         if not self.aliases:
             return data
-        names = [self.aliases.get(n, n) for n in data.dtype.names]
+        assert data.dtype.names is not None  # a structured recording
+        names = tuple(self.aliases.get(n, n) for n in data.dtype.names)
         out = data.copy()
         out.dtype.names = names
         return out
 
 
-def paper_disturbances():
+def paper_disturbances() -> dict[str, Signal]:
     return {"Z_H": Sine(0.3), "M_P": Cosine(0.2, 1.5)}
 
 
-def scaled_plant(factor: float, which: str) -> dict:
+def scaled_plant(factor: float, which: str) -> dict[str, float]:
     """Start values that scale the plant's Table 1 parameters: ``which`` is
     ``"hydro"`` (the X_*, Z_*, M_* coefficients, added masses included) or
     ``"all"`` (every Table 1 parameter)."""
@@ -178,11 +181,11 @@ def scaled_plant(factor: float, which: str) -> dict:
     return {n: factor * ref.TABLE1[n] for n in names}
 
 
-def profile(t):
+def profile(t: float) -> tuple[float, float, float]:
     """Smooth (C2) depth profile: 0 -> 20 m from 0 to 50 s, hold, 20 -> 10 m
     from 80 to 105 s, hold; quintic smoothstep, peak rate 0.75 m/s. Returns
     (z, z', z'')."""
-    def leg(t, t0, dur, z0, z1):
+    def leg(t: float, t0: float, dur: float, z0: float, z1: float) -> tuple[float, float, float]:
         tau = min(max((t - t0) / dur, 0.0), 1.0)
         dz = z1 - z0
         s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
@@ -192,7 +195,9 @@ def profile(t):
     return leg(t, 0.0, 50.0, 0.0, 20.0) if t < 80.0 else leg(t, 80.0, 25.0, 20.0, 10.0)
 
 
-def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth_profile=False):
+def _closed_loop(plant_start: Mapping[str, Any] | None = None,
+                 controller_start: Mapping[str, Any] | None = None, disturbed: bool = False,
+                 depth_profile: bool = False) -> Callable[[Path], System]:
     def build(dist: Path) -> System:
         fmus = {"controller": dist / "AuvController.fmu", "plant": dist / "AuvPlant.fmu"}
         signals: dict[str, dict[str, Signal]] = {"controller": {"u_ref": Constant(2.0)}}
@@ -216,8 +221,10 @@ def _closed_loop(plant_start=None, controller_start=None, disturbed=False, depth
     return build
 
 
-def _vehicle(devices: dict, controller_start=None, plant_start=None, disturbed=True,
-             controller: str = "AuvController.fmu"):
+def _vehicle(devices: Mapping[str, Mapping[str, Any]],
+             controller_start: Mapping[str, Any] | None = None,
+             plant_start: Mapping[str, Any] | None = None, disturbed: bool = True,
+             controller: str = "AuvController.fmu") -> Callable[[Path], System]:
     """The four-FMU loop with the paper's references; ``devices`` holds the
     thruster's and the sensor's start values; ``controller`` is the
     controller archive in ``dist/`` (AuvController, or the baseline)."""
@@ -269,7 +276,9 @@ GUIDANCE_OUTPUTS = ["z_ref", "z_ref_dot", "z_ref_ddot", "seabed_depth_hat", "sea
 DEG_RAD = math.pi / 180.0
 
 
-def _bottom(sonar=None, guidance=None, controller=None, flags=True):
+def _bottom(sonar: Mapping[str, Any] | None = None, guidance: Mapping[str, Any] | None = None,
+            controller: Mapping[str, Any] | None = None,
+            flags: bool = True) -> Callable[[Path], System]:
     """The six-FMU vehicle over a seabed: the paper's disturbances, the
     realistic sensor and thruster, u_ref = 2 m/s; ``sonar``, ``guidance``,
     ``controller`` are start values (the controller always tracks the
@@ -278,7 +287,8 @@ def _bottom(sonar=None, guidance=None, controller=None, flags=True):
         fmus = {"sonar": dist / "AuvSonar.fmu", "guidance": dist / "AuvGuidance.fmu",
                 "controller": dist / "AuvController.fmu", "thruster": dist / "AuvThruster.fmu",
                 "plant": dist / "AuvPlant.fmu", "sensor": dist / "AuvDepthSensor.fmu"}
-        signals = {"controller": {"u_ref": Constant(2.0)}, "plant": paper_disturbances()}
+        signals: dict[str, dict[str, Signal]] = {"controller": {"u_ref": Constant(2.0)},
+                                                 "plant": paper_disturbances()}
         start = {"sonar": dict(sonar or {}), "guidance": dict(guidance or {}),
                  "controller": {"shape_reference": False, **(controller or {})},
                  "thruster": {}, "plant": {}, "sensor": {}}
@@ -337,16 +347,18 @@ DVL_BEAMS = {"angle_down": -30.0 * DEG_RAD, "angle_forward": 30.0 * DEG_RAD,
              "half_width_down": 2.0 * DEG_RAD, "half_width_forward": 2.0 * DEG_RAD}
 
 
-def _trim_2ms():
+def _trim_2ms() -> dict[str, float]:
     w, th, d, fp = ref.level_trim(2.0, ref.params())
     return {"w": w, "theta": th, "delta": d, "F_P": fp}
 
 
-def _plant_open_loop(fin: Callable[[float], float] | None = None, disturbed: bool = False):
+def _plant_open_loop(fin: Callable[[float], float] | None = None,
+                     disturbed: bool = False) -> Callable[[Path], System]:
     def build(dist: Path) -> System:
         trim = _trim_2ms()
         delta = fin or (lambda t: trim["delta"])
-        signals = {"plant": {"F_P": Constant(trim["F_P"]), "delta": delta}}
+        signals: dict[str, dict[str, Signal]] = {"plant": {"F_P": Constant(trim["F_P"]),
+                                                           "delta": delta}}
         if disturbed:
             signals["plant"].update(paper_disturbances())
         start = {"plant": {"u0": 2.0, "w0": trim["w"], "theta0": trim["theta"], "z0": 20.0}}
@@ -409,7 +421,7 @@ def _third_party(dist: Path) -> System:
     return third_party_system(dist / "AuvController.fmu", vehicle)
 
 
-_TRIM: dict = {}
+_TRIM: dict[str, float] = {}
 
 
 def _fin_step(t: float) -> float:

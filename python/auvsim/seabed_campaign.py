@@ -36,11 +36,16 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
+import numpy.typing as npt
 
 from .campaign import WORKER_TIMEOUT, Journal, disturbances, draw, map_on_dask, write_histograms
 from .shipment import Shipment
+
+if TYPE_CHECKING:
+    from .scenarios import System
 
 #: The altimeter configurations each draw runs with (AuvGuidance start
 #: values): AuvSonar's two beams, and its downward beam alone (a
@@ -60,7 +65,8 @@ SLOPE_MAX = math.radians(15.0)
 X0, X1, DX = -50.0, 400.0, 0.5
 
 
-def fractal_seabed(rng, depth=25.0, rms=3.0, hurst=0.7, flat_until=60.0):
+def fractal_seabed(rng: np.random.Generator, depth: float = 25.0, rms: float = 3.0,
+                   hurst: float = 0.7, flat_until: float = 60.0) -> npt.NDArray[np.float64]:
     """Points ``(x, depth)`` of a random seabed (module docstring)."""
     x = np.arange(X0, X1 + DX / 2, DX)
     n = len(x)
@@ -82,7 +88,7 @@ def fractal_seabed(rng, depth=25.0, rms=3.0, hurst=0.7, flat_until=60.0):
     return np.column_stack([x, depth - h])
 
 
-def draws(n: int, seed: int) -> list[dict]:
+def draws(n: int, seed: int) -> list[dict[str, Any]]:
     """The ``n`` runs: the robustness campaign's realistic draws plus a
     seabed seed each."""
     runs = draw(n, seed, duration=120.0, realistic=True)
@@ -91,7 +97,7 @@ def draws(n: int, seed: int) -> list[dict]:
     return runs
 
 
-def write_seabed(run: dict, directory: Path) -> Path:
+def write_seabed(run: Mapping[str, Any], directory: Path) -> Path:
     rng = np.random.default_rng(np.random.SeedSequence(run["seabed_seed"]))
     pts = fractal_seabed(rng)
     path = directory / f"seabed-{run['index']:04d}.csv"
@@ -102,7 +108,7 @@ def write_seabed(run: dict, directory: Path) -> Path:
     return path
 
 
-def run_metrics(d, after: float = 45.0) -> dict:
+def run_metrics(d: npt.NDArray[Any], after: float = 45.0) -> dict[str, float]:
     """One run's metrics: the closest approach after 5 s, the altitude
     error after ``after`` (RMS, max, 99th percentile) and its guidance and
     controller parts, the fin std after 40 s, the seabed estimate's largest
@@ -123,7 +129,8 @@ def run_metrics(d, after: float = 45.0) -> dict:
             "mode_max": int(d["guidance.mode"][t >= 1.0].max())}
 
 
-def draw_systems(run: dict, dist: Path, seabed_file: Path, altimeters=None) -> list:
+def draw_systems(run: Mapping[str, Any], dist: Path, seabed_file: Path,
+                 altimeters: Mapping[str, Mapping[str, Any]] | None = None) -> list[System]:
     """The six-FMU systems of draw ``run`` over its seabed file, one per
     altimeter configuration (AuvGuidance start values; default
     ``ALTIMETERS``): the draw's plant, disturbances and sensor seed, the
@@ -155,7 +162,7 @@ def vehicle_shipment(dist: Path, master: str = "native") -> Shipment:
     return Shipment.of(files, executables=[n for n in files if n == "auv-master"])
 
 
-def run_shipped(run: dict, shipment: Shipment, master: str = "native") -> dict:
+def run_shipped(run: Mapping[str, Any], shipment: Shipment, master: str = "native") -> dict[str, Any]:
     """:func:`run_one` from the files of ``shipment`` unpacked on this
     worker, the seabed file written beside them (a Dask task: no path of
     the client)."""
@@ -166,8 +173,8 @@ def run_shipped(run: dict, shipment: Shipment, master: str = "native") -> dict:
     return run_one(run, str(folder), str(seabeds), master, binary)
 
 
-def run_one(run: dict, dist: str, seabeds: str, master: str = "native",
-            binary: Path | None = None) -> dict:
+def run_one(run: Mapping[str, Any], dist: str, seabeds: str, master: str = "native",
+            binary: Path | None = None) -> dict[str, Any]:
     """One draw through the six FMUs (a Dask task) in ``master`` (the native
     master of ``auvsim.native`` by default, or the fmpy one: the same
     recording), once with each altimeter configuration, and the two limits of its seabed along its
@@ -175,10 +182,10 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native",
     from . import native
     from .follower_limits import causal_limits, full_preview_limit, track_from_run
     file = write_seabed(run, Path(seabeds))
-    out = {"index": run["index"], "failed": None}
+    out: dict[str, Any] = {"index": run["index"], "failed": None}
     systems = draw_systems(run, Path(dist), file)
 
-    def failed(i: int, e: Exception) -> dict:  # a failed run is a result: reported, not hidden
+    def failed(i: int, e: Exception) -> dict[str, Any]:  # a failed run is a result: reported, not hidden
         return {"index": run["index"],
                 "failed": f"{list(ALTIMETERS)[i]}: " + " | ".join(str(e).split("\n"))}
 
@@ -212,14 +219,15 @@ def run_one(run: dict, dist: str, seabeds: str, master: str = "native",
     return out
 
 
-def failed_draw(run: dict, error: str) -> dict:
+def failed_draw(run: Mapping[str, Any], error: str) -> dict[str, Any]:
     """The result of a draw whose task failed (``map_on_dask``'s ``failed``)."""
     return {"index": run["index"], "failed": error}
 
 
 def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True, master: str = "native",
-                 timeout: float = WORKER_TIMEOUT, resume: bool = False):
+                 timeout: float = WORKER_TIMEOUT, resume: bool = False
+                 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], dict[str, float]]:
     """Run on Dask (a local cluster, one worker process per core, unless a
     scheduler address is given; the tasks carry the archives and
     ``auv-master`` as a :class:`~auvsim.shipment.Shipment` and write each
@@ -251,7 +259,7 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     return runs, results, timing
 
 
-def summary(results: list[dict]) -> dict:
+def summary(results: list[dict[str, Any]]) -> dict[str, float]:
     ok = [r for r in results if r.get("failed") is None]
     n = len(results)
     arr = {m: np.array([r[m] for r in ok], dtype=float) for m in METRICS}
@@ -279,11 +287,12 @@ def summary(results: list[dict]) -> dict:
     return s
 
 
-def _spread(s: dict, m: str) -> str:
+def _spread(s: Mapping[str, float], m: str) -> str:
     return f"{s[m + '_min']:.3g} / **{s[m + '_median']:.3g}** / {s[m + '_max']:.3g}"
 
 
-def write_report(runs, results, out: Path, wall: float, workers) -> dict:
+def write_report(runs: list[dict[str, Any]], results: list[dict[str, Any]], out: Path, wall: float,
+                 workers: int | str | None) -> dict[str, float]:
     header = ["index", "seed", "sensor_seed", "z_h_amp", "m_p_amp", "failed", *METRICS]
     lines = [",".join(header)]
     for d, r in zip(runs, results):

@@ -27,6 +27,7 @@ import tempfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Iterable
 
 #: Unpacked shipments of this process by key (a process-local cache: the
 #: worker process's own folders, removed by ``atexit``).
@@ -41,7 +42,7 @@ class Shipment:
     executables: frozenset[str] = field(default_factory=frozenset)
 
     @classmethod
-    def of(cls, paths: dict[str, Path], executables=()) -> Shipment:
+    def of(cls, paths: dict[str, Path], executables: Iterable[str] = ()) -> Shipment:
         """The files at ``paths`` (name -> path on the client), read now;
         ``FileNotFoundError`` naming the first that is missing."""
         files = {}

@@ -27,11 +27,15 @@ import shutil
 import subprocess
 import sys
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from fmpy import read_model_description
 from lxml import etree
+
+if TYPE_CHECKING:
+    from .scenarios import System
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -39,15 +43,15 @@ SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 NSMAP = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
 
 
-def _q(ns, tag):
+def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def _number(x) -> str:
+def _number(x: float) -> str:
     return repr(float(x))
 
 
-def _base_unit_attributes(unit):
+def _base_unit_attributes(unit: Any) -> dict[str, str]:
     bu = unit.baseUnit
     attrs = {}
     for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
@@ -68,7 +72,8 @@ OSP_ANNOTATIONS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 OMS_ANNOTATIONS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
 
 
-def _bindings(comp, md, inst: str, set_name: str, values: dict):
+def _bindings(comp: etree._Element, md: Any, inst: str, set_name: str,
+              values: Mapping[str, float]) -> None:
     """The component's one ``ssd:ParameterBindings`` with one inline set."""
     if not values:
         return
@@ -85,15 +90,15 @@ def _bindings(comp, md, inst: str, set_name: str, values: dict):
         etree.SubElement(p, _q(SSV, "Real"), value=_number(value))
 
 
-def _step_annotation(parent, annotation_type: str):
+def _step_annotation(parent: etree._Element, annotation_type: str) -> etree._Element:
     """``<ssd:Annotations><ssc:Annotation type=...>`` under ``parent``."""
     annotations = etree.SubElement(parent, _q(SSD, "Annotations"))
     return etree.SubElement(annotations, _q(SSC, "Annotation"), type=annotation_type)
 
 
-def ssd_document(system, name: str, set_name: str, values: dict[str, dict],
-                 stop_time: float, step: float, fmu_dir: str = "resources",
-                 variant: str | None = None):
+def ssd_document(system: System, name: str, set_name: str,
+                 values: Mapping[str, Mapping[str, float]], stop_time: float, step: float,
+                 fmu_dir: str = "resources", variant: str | None = None) -> etree._Element:
     """One SystemStructure description: ``values`` maps an instance to
     ``{variable: value}`` and is written as each component's only
     ParameterBinding (a set named ``set_name``), so that SSP 1.0's rule
@@ -167,7 +172,7 @@ def variant_name(name: str, set_name: str) -> str:
     return f"{name}_" + "".join(c if c.isalnum() else "_" for c in set_name)
 
 
-def ssv_document(set_name: str, values: dict[str, dict]):
+def ssv_document(set_name: str, values: Mapping[str, Mapping[str, float]]) -> etree._Element:
     """A stand-alone SSP 1.0 parameter set with the instance-qualified
     names (``plant.Z_wdot``), as ``fmpy.ssp.simulate_ssp(parameter_set=)``
     takes it; no SystemStructure description references it."""
@@ -181,11 +186,13 @@ def ssv_document(set_name: str, values: dict[str, dict]):
     return ps
 
 
-def _xml(root) -> bytes:
-    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+def _xml(root: etree._Element) -> bytes:
+    data: bytes = etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return data
 
 
-def write_ssp(system, path: Path, name: str, parameter_sets: dict, stop_time: float,
+def write_ssp(system: System, path: Path, name: str,
+              parameter_sets: Mapping[str, Mapping[str, Mapping[str, float]]], stop_time: float,
               step: float) -> Path:
     """Write the ``.ssp`` archive: ``SystemStructure.ssd`` with the first of
     ``parameter_sets`` (the default system), one variant ``<set>.ssd`` per
@@ -219,7 +226,7 @@ def variant_directory(ssp: Path, variant: str, directory: Path) -> Path:
     return directory
 
 
-def copy_fmus(system, directory: Path):
+def copy_fmus(system: System, directory: Path) -> None:
     directory.mkdir(parents=True, exist_ok=True)
     for fmu in system.fmus.values():
         shutil.copy2(fmu, directory / Path(fmu).name)
@@ -238,7 +245,7 @@ OSP_GROUP_BY_UNIT = {
 }
 
 
-def osp_model_description(md, names: list[str]):
+def osp_model_description(md: Any, names: list[str]) -> etree._Element:
     """``<modelName>_OspModelDescription.xml``: one single-variable group per
     connected variable, named like the variable, typed by its unit."""
     variables = {v.name: v for v in md.modelVariables}
@@ -258,7 +265,7 @@ def osp_model_description(md, names: list[str]):
     return root
 
 
-def write_osp(system, directory: Path, initial_values: dict[str, dict], step: float,
+def write_osp(system: System, directory: Path, initial_values: Mapping[str, Mapping[str, Any]], step: float,
               stop_time: float) -> Path:
     """An OSP-IS configuration directory for libcosim: the FMUs,
     ``OspSystemStructure.xml`` (initial values, fixed-step algorithm,
@@ -281,8 +288,10 @@ def write_osp(system, directory: Path, initial_values: dict[str, dict], step: fl
             for var, value in values.items():
                 iv = etree.SubElement(ivs, f"{{{OSP_SYSTEM}}}InitialValue", variable=var)
                 kind = variables[inst][var].type
-                text = {"Real": _number, "Integer": lambda x: str(int(x)),
-                        "Boolean": lambda x: "true" if x else "false"}[kind](value)
+                to_text: dict[str, Callable[[Any], str]] = {
+                    "Real": _number, "Integer": lambda x: str(int(x)),
+                    "Boolean": lambda x: "true" if x else "false"}
+                text = to_text[kind](value)
                 etree.SubElement(iv, f"{{{OSP_SYSTEM}}}{kind}", value=text)
     conns = etree.SubElement(root, f"{{{OSP_SYSTEM}}}Connections")
     grouped: dict[str, list[str]] = {n: [] for n in system.fmus}
@@ -312,14 +321,14 @@ def write_osp(system, directory: Path, initial_values: dict[str, dict], step: fl
     return directory
 
 
-def _start_text(value) -> str:
+def _start_text(value: object) -> str:
     """A start value as fmucontainer's configuration spells it."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def write_container(system, path: Path, expose_inputs: dict[str, str],
+def write_container(system: System, path: Path, expose_inputs: dict[str, str],
                     expose_outputs: list[str], step: float) -> Path:
     """The closed loop packed as one FMU with fmu-manipulation-toolbox's
     ``fmucontainer`` (it validates in fmpy; fmpy 0.3.32's own container

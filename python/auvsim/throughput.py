@@ -22,6 +22,7 @@ import argparse
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from . import campaign
 from . import seabed_campaign as sc
@@ -35,7 +36,8 @@ SCALE = 100_000
 TARGET_S = 15 * 60
 
 
-def measure(workers: int, realistic_draws: int, seabed_draws: int, dist: Path) -> list[dict]:
+def measure(workers: int, realistic_draws: int, seabed_draws: int,
+            dist: Path) -> list[dict[str, Any]]:
     """One row per campaign: draws, simulated seconds per draw, timing."""
     rows = []
     _, results, t = campaign.run_campaign(realistic_draws, 1, dist, workers=workers,
@@ -52,7 +54,7 @@ def measure(workers: int, realistic_draws: int, seabed_draws: int, dist: Path) -
     return rows
 
 
-def table(rows: list[dict], workers: int) -> str:
+def table(rows: list[dict[str, Any]], workers: int) -> str:
     lines = [f"| campaign, {workers} workers | draws | wall [s] | cluster start [s] | "
              "per draw [ms] | per simulated second [ms] | 100,000 draws [min] |",
              "|---|---|---|---|---|---|---|"]

@@ -240,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"seabed-campaign: {e}", file=sys.stderr)
             return 1
         s = sc.write_report(runs, results, args.out, timing["wall_s"],
-                            args.scheduler or args.workers or os.cpu_count())
+                            args.scheduler or args.workers or os.cpu_count() or 1)
         print((args.out / "summary.md").read_text())
         print(f"written to {args.out}")
         return 0 if s["failed"] == 0 else 1
@@ -281,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"campaign: {e}", file=sys.stderr)
             return 1
         s = campaign.write_report(draws, results, args.out, args.duration, timing,
-                                  args.scheduler or args.workers or os.cpu_count())
+                                  args.scheduler or args.workers or os.cpu_count() or 1)
         print((args.out / "summary.md").read_text())
         print(f"written to {args.out}")
         return 0 if s["failed"] == 0 else 1

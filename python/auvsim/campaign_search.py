@@ -144,7 +144,7 @@ def search(args: argparse.Namespace, rng: random.Random,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--evals", type=int, default=160, help="settings, the first the defaults")
     ap.add_argument("--draws", type=int, default=400, help="campaign draws per setting")
     ap.add_argument("--seed", type=int, default=7, help="search seed")

@@ -87,7 +87,7 @@ def write_docs(md: str, docs: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m auvsim.throughput", description=__doc__.split(
-        "\n\n")[0])
+        "\n\n")[0] if __doc__ else None)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                     help="local Dask workers (default: one per core)")
     ap.add_argument("--realistic-draws", type=int, default=4000,

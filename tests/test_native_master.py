@@ -134,14 +134,27 @@ def test_the_cache_unpacks_each_archive_once_for_every_process(plant_fmu, tmp_pa
     folders = {p.name: p.stat().st_mtime_ns for p in cache.iterdir()}
     assert len(folders) == len(set(follower.fmus.values())) == 6, sorted(folders)
     assert not [p for p in cache.iterdir() if p.name.startswith(".")], "no partial folder left"
+    seen = cache.stat().st_mtime_ns   # changes when any folder is made or removed in it
     second = native.run_many([(follower, 5.0, 0.01)], cache=cache)[0]
     assert {p.name: p.stat().st_mtime_ns for p in cache.iterdir()} == folders
+    assert cache.stat().st_mtime_ns == seen, "the second process unpacked nothing"
     assert _largest_difference(plain, first) == 0.0 and _largest_difference(plain, second) == 0.0
     other = tmp_path / "AuvPlant.fmu"
     other.write_bytes(plant_fmu.read_bytes() + b"\0")   # a zip with a trailing byte: other bytes
     follower.fmus["plant"] = other
     assert _largest_difference(plain, native.run_many([(follower, 5.0, 0.01)], cache=cache)[0]) == 0.0
     assert len(list(cache.iterdir())) == 7
+    # A failing second system is reported as the second with the cache too.
+    bad = _scenario("bottom-seamount").build(plant_fmu.parent)
+    bad.start_values["plant"] = {"m": -5.0}
+    with pytest.raises(native.NativeError, match=r"plant: fmi2SetReal at t = 0") as e:
+        native.run_many([(follower, 1.0, 0.01), (bad, 1.0, 0.01)], cache=cache)
+    assert e.value.index == 1
+    # A damaged entry is an error naming it, not a crash.
+    damaged = next(p for p in cache.iterdir() if p.name.endswith(f"-{other.stat().st_size}"))
+    (damaged / "modelDescription.xml").unlink()
+    with pytest.raises(native.NativeError, match="has no modelDescription.xml"):
+        native.run_many([(follower, 1.0, 0.01)], cache=cache)
 
 
 def test_a_tabulated_reference_runs_the_same_in_both_masters(plant_fmu):

@@ -22,6 +22,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable
 
@@ -122,18 +123,32 @@ def run(system: System, stop_time: float, step: float, coupling: str = "gauss-se
 
 
 _CACHE: list[Path] = []
+_CACHE_LOCK = threading.Lock()
+
+
+def scratch_root() -> str | None:
+    """Where this process keeps its temporary folders: a Dask worker's own
+    local directory (which Dask removes with the worker, also after a
+    crash, at its next start on that machine), else the system's
+    temporary directory (None)."""
+    try:
+        from distributed import get_worker
+        return str(get_worker().local_directory)
+    except (ImportError, ValueError):
+        return None
 
 
 def process_cache() -> Path:
     """This process's cache of unpacked archives (``auv-master --cache``):
-    a temporary folder made on first use and removed when the process
-    exits, so that a campaign worker unpacks each archive once however many
-    draws it runs."""
-    if not _CACHE:
-        path = Path(tempfile.mkdtemp(prefix="auv-fmu-cache-"))
-        atexit.register(shutil.rmtree, path, ignore_errors=True)
-        _CACHE.append(path)
-    return _CACHE[0]
+    a temporary folder (under :func:`scratch_root`) made on first use and
+    removed when the process exits, so that a campaign worker unpacks each
+    archive once however many draws it runs (its threads share it)."""
+    with _CACHE_LOCK:
+        if not _CACHE:
+            path = Path(tempfile.mkdtemp(prefix="auv-fmu-cache-", dir=scratch_root()))
+            atexit.register(shutil.rmtree, path, ignore_errors=True)
+            _CACHE.append(path)
+        return _CACHE[0]
 
 
 def run_many(runs: Iterable[tuple[System, float, float] | tuple[System, float, float, str]],
@@ -149,15 +164,15 @@ def run_many(runs: Iterable[tuple[System, float, float] | tuple[System, float, f
     runs = list(runs)
     master = binary() if executable is None else executable
     with tempfile.TemporaryDirectory(prefix="auv-master-") as tmp:
-        args = [] if cache is None else ["--cache", str(cache)]
+        systems, args = [], [] if cache is None else ["--cache", str(cache)]
         for i, spec in enumerate(runs):
             path = Path(tmp) / f"system{i}.json"
             path.write_text(json.dumps(describe(*spec)))
+            systems.append(str(path))
             args += [str(path), str(Path(tmp) / f"run{i}.npy")]
         p = subprocess.run([str(master), *args], capture_output=True, text=True, check=False)
         if p.returncode != 0:
             message = p.stderr.strip() or f"auv-master exited with {p.returncode}"
-            systems = args[len(args) % 2::2]
             failing = [i for i, a in enumerate(systems) if f"{a}: " in message]
             index = failing[0] if failing else 0
             raise NativeError(message.replace(f"{systems[index]}: ", "", 1), index)

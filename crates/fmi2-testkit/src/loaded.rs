@@ -56,6 +56,20 @@ fn attribute<'a>(xml: &'a str, element: &str, name: &str) -> Option<&'a str> {
     tag[at..].split('"').next()
 }
 
+/// A name part no other process or thread uses at the same time (process
+/// id, thread, clock), for a cache's partial folders: processes in other
+/// PID namespaces may share the cache.
+fn unique_suffix() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!(
+        "{}.{:?}.{nanos}",
+        std::process::id(),
+        std::thread::current().id()
+    )
+}
+
 /// Unpack the archive `fmu` into `dir`.
 fn extract(fmu: &Path, dir: &Path) -> Result<(), String> {
     let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
@@ -79,9 +93,11 @@ impl LoadedFmu {
     /// the processes that name the same `cache` folder: the archive goes
     /// to `cache/<hash>-<length>/` (a 64-bit SipHash of its bytes, 2
     /// instructions a byte where SHA-256 costs as much as the unpacking)
-    /// the first time, extracted beside it and renamed into place so that a
-    /// concurrent process sees a whole folder or none, and is loaded from
-    /// there every time.
+    /// the first time, unpacked from the bytes that were hashed into a
+    /// folder of this process's own beside it and renamed into place, so
+    /// that a concurrent process sees a whole folder or none, and is loaded
+    /// from there every time. A folder without its `modelDescription.xml`
+    /// is an error naming it.
     pub fn open_cached(fmu: &Path, cache: &Path) -> Result<LoadedFmu, String> {
         use std::hash::Hasher;
         let bytes = std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
@@ -90,8 +106,13 @@ impl LoadedFmu {
         let key = format!("{:016x}-{}", hasher.finish(), bytes.len());
         let dir = cache.join(&key);
         if !dir.is_dir() {
-            let partial = cache.join(format!(".{key}.{}", std::process::id()));
-            extract(fmu, &partial)?;
+            let partial = cache.join(format!(".{key}.{}", unique_suffix()));
+            let unpacked = zip::ZipArchive::new(std::io::Cursor::new(&bytes))
+                .and_then(|mut archive| archive.extract(&partial));
+            if let Err(e) = unpacked {
+                let _ = std::fs::remove_dir_all(&partial);
+                return Err(format!("{}: {e}", fmu.display()));
+            }
             if std::fs::rename(&partial, &dir).is_err() {
                 // Another process put the same archive in place first.
                 let _ = std::fs::remove_dir_all(&partial);
@@ -103,6 +124,13 @@ impl LoadedFmu {
                     ));
                 }
             }
+        }
+        if !dir.join("modelDescription.xml").is_file() {
+            return Err(format!(
+                "{}: the cached copy {} has no modelDescription.xml (damaged: remove it)",
+                fmu.display(),
+                dir.display()
+            ));
         }
         LoadedFmu::load(fmu, dir)
     }

@@ -20,11 +20,11 @@ communication point to OUT.npy (a structured array: time, fmu.variable ...).
 With several pairs the systems run one after the other in this process, each
 distinct archive unpacked and loaded once for all of them (- only once).
 
---cache DIR: unpack each archive once into DIR/<hash of its bytes>-<length>/ and
-load it from there in this and every later process given the same DIR (a
-campaign worker's processes; DIR is created if missing and never cleaned up
-by auv-master). Without it the archives go to a temporary folder removed on
-exit.
+--cache DIR (before the pairs): unpack each archive once into
+DIR/<hash of its bytes>-<length>/ and load it from there in this and every
+later process given the same DIR (a campaign worker's processes; DIR is
+created if missing and never cleaned up by auv-master). Without it the
+archives go to a temporary folder removed on exit.
 
 SYSTEM.json: {\"fmus\": [[name, path.fmu], ...], \"connections\": [\"a.x -> b.y\", ...],
   \"order\": [name, ...], \"coupling\": \"gauss-seidel\" | \"jacobi\",

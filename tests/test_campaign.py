@@ -198,7 +198,7 @@ def test_an_interrupted_campaign_resumes_without_rerunning_its_draws(binary, pla
     and continued with --resume gives the runs.csv of an uninterrupted run,
     having run again only the draws the journal did not hold; a journal cut
     in the middle of a line loses that line only; a journal of another
-    campaign is refused."""
+    campaign, or of this one with other archives, is refused."""
     import os
     import signal
     import time
@@ -232,3 +232,12 @@ def test_an_interrupted_campaign_resumes_without_rerunning_its_draws(binary, pla
     with pytest.raises(RuntimeError, match="holds another campaign"):
         campaign.run_campaign(120, 5, plant_fmu.parent, realistic=True, workers=1,
                               progress=False, out=part, resume=True)
+    # The same campaign with other archives (another build) is another campaign.
+    other = tmp_path / "other-dist"
+    other.mkdir()
+    for name in campaign.HOST_FMUS:
+        (other / name).write_bytes((plant_fmu.parent / name).read_bytes())
+    (other / "AuvPlant.fmu").write_bytes((other / "AuvPlant.fmu").read_bytes() + b"\0")
+    with pytest.raises(RuntimeError, match="holds another campaign"):
+        campaign.run_campaign(120, 4, other, realistic=True, workers=1, progress=False,
+                              out=part, resume=True)

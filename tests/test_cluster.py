@@ -64,7 +64,7 @@ class Cluster:
             raise
         worker = [str(BIN / "dask"), "worker", "--scheduler-file", str(address_file),
                   "--nthreads", "1", "--no-nanny", "--no-dashboard"]
-        wrap = [] if hide is None else _hiding(hide, package)
+        wrap = [] if hide is None else _hiding(hide, package, where / "namespace")
         self.workers = [self._start(f"worker{i}", wrap + worker + ["--name", f"w{i}"])
                         for i in range(n)]
         from dask.distributed import Client
@@ -111,23 +111,26 @@ class Cluster:
             log.close()
 
 
-def _hiding(hidden: list[Path], package: bool = True) -> list[str]:
+def _hiding(hidden: list[Path], package: bool, keep: Path) -> list[str]:
     """A command prefix that runs the command in a mount namespace of its
     own where the checkout shows nothing but the installed package (its
     ``python/`` folder, which the editable install imports, and the
     virtual environment; without ``package`` only the environment: dask
     runs, ``import auvsim`` fails), and each of ``hidden`` is an empty
     folder: the scheduler file and the worker's own folder (under
-    ``hidden``'s parents, not hidden) stay visible."""
+    ``hidden``'s parents, not hidden) stay visible. ``keep``: a folder of
+    the test for the mount points."""
     venv = Path(sys.prefix)
-    script = ['set -e', 'keep=$(mktemp -d)', 'mkdir "$keep/python" "$keep/venv"',
-              f'mount --bind "{ROOT / "python"}" "$keep/python"',
-              f'mount --bind "{venv}" "$keep/venv"',
+    for d in ("python", "venv"):
+        (keep / d).mkdir(parents=True, exist_ok=True)   # mount points, under the test's folder
+    script = ['set -e',
+              f'mount --bind "{ROOT / "python"}" "{keep / "python"}"',
+              f'mount --bind "{venv}" "{keep / "venv"}"',
               f'mount -t tmpfs tmpfs "{ROOT}"',
               f'mkdir -p "{ROOT / "python"}" "{venv}"',
-              f'mount --bind "$keep/venv" "{venv}"']
+              f'mount --bind "{keep / "venv"}" "{venv}"']
     if package:
-        script.append(f'mount --bind "$keep/python" "{ROOT / "python"}"')
+        script.append(f'mount --bind "{keep / "python"}" "{ROOT / "python"}"')
     script += [f'mount -t tmpfs tmpfs "{h}"' for h in hidden]
     script.append('exec "$@"')
     return ["unshare", "--mount", "sh", "-c", "\n".join(script), "hiding"]
@@ -137,6 +140,18 @@ def _auvsim(args: list[str], out: Path, cwd: Path, **kw) -> subprocess.Popen:
     return subprocess.Popen([str(BIN / "auvsim"), *args, "--no-progress", "--dist", str(DIST),
                              "--out", str(out)], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def _output(p: subprocess.Popen, timeout: float = 120) -> str:
+    """``p``'s output once it ends; killed (and the test failed) after
+    ``timeout`` seconds."""
+    try:
+        out, _ = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise
+    return out
 
 
 def _finish(p: subprocess.Popen, what: str) -> None:
@@ -227,7 +242,7 @@ def test_workers_without_the_package_are_refused_in_time(tmp_path):
         t0 = time.perf_counter()
         run = _auvsim(["campaign", "--runs", "4", "--scheduler", c.address, "--timeout", "10"],
                       tmp_path / "out", tmp_path)
-        out, _ = run.communicate(timeout=120)
+        out = _output(run)
         assert run.returncode == 1, out
         assert f"Dask workers of {c.address} cannot run auvsim" in out, out
         assert "No module named 'auvsim'" in out and "install the package" in out, out
@@ -272,7 +287,7 @@ def test_a_cluster_without_workers_is_an_error_not_a_hang(tmp_path):
         t0 = time.perf_counter()
         run = _auvsim(["campaign", "--runs", "4", "--scheduler", c.address, "--timeout", "3"],
                       tmp_path / "none", tmp_path)
-        out, _ = run.communicate(timeout=120)
+        out = _output(run)
         assert run.returncode == 1, out
         assert f"Dask scheduler {c.address}: no worker within 3 s" in out, out
         assert time.perf_counter() - t0 < 60
@@ -281,5 +296,5 @@ def test_a_cluster_without_workers_is_an_error_not_a_hang(tmp_path):
     nobody = f"tcp://127.0.0.1:{_free_port()}"
     run = _auvsim(["seabed-campaign", "--runs", "2", "--scheduler", nobody, "--timeout", "3"],
                   tmp_path / "nobody", tmp_path)
-    out, _ = run.communicate(timeout=120)
+    out = _output(run)
     assert run.returncode == 1 and f"Dask scheduler {nobody}: no answer within 3 s" in out, out

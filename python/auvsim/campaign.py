@@ -246,6 +246,11 @@ class Journal:
         self._file.close()
 
 
+def _same(x: Shipment) -> Shipment:
+    """A shipment as a task's result (``map_on_dask``)."""
+    return x
+
+
 def map_on_dask(fn: Callable[..., _Result], items: list[_Item], scheduler: str | None,
                 workers: int | None, progress: bool, timeout: float = WORKER_TIMEOUT,
                 failed: Callable[[_Item, str], _Result] | None = None,
@@ -274,9 +279,13 @@ def map_on_dask(fn: Callable[..., _Result], items: list[_Item], scheduler: str |
         client = Client(cluster)
     t_ready = time.perf_counter()
     try:
-        # Shipments go to every worker once, not with every task.
-        kwargs = {k: client.scatter(v, broadcast=True) if isinstance(v, Shipment) else v
-                  for k, v in kwargs.items()}
+        # A shipment is one task of its own that the draws depend on: it goes
+        # to each worker once (from the worker that holds it), not with every
+        # task, and it is part of the graph, so that the scheduler computes
+        # it again if every worker holding it is lost (scattered data would
+        # have no lineage: the draws depending on it would be cancelled).
+        kwargs = {k: client.submit(_same, v, key=f"shipment-{v.key}")
+                  if isinstance(v, Shipment) else v for k, v in kwargs.items()}
         futures = client.map(fn, items, pure=False, retries=TASK_RETRIES, **kwargs)
         position = {f.key: i for i, f in enumerate(futures)}
         results: list[Any] = [None] * len(items)
@@ -321,7 +330,7 @@ def run_campaign(n: int, seed: int, dist: Path, duration: float = 60.0,
     runs = draw(n, seed, duration, realistic, ahrs, controller, known_model)
     identity = {"kind": "campaign", "n": n, "seed": seed, "duration": duration,
                 "realistic": realistic, "ahrs": ahrs, "controller": controller or {},
-                "known_model": known_model}
+                "known_model": known_model, "build": shipment.key}
     journal = Journal(out, identity, resume) if out is not None else None
     done = journal.done if journal is not None else {}
     todo = [r for r in runs if r["index"] not in done]

@@ -266,14 +266,19 @@ def full_preview_limit(track: Track, t0: float = SCENARIO_AFTER,
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     # Tighter than Clarabel's 1e-8 defaults: the window's RMS then agrees
-    # with cvxpy's scaled model of the same problem to about 1e-9 m.
+    # with cvxpy's scaled model of the same problem (tests/test_follower_limits.py
+    # asks 1e-7 m).
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = QP_TOLERANCE
-    # Without iterative refinement of each KKT solve: the same iterations to
-    # the same tolerances (the RMS within 4e-9 m of the refined solve's on
-    # first 20 campaign draws), 40 % less time.
-    settings.iterative_refinement_enable = False
+    # First without iterative refinement of each KKT solve: the same
+    # iterations to the same tolerances (the RMS within 4e-9 m of the refined
+    # solve's on the first 20 campaign draws), 40 % less time; a solve that
+    # does not reach them is repeated with it.
     t_start = time.perf_counter()
-    solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    for refine in (False, True):
+        settings.iterative_refinement_enable = refine
+        solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+        if solution.status == clarabel.SolverStatus.Solved:
+            break
     solve_s = time.perf_counter() - t_start
     status = str(solution.status)
     if solution.status != clarabel.SolverStatus.Solved:

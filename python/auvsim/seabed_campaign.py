@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
@@ -164,13 +165,12 @@ def vehicle_shipment(dist: Path, master: str = "native") -> Shipment:
 
 def run_shipped(run: Mapping[str, Any], shipment: Shipment, master: str = "native") -> dict[str, Any]:
     """:func:`run_one` from the files of ``shipment`` unpacked on this
-    worker, the seabed file written beside them (a Dask task: no path of
-    the client)."""
+    worker, the seabed file written into a folder of the task's own beside
+    them and removed with it (a Dask task: no path of the client)."""
     folder = shipment.unpack()
-    seabeds = folder / "seabeds"
-    seabeds.mkdir(exist_ok=True)
     binary = folder / "auv-master" if master == "native" else None
-    return run_one(run, str(folder), str(seabeds), master, binary)
+    with tempfile.TemporaryDirectory(prefix="seabed-", dir=folder) as seabeds:
+        return run_one(run, str(folder), seabeds, master, binary)
 
 
 def run_one(run: Mapping[str, Any], dist: str, seabeds: str, master: str = "native",
@@ -244,7 +244,8 @@ def run_campaign(n: int, seed: int, dist: Path, out: Path, workers: int | None =
     seabeds.mkdir(parents=True, exist_ok=True)
     for run in runs:
         write_seabed(run, seabeds)
-    journal = Journal(out, {"kind": "seabed-campaign", "n": n, "seed": seed, "master": master},
+    journal = Journal(out, {"kind": "seabed-campaign", "n": n, "seed": seed, "master": master,
+                       "build": shipment.key},
                       resume)
     todo = [r for r in runs if r["index"] not in journal.done]
     try:

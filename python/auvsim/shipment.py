@@ -4,10 +4,11 @@ A Dask worker may not see the client's files (another node, a container,
 a mount namespace): a task must not carry a path of the client. A
 :class:`Shipment` is the files a draw needs (the FMU archives and the
 native host that runs them) as bytes, read once on the client and sent to
-every worker once (``campaign.map_on_dask`` scatters it); on the worker
+each worker once (``campaign.map_on_dask`` makes it a task the draws
+depend on, which the scheduler recomputes if it is lost); on the worker
 :meth:`Shipment.unpack` writes them, once per worker process and shipment,
-into a temporary folder that is removed when the process exits, and the
-task runs from there. The draw's other inputs (its parameters, its seabed's
+into a temporary folder under the worker's local directory that is
+removed when the process exits, and the task runs from there. The draw's other inputs (its parameters, its seabed's
 generator seed) are already data, and so are the results.
 
 The shipped host is a Linux x86-64 executable built on the client
@@ -24,6 +25,7 @@ import hashlib
 import os
 import shutil
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -32,6 +34,7 @@ from typing import Iterable
 #: Unpacked shipments of this process by key (a process-local cache: the
 #: worker process's own folders, removed by ``atexit``).
 _UNPACKED: dict[str, Path] = {}
+_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -72,18 +75,26 @@ class Shipment:
 
     def unpack(self) -> Path:
         """The folder holding this shipment's files in this process: written
-        the first time (into a fresh temporary folder, removed when the
-        process exits), the same folder every later time."""
+        the first time (into a fresh temporary folder under the worker's
+        local directory, removed when the process exits), the same folder
+        every later time (the process's threads share it)."""
         key = self.key
-        if key not in _UNPACKED:
-            folder = Path(tempfile.mkdtemp(prefix=f"auv-shipment-{key[:12]}-"))
-            atexit.register(shutil.rmtree, folder, ignore_errors=True)
-            for name, data in self.files.items():
-                if Path(name).name != name:
-                    raise ValueError(f"shipped file name {name!r} is not a plain file name")
-                path = folder / name
-                path.write_bytes(data)
-                if name in self.executables:
-                    os.chmod(path, 0o755)
-            _UNPACKED[key] = folder
-        return _UNPACKED[key]
+        with _LOCK:
+            if key not in _UNPACKED:
+                _UNPACKED[key] = self._write(key)
+            return _UNPACKED[key]
+
+    def _write(self, key: str) -> Path:
+        """Write the files into a new temporary folder (executables with
+        execute permission) and register its removal at exit."""
+        from .native import scratch_root
+        folder = Path(tempfile.mkdtemp(prefix=f"auv-shipment-{key[:12]}-", dir=scratch_root()))
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        for name, data in self.files.items():
+            if Path(name).name != name:
+                raise ValueError(f"shipped file name {name!r} is not a plain file name")
+            path = folder / name
+            path.write_bytes(data)
+            if name in self.executables:
+                os.chmod(path, 0o755)
+        return folder

@@ -31,6 +31,9 @@ pub const SERIES_TOLERANCE: f64 = 1e-9;
 /// substep rule's bound of 1, which cannot happen).
 pub const SERIES_TERMS: usize = 40;
 
+// Entry indices and counts are kept in a `u8`.
+const _: () = assert!(N * N <= u8::MAX as usize);
+
 /// The non-zero entries of a state matrix `(row, column, value)`, row by
 /// row and, within a row, by column.
 #[derive(Clone, Copy, Debug)]

@@ -532,15 +532,11 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
         let tunable = self.check_set_batch(BaseType::String, vrs, values, |_, _| Ok(()))?;
         let previous = tunable.then(|| self.values.clone());
-        let changed = self.mode != Mode::InitializationMode
-            || vrs
-                .iter()
-                .zip(values)
-                .any(|(&vr, &value)| self.values.string(vr) != value);
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values.set_string(vr, value);
         }
-        self.after_set(previous, changed)
+        // Always a change: a String may name a file whose contents changed.
+        self.after_set(previous, true)
     }
 
     // ---- stepping -----------------------------------------------------------

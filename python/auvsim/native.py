@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Any, Iterable
 import numpy as np
 import numpy.typing as npt
 
+from . import shipment
+
 if TYPE_CHECKING:
     from .scenarios import System
 
@@ -126,26 +128,14 @@ _CACHE: list[Path] = []
 _CACHE_LOCK = threading.Lock()
 
 
-def scratch_root() -> str | None:
-    """Where this process keeps its temporary folders: a Dask worker's own
-    local directory (which Dask removes with the worker, also after a
-    crash, at its next start on that machine), else the system's
-    temporary directory (None)."""
-    try:
-        from distributed import get_worker
-        return str(get_worker().local_directory)
-    except (ImportError, ValueError):
-        return None
-
-
 def process_cache() -> Path:
     """This process's cache of unpacked archives (``auv-master --cache``):
-    a temporary folder (under :func:`scratch_root`) made on first use and
+    a temporary folder (under ``shipment.scratch_root``) made on first use and
     removed when the process exits, so that a campaign worker unpacks each
     archive once however many draws it runs (its threads share it)."""
     with _CACHE_LOCK:
         if not _CACHE:
-            path = Path(tempfile.mkdtemp(prefix="auv-fmu-cache-", dir=scratch_root()))
+            path = Path(tempfile.mkdtemp(prefix="auv-fmu-cache-", dir=shipment.scratch_root()))
             atexit.register(shutil.rmtree, path, ignore_errors=True)
             _CACHE.append(path)
         return _CACHE[0]

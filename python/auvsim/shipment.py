@@ -37,6 +37,18 @@ _UNPACKED: dict[str, Path] = {}
 _LOCK = threading.Lock()
 
 
+def scratch_root() -> str | None:
+    """Where this process keeps its temporary folders: a Dask worker's own
+    local directory (which Dask removes with the worker, also after a
+    crash, at its next start on that machine), else the system's
+    temporary directory (None)."""
+    try:
+        from distributed import get_worker
+        return str(get_worker().local_directory)
+    except (ImportError, ValueError):
+        return None
+
+
 @dataclass(frozen=True)
 class Shipment:
     """Files by name (``AuvPlant.fmu``, ``auv-campaign``, ...) as bytes;
@@ -69,10 +81,6 @@ class Shipment:
             h.update(self.files[name])
         return h.hexdigest()
 
-    @property
-    def size(self) -> int:
-        return sum(len(b) for b in self.files.values())
-
     def unpack(self) -> Path:
         """The folder holding this shipment's files in this process: written
         the first time (into a fresh temporary folder under the worker's
@@ -87,7 +95,6 @@ class Shipment:
     def _write(self, key: str) -> Path:
         """Write the files into a new temporary folder (executables with
         execute permission) and register its removal at exit."""
-        from .native import scratch_root
         folder = Path(tempfile.mkdtemp(prefix=f"auv-shipment-{key[:12]}-", dir=scratch_root()))
         atexit.register(shutil.rmtree, folder, ignore_errors=True)
         for name, data in self.files.items():

@@ -70,12 +70,15 @@ fn unique_suffix() -> String {
     )
 }
 
-/// Unpack the archive `fmu` into `dir`.
-fn extract(fmu: &Path, dir: &Path) -> Result<(), String> {
-    let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
-    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
-    archive
-        .extract(dir)
+/// The bytes of the archive `fmu`.
+fn read(fmu: &Path) -> Result<Vec<u8>, String> {
+    std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))
+}
+
+/// Unpack `bytes` (the archive `fmu`, named in messages) into `dir`.
+fn extract(fmu: &Path, bytes: &[u8], dir: &Path) -> Result<(), String> {
+    zip::ZipArchive::new(std::io::Cursor::new(bytes))
+        .and_then(|mut archive| archive.extract(dir))
         .map_err(|e| format!("{}: {e}", fmu.display()))
 }
 
@@ -85,7 +88,7 @@ impl LoadedFmu {
     pub fn open(fmu: &Path, work: &Path) -> Result<LoadedFmu, String> {
         let stem = fmu.file_stem().and_then(|s| s.to_str()).unwrap_or("fmu");
         let dir = work.join(stem);
-        extract(fmu, &dir)?;
+        extract(fmu, &read(fmu)?, &dir)?;
         LoadedFmu::load(fmu, dir)
     }
 
@@ -100,18 +103,16 @@ impl LoadedFmu {
     /// is an error naming it.
     pub fn open_cached(fmu: &Path, cache: &Path) -> Result<LoadedFmu, String> {
         use std::hash::Hasher;
-        let bytes = std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let bytes = read(fmu)?;
         let mut hasher = std::hash::DefaultHasher::new();
         hasher.write(&bytes);
         let key = format!("{:016x}-{}", hasher.finish(), bytes.len());
         let dir = cache.join(&key);
         if !dir.is_dir() {
             let partial = cache.join(format!(".{key}.{}", unique_suffix()));
-            let unpacked = zip::ZipArchive::new(std::io::Cursor::new(&bytes))
-                .and_then(|mut archive| archive.extract(&partial));
-            if let Err(e) = unpacked {
+            if let Err(e) = extract(fmu, &bytes, &partial) {
                 let _ = std::fs::remove_dir_all(&partial);
-                return Err(format!("{}: {e}", fmu.display()));
+                return Err(e);
             }
             if std::fs::rename(&partial, &dir).is_err() {
                 // Another process put the same archive in place first.
